@@ -1,0 +1,3 @@
+from colf_mb.cli import main
+
+main()

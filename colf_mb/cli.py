@@ -1,0 +1,47 @@
+"""The `colf-mb` command line.
+
+Sub-commands live in :mod:`colf_mb.commands`, one module per topic; each module defines
+``register(groups)`` and adds its commands to the typer apps in ``groups`` (keys: ``root``,
+``bench``, ``export``). Modules are discovered at start-up, so adding a command never edits
+this file.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+import typer
+
+from colf_mb import commands
+
+app = typer.Typer(
+    name="colf-mb",
+    help="Two-quadruped cooperative box transport: learned (CoLF, MAPPO) and model-based control in Newton.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_show_locals=False,
+)
+bench_app = typer.Typer(help="Benchmarks: each prints a JSON object with --json.", no_args_is_help=True)
+export_app = typer.Typer(help="Export policies and controllers for deployment.", no_args_is_help=True)
+app.add_typer(bench_app, name="bench")
+app.add_typer(export_app, name="export")
+
+GROUPS = {"root": app, "bench": bench_app, "export": export_app}
+
+
+def _register_commands() -> None:
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        module.register(GROUPS)
+
+
+_register_commands()
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

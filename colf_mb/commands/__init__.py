@@ -1,0 +1,1 @@
+"""CLI command modules; each defines ``register(groups)`` (see :mod:`colf_mb.cli`)."""
