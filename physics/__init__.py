@@ -1,0 +1,10 @@
+"""physics: the vectorised Newton scene of two quadrupeds pushing a box (see :class:`TransportEnv`)."""
+
+import warp as wp
+
+wp.config.quiet = True
+
+from physics.config import CONTACT_MODES, SCENARIOS, SOLVERS, EnvConfig  # noqa: E402
+from physics.env import TransportEnv  # noqa: E402
+
+__all__ = ["EnvConfig", "TransportEnv", "SCENARIOS", "CONTACT_MODES", "SOLVERS"]

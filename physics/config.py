@@ -1,0 +1,99 @@
+"""Environment configuration: one dataclass, validated on construction.
+
+Every field's docstring is its documentation (and the CLI's help text where a command exposes it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+SCENARIOS = ("train", "one_goal", "two_goal")
+"""Built-in initial-state distributions (see :mod:`physics.scenarios`)."""
+
+CONTACT_MODES = ("free", "attached")
+"""``free``: the box is pushed only through contact. ``attached``: a robot that touches the box is
+rigidly joined to it at that relative pose for the rest of the episode (rigid-contact assumption)."""
+
+SOLVERS = ("semi_implicit", "xpbd")
+"""Newton solvers that the scene supports; ``semi_implicit`` is the default (see README, "Solver choice")."""
+
+
+def _choice(name: str, value: str, valid: tuple[str, ...]) -> None:
+    if value not in valid:
+        raise ValueError(f"unknown {name} {value!r}; valid choices: {', '.join(valid)}")
+
+
+def _positive(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+
+
+@dataclass
+class EnvConfig:
+    """Configuration of :class:`physics.TransportEnv`."""
+
+    num_envs: int = 256
+    """Number of parallel environments (one Newton world each)."""
+    device: str = "cpu"
+    """Warp/torch device: ``cpu`` or ``cuda:0``."""
+    scenario: str = "train"
+    """Initial-state distribution: one of ``physics.config.SCENARIOS`` or a scenario registered with
+    :func:`physics.scenarios.register_scenario`."""
+    contact: str = "free"
+    """Robot-box contact mode: ``free`` or ``attached``."""
+    robot: str = "base"
+    """Robot fidelity level (see :mod:`physics.robots`)."""
+    solver: str = "semi_implicit"
+    """Newton solver: ``semi_implicit`` (default, chosen by measurement) or ``xpbd``."""
+    box_mass: float = 11.0
+    """Box mass [kg]."""
+    box_friction: float = 0.5
+    """Box-ground Coulomb friction coefficient [-]."""
+    robot_box_friction: float = 0.5
+    """Robot-box Coulomb friction coefficient [-]."""
+    episode_length_s: float = 20.0
+    """Time-out [s]; episodes that reach it are truncated, not terminated."""
+    control_hz: float = 50.0
+    """Control (environment step) rate [Hz]."""
+    substeps: int = 4
+    """Physics substeps per control step."""
+    fall_tilt_rad: float = 0.8
+    """A robot whose up axis tilts beyond this angle [rad] from vertical has fallen (terminates)."""
+    check_nan: bool = True
+    """Check actions and the physics state for NaN/inf every step (one host sync per step)."""
+    seed: int = 0
+    """Seed of the initial-state sampler."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.num_envs, int) or self.num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {self.num_envs!r}")
+        if not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ValueError(f"substeps must be a positive integer, got {self.substeps!r}")
+        from physics.robots import ROBOT_MODELS
+        from physics.scenarios import scenario_names
+
+        _choice("scenario", self.scenario, scenario_names())
+        _choice("contact mode", self.contact, CONTACT_MODES)
+        _choice("robot model", self.robot, tuple(ROBOT_MODELS))
+        _choice("solver", self.solver, SOLVERS)
+        for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):
+            _positive(name, getattr(self, name))
+        for name in ("box_friction", "robot_box_friction"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
+        if not (self.device == "cpu" or self.device.startswith("cuda")):
+            raise ValueError(f"device must be 'cpu' or 'cuda[:k]', got {self.device!r}")
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return 1.0 / self.control_hz
+
+    @property
+    def max_episode_steps(self) -> int:
+        return int(round(self.episode_length_s * self.control_hz))
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}

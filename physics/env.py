@@ -1,0 +1,364 @@
+"""Vectorised two-quadruped box-transport environment on Newton.
+
+Spec (CoLF paper, Sec. IV; SI units, z up, robot 0 = leader, robot 1 = follower):
+
+Action: tensor [N, 2, 3], per robot (vx [m/s], vy [m/s]) in its base frame and wz [rad/s],
+clipped to ``action_limit`` = (1.0, 1.0, 1.0). Non-finite actions raise ``ValueError``.
+
+Observations: a dict of tensors, see :mod:`physics.observations` (``leader`` 13, ``follower`` 11,
+``symmetric`` [N, 2, 13], ``critic`` 20, ``critic_aac`` 23).
+
+Reward [N, 2]: r_rob_i + r_obj + r_term_i (see :mod:`physics.rewards`); the terms are returned
+separately in ``info["terms"]``.
+
+Episode end: ``terminated`` [N] when a robot tilts beyond ``fall_tilt_rad`` or the robots touch each
+other; ``truncated`` [N] at the time-out only (never both). Ended environments are reset inside
+``step`` by mask; ``info["final_obs"]`` holds the observations before that reset.
+
+Each step runs ``substeps`` physics substeps of Newton: collision detection, contact flags, (in
+``attached`` mode) latching and the 6-DoF attachment constraint, the robots' locomotion forces, and
+the solver step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import newton
+import numpy as np
+import torch
+import warp as wp
+
+from physics import kernels, observations, rewards
+from physics.config import EnvConfig
+from physics.robots import ROBOT_MODELS
+from physics.scenarios import get_scenario
+from physics.scene import BOX_SIZE, LANDMARK_HEIGHT, PARKED_Z, build_scene
+
+TOUCH_DISTANCE = 0.01
+"""[m] a robot-box or robot-robot pair whose contact gap is below this counts as touching."""
+
+
+class AttachmentGains:
+    """Gains of the 6-DoF attachment constraint (``attached`` mode).
+
+    k_lin = 5e4 N/m deflects 1.9 mm under a robot's full traction (94 N); with the robot-box reduced
+    mass (5.7 kg at 11 kg box) its frequency is 94 rad/s, omega*dt = 0.47 at dt = 5 ms, inside the
+    explicit integrator's stability range for box masses down to ~4 kg. Damping ratio ~0.7 on both.
+    """
+
+    k_lin = 5.0e4
+    d_lin = 750.0
+    k_rot = 2.0e3
+    d_rot = 20.0
+
+
+def _yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
+    """Quaternions [..., 4] (x, y, z, w) of a rotation ``yaw`` [...] about z."""
+    zeros = torch.zeros_like(yaw)
+    return torch.stack([zeros, zeros, (0.5 * yaw).sin(), (0.5 * yaw).cos()], -1)
+
+
+class TransportEnv:
+    """Two quadrupeds push a loose box to a goal landmark; ``num_envs`` copies stepped together."""
+
+    def __init__(self, cfg: EnvConfig | None = None):
+        self.cfg = cfg = cfg or EnvConfig()
+        self.device = cfg.device
+        self.num_envs = n = cfg.num_envs
+        self.scenario = get_scenario(cfg.scenario)
+        self.robot_model = ROBOT_MODELS[cfg.robot]()
+        self.dt = cfg.dt
+        self.sim_dt = cfg.dt / cfg.substeps
+        self.max_episode_steps = cfg.max_episode_steps
+        params = self.robot_model.params
+        self.action_limit = torch.tensor([params.max_speed, params.max_speed, params.max_yaw_rate], device=self.device)
+        self.obs_dims = dict(observations.OBS_DIMS)
+
+        self.model, self.layout, role, shape_env = build_scene(
+            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device
+        )
+        self.solver = self._make_solver()
+        self.state_0, self.state_1 = self.model.state(), self.model.state()
+        self.control = self.model.control()
+        self.collision = newton.CollisionPipeline(self.model)
+        self.contacts = self.collision.contacts()
+
+        def ints(values):
+            return wp.array(np.asarray(values, dtype=np.int32), dtype=wp.int32, device=self.device)
+
+        self._shape_role = ints(role)
+        self._shape_env = ints(shape_env)
+        self._robot_body = ints(self.layout.robot_bodies())
+        self._robot_box_body = ints(np.repeat(self.layout.box_bodies(), 2))
+        self._commands = wp.zeros(n * 2, dtype=wp.vec3, device=self.device)
+        self._flags = wp.zeros(n * 3, dtype=wp.int32, device=self.device)
+        self._latched = wp.zeros(n * 2, dtype=wp.int32, device=self.device)
+        self._rel_pose = wp.zeros(n * 2, dtype=wp.transform, device=self.device)
+
+        b = self.layout.bodies_per_world
+        self._body_q = wp.to_torch(self.state_0.body_q).view(n, b, 7)
+        self._body_qd = wp.to_torch(self.state_0.body_qd).view(n, b, 6)
+        self._commands_t = wp.to_torch(self._commands).view(n, 2, 3)
+        self._flags_t = wp.to_torch(self._flags).view(n, 3)
+        self._latched_t = wp.to_torch(self._latched).view(n, 2)
+
+        self.generator = torch.Generator(device=self.device)
+        self.generator.manual_seed(cfg.seed)
+        self.episode_step = torch.zeros(n, dtype=torch.long, device=self.device)
+        self.goal_pos = torch.zeros(n, self.scenario.num_landmarks, 2, device=self.device)
+        self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
+        self._stream = wp.stream_from_torch(self.device) if self.device.startswith("cuda") else None
+
+    # ------------------------------------------------------------------ set-up
+    def _make_solver(self):
+        if self.cfg.solver == "semi_implicit":
+            # No artificial angular damping: the closed-form tests compare against undamped physics.
+            return newton.solvers.SolverSemiImplicit(self.model, angular_damping=0.0)
+        return newton.solvers.SolverXPBD(self.model, iterations=2, angular_damping=0.0)
+
+    # ------------------------------------------------------------------ state views
+    @property
+    def object_pose(self) -> torch.Tensor:
+        """Box (x, y [m], yaw [rad]), shape [N, 3]."""
+        q = self._body_q[:, 0]
+        return torch.cat([q[:, :2], observations.yaw_from_quat(q[:, 3:7])[:, None]], -1)
+
+    @property
+    def object_velocity(self) -> torch.Tensor:
+        """Box (vx, vy [m/s] world, wz [rad/s]), shape [N, 3]."""
+        qd = self._body_qd[:, 0]
+        return torch.stack([qd[:, 0], qd[:, 1], qd[:, 5]], -1)
+
+    @property
+    def robot_pose(self) -> torch.Tensor:
+        """Robots (x, y [m], yaw [rad]), shape [N, 2, 3]."""
+        q = self._body_q[:, 1:3]
+        return torch.cat([q[..., :2], observations.yaw_from_quat(q[..., 3:7])[..., None]], -1)
+
+    @property
+    def robot_velocity(self) -> torch.Tensor:
+        """Robots (vx, vy [m/s] world, wz [rad/s]), shape [N, 2, 3]."""
+        qd = self._body_qd[:, 1:3]
+        return torch.stack([qd[..., 0], qd[..., 1], qd[..., 5]], -1)
+
+    @property
+    def robot_tilt(self) -> torch.Tensor:
+        """Angle [rad] between each robot's up axis and the vertical, shape [N, 2]."""
+        q = self._body_q[:, 1:3, 3:7]
+        up_z = 1.0 - 2.0 * (q[..., 0] ** 2 + q[..., 1] ** 2)
+        return torch.acos(up_z.clamp(-1.0, 1.0))
+
+    @property
+    def latched(self) -> torch.Tensor:
+        """Attached mode: robot i is joined to the box, bool [N, 2]."""
+        return self._latched_t.bool()
+
+    @property
+    def box_contact(self) -> torch.Tensor:
+        """Robot i touched the box during the last step, bool [N, 2]."""
+        return self._flags_t[:, :2].bool()
+
+    # ------------------------------------------------------------------ physics
+    def _detect_contacts(self, state) -> None:
+        self.collision.collide(state, self.contacts)
+        c = self.contacts
+        wp.launch(
+            kernels.contact_flags,
+            dim=c.rigid_contact_max,
+            inputs=[
+                c.rigid_contact_count, c.rigid_contact_shape0, c.rigid_contact_shape1, c.rigid_contact_point0,
+                c.rigid_contact_point1, c.rigid_contact_normal, c.rigid_contact_margin0, c.rigid_contact_margin1,
+                state.body_q, self.model.shape_body, self._shape_role, self._shape_env, TOUCH_DISTANCE,
+            ],
+            outputs=[self._flags],
+            device=self.device,
+        )
+        if self.cfg.contact == "attached":
+            wp.launch(
+                kernels.latch_on_contact,
+                dim=self.num_envs * 2,
+                inputs=[self._flags, state.body_q, self._robot_box_body, self._robot_body],
+                outputs=[self._latched, self._rel_pose],
+                device=self.device,
+            )
+
+    def _apply_forces(self, state) -> None:
+        self.robot_model.apply_commands(self.model, state, self._commands, self._robot_body, self.cfg.fall_tilt_rad)
+        if self.cfg.contact == "attached":
+            g = AttachmentGains
+            wp.launch(
+                kernels.hold_attachment,
+                dim=self.num_envs * 2,
+                inputs=[state.body_q, state.body_qd, self._latched, self._rel_pose, self._robot_box_body,
+                        self._robot_body, g.k_lin, g.d_lin, g.k_rot, g.d_rot],
+                outputs=[state.body_f],
+                device=self.device,
+            )
+
+    def _simulate(self) -> None:
+        """One control step of physics: ``substeps`` Newton steps; the result is in ``state_0``."""
+        self._flags.zero_()
+        s0, s1 = self.state_0, self.state_1
+        for _ in range(self.cfg.substeps):
+            s0.clear_forces()
+            self._detect_contacts(s0)
+            self._apply_forces(s0)
+            self.solver.step(s0, s1, self.control, self.contacts, self.sim_dt)
+            s0, s1 = s1, s0
+        if s0 is not self.state_0:  # odd substep count: bring the result into the viewed buffers
+            self.state_0.assign(s0)
+
+    def simulate(self) -> None:
+        """Advance the physics by one control period with the current commands (no rewards, no resets)."""
+        if self._stream is not None:
+            with wp.ScopedStream(self._stream):
+                self._simulate()
+        else:
+            self._simulate()
+
+    # ------------------------------------------------------------------ resets
+    def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos) -> None:
+        """Place object, robots and landmarks of the environments in ``mask`` [N] (bool), at rest."""
+        n = self.num_envs
+        hz = 0.5 * BOX_SIZE[2]
+        stance = self.robot_model.params.stance_height
+        z_robot = torch.full((n, 2, 1), stance, device=self.device)
+        box = torch.cat([object_pose[:, :2], torch.full((n, 1), hz, device=self.device), _yaw_quat(object_pose[:, 2])], -1)
+        robots = torch.cat([robot_pose[..., :2], z_robot, _yaw_quat(robot_pose[..., 2])], -1)
+        mark_z = 0.5 * LANDMARK_HEIGHT if self.scenario.landmarks_collide else PARKED_Z
+        marks = torch.cat(
+            [goal_pos, torch.full((*goal_pos.shape[:2], 1), mark_z, device=self.device), _yaw_quat(torch.zeros_like(goal_pos[..., 0]))],
+            -1,
+        )
+        new_q = torch.cat([box[:, None], robots, marks], 1)
+        m = mask[:, None, None]
+        self._body_q.copy_(torch.where(m, new_q, self._body_q))
+        self._body_qd.masked_fill_(m, 0.0)
+        self.goal_pos.copy_(torch.where(m, goal_pos, self.goal_pos))
+        self._latched_t.masked_fill_(mask[:, None], 0)
+        self.episode_step.masked_fill_(mask, 0)
+
+    def _reset_masked(self, mask: torch.Tensor) -> None:
+        obj, robots, goals = self.scenario.sample(self.num_envs, self.generator, self.device)
+        g = self.scenario.num_landmarks
+        index = torch.randint(0, g, (self.num_envs, 1), generator=self.generator, device=self.device).expand(-1, 2)
+        self.goal_index.copy_(torch.where(mask[:, None], index, self.goal_index))
+        self._write_state(mask, obj, robots, goals)
+
+    def reset(self) -> dict[str, torch.Tensor]:
+        """Reset every environment from the scenario; returns the observations."""
+        self._reset_masked(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
+        self._flags.zero_()
+        return self.observe()
+
+    def reset_to(self, object_pose, robot_pose, goal_pos, env_ids=None, goal_index=None) -> dict[str, torch.Tensor]:
+        """Place object [M, 3], robots [M, 2, 3] (x, y [m], yaw [rad]) and goals [M, G, 2] exactly.
+
+        ``env_ids`` [M] selects environments (all when None, M = N). In ``attached`` mode a robot placed
+        touching the box (gap below 1 cm) starts joined to it. Returns the observations of all envs.
+        """
+        ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else torch.as_tensor(env_ids, device=self.device)
+        m = ids.shape[0]
+        g = self.scenario.num_landmarks
+        object_pose = self._checked("object_pose", object_pose, (m, 3))
+        robot_pose = self._checked("robot_pose", robot_pose, (m, 2, 3))
+        goal_pos = self._checked("goal_pos", goal_pos, (m, g, 2))
+        mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        mask[ids] = True
+
+        def scatter(values, current):
+            full = current.clone()
+            full[ids] = values
+            return full
+
+        self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos))
+        if goal_index is not None:
+            self.goal_index[ids] = torch.as_tensor(goal_index, device=self.device, dtype=torch.long).expand(m, 2)
+        self._flags.zero_()
+        self._detect_contacts(self.state_0)
+        return self.observe()
+
+    def _checked(self, name: str, value, shape: tuple[int, ...]) -> torch.Tensor:
+        t = torch.as_tensor(value, dtype=torch.float32, device=self.device)
+        if tuple(t.shape) != shape:
+            raise ValueError(f"{name} must have shape {list(shape)}, got {list(t.shape)}")
+        if not torch.isfinite(t).all():
+            raise ValueError(f"{name} contains NaN or inf")
+        return t
+
+    # ------------------------------------------------------------------ observations and step
+    def _goal_xy(self) -> torch.Tensor:
+        """Landmark position [N, 2, 2] that each robot's o_goal refers to."""
+        idx = self.goal_index[..., None].expand(-1, -1, 2)
+        return torch.gather(self.goal_pos, 1, idx)
+
+    def observe(self) -> dict[str, torch.Tensor]:
+        q = self._body_q
+        robot_q = q[:, 1:3, 3:7]
+        robot_yaw = observations.yaw_from_quat(robot_q)
+        robot_xy = q[:, 1:3, :2]
+        obj_xy = q[:, 0, :2]
+        goal_xy = self._goal_xy()
+        o_obj, o_goal, o_rest = observations.robot_observations(
+            robot_xy, robot_yaw, robot_q, self._body_qd[:, 1:3, :3], obj_xy, goal_xy
+        )
+        return observations.observation_groups(
+            o_obj, o_goal, o_rest, robot_xy, robot_yaw, self.robot_velocity, obj_xy,
+            observations.yaw_from_quat(q[:, 0, 3:7]), self.object_velocity, goal_xy[:, 0],
+        )
+
+    def reward_terms(self, terminated: torch.Tensor) -> dict[str, torch.Tensor]:
+        q = self._body_q
+        robot_xy = q[:, 1:3, :2]
+        obj_xy = q[:, 0, :2]
+        return {
+            "r_rob": rewards.robot_object_reward(robot_xy, observations.yaw_from_quat(q[:, 1:3, 3:7]), obj_xy),
+            "r_obj": rewards.object_goal_reward(obj_xy, self._goal_xy()[:, 0]),
+            "r_term": rewards.termination_reward(terminated),
+        }
+
+    def _check_actions(self, actions) -> torch.Tensor:
+        actions = torch.as_tensor(actions, dtype=torch.float32, device=self.device)
+        if tuple(actions.shape) != (self.num_envs, 2, 3):
+            raise ValueError(f"actions must have shape [{self.num_envs}, 2, 3] (num_envs, robots, (vx, vy, wz)), got {list(actions.shape)}")
+        if self.cfg.check_nan:
+            bad = ~torch.isfinite(actions).all(-1).all(-1)
+            if bad.any():
+                raise ValueError(f"non-finite actions in environments {bad.nonzero().flatten()[:10].tolist()}; the state was not changed")
+        return torch.maximum(torch.minimum(actions, self.action_limit), -self.action_limit)
+
+    def _check_state(self) -> None:
+        bad = ~torch.isfinite(self._body_q).all(-1).all(-1) | ~torch.isfinite(self._body_qd).all(-1).all(-1)
+        if bad.any():
+            raise FloatingPointError(
+                f"physics produced NaN/inf in environments {bad.nonzero().flatten()[:10].tolist()} (Newton {self.cfg.solver} state)"
+            )
+
+    def step(self, actions):
+        """Apply commands [N, 2, 3] for one control period; returns (obs, reward, terminated, truncated, info)."""
+        self._commands_t.copy_(self._check_actions(actions))
+        self.simulate()
+        if self.cfg.check_nan:
+            self._check_state()
+        self.episode_step += 1
+        fallen = self.robot_tilt > self.cfg.fall_tilt_rad
+        collided = self._flags_t[:, 2].bool()
+        terminated = fallen.any(-1) | collided
+        truncated = (self.episode_step >= self.max_episode_steps) & ~terminated
+        terms = self.reward_terms(terminated)
+        reward = rewards.total_reward(terms["r_rob"], terms["r_obj"], terms["r_term"])
+        final_obs = self.observe()
+        info = {
+            "terms": terms,
+            "final_obs": final_obs,
+            "fallen": fallen,
+            "robots_collided": collided,
+            "box_contact": self.box_contact,
+            "object_pose": self.object_pose,
+            "goal_xy": self._goal_xy()[:, 0],
+        }
+        done = terminated | truncated
+        self._reset_masked(done)
+        obs = self.observe()
+        return obs, reward, terminated, truncated, info

@@ -1,0 +1,194 @@
+"""Warp kernels of the transport scene. Inputs first, outputs last; inactive entries return early.
+
+Index conventions: robots are numbered ``env * 2 + i`` (i = 0 leader, 1 follower); contact flags
+``env * 3 + slot`` with slot 0 = robot 0 touches the box, 1 = robot 1 touches the box, 2 = the robots
+touch each other. Spatial vectors are Newton's (linear, angular); wrenches are (force, torque) in the
+world frame about the body's centre of mass, which is the body origin for every body of this scene.
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+ROLE_OTHER = wp.constant(0)
+ROLE_BOX = wp.constant(1)
+ROLE_ROBOT0 = wp.constant(2)
+ROLE_ROBOT1 = wp.constant(3)
+
+
+@wp.kernel
+def base_robot_drive(
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    commands: wp.array[wp.vec3],
+    robot_body: wp.array[wp.int32],
+    mass: float,
+    inertia: wp.vec3,
+    tau: float,
+    traction_limit: float,
+    yaw_torque_limit: float,
+    stance_height: float,
+    height_stiffness: float,
+    height_damping: float,
+    tilt_stiffness: float,
+    tilt_damping: float,
+    tilt_torque_limit: float,
+    fall_tilt: float,
+    gravity: float,
+    body_f: wp.array[wp.spatial_vector],
+):
+    """Locomotion layer of the single-body robot.
+
+    commands [N*2] (vx, vy [m/s] base frame, wz [rad/s]). Planar force m (v_cmd - v) / tau limited to
+    the traction limit [N], yaw torque I_zz (wz_cmd - wz) / tau limited to yaw_torque_limit [N m],
+    a one-sided height spring-damper about stance_height [m] (legs push, never pull) and a saturated
+    roll/pitch restoring torque. A fallen robot (tilt > fall_tilt) or one lifted off the ground
+    gets no leg forces.
+    """
+    tid = wp.tid()
+    b = robot_body[tid]
+    X = body_q[b]
+    p = wp.transform_get_translation(X)
+    q = wp.transform_get_rotation(X)
+    v = wp.spatial_top(body_qd[b])
+    w = wp.spatial_bottom(body_qd[b])
+    up = wp.quat_rotate(q, wp.vec3(0.0, 0.0, 1.0))
+    if up[2] < wp.cos(fall_tilt) or p[2] > stance_height + 0.15:
+        return
+
+    fwd = wp.quat_rotate(q, wp.vec3(1.0, 0.0, 0.0))
+    yaw = wp.atan2(fwd[1], fwd[0])
+    c = commands[tid]
+    cy = wp.cos(yaw)
+    sy = wp.sin(yaw)
+    fx = mass * (cy * c[0] - sy * c[1] - v[0]) / tau
+    fy = mass * (sy * c[0] + cy * c[1] - v[1]) / tau
+    f_sq = fx * fx + fy * fy
+    if f_sq > traction_limit * traction_limit:
+        scale = traction_limit / wp.sqrt(f_sq)
+        fx = fx * scale
+        fy = fy * scale
+    tz = wp.clamp(inertia[2] * (c[2] - w[2]) / tau, -yaw_torque_limit, yaw_torque_limit)
+
+    fz = wp.clamp(
+        mass * gravity + height_stiffness * (stance_height - p[2]) - height_damping * v[2],
+        0.0,
+        3.0 * mass * gravity,
+    )
+    # cross(up, e_z) has magnitude sin(tilt) and points along the righting axis; smooth at upright.
+    w_tilt = wp.vec3(w[0], w[1], 0.0)
+    t_rp = tilt_stiffness * wp.cross(up, wp.vec3(0.0, 0.0, 1.0)) - tilt_damping * w_tilt
+    t_sq = wp.dot(t_rp, t_rp)
+    if t_sq > tilt_torque_limit * tilt_torque_limit:
+        t_rp = t_rp * (tilt_torque_limit / wp.sqrt(t_sq))
+
+    wp.atomic_add(body_f, b, wp.spatial_vector(wp.vec3(fx, fy, fz), t_rp + wp.vec3(0.0, 0.0, tz)))
+
+
+@wp.kernel
+def contact_flags(
+    contact_count: wp.array[wp.int32],
+    contact_shape0: wp.array[wp.int32],
+    contact_shape1: wp.array[wp.int32],
+    contact_point0: wp.array[wp.vec3],
+    contact_point1: wp.array[wp.vec3],
+    contact_normal: wp.array[wp.vec3],
+    contact_margin0: wp.array[float],
+    contact_margin1: wp.array[float],
+    body_q: wp.array[wp.transform],
+    shape_body: wp.array[wp.int32],
+    shape_role: wp.array[wp.int32],
+    shape_env: wp.array[wp.int32],
+    touch_distance: float,
+    flags: wp.array[wp.int32],
+):
+    """Mark robot-box and robot-robot pairs whose Newton contact gap is below touch_distance [m].
+
+    The signed gap is computed as Newton's SemiImplicit contact kernel does (contact points in the
+    bodies' frames, shifted by the shapes' margins along the normal).
+    """
+    tid = wp.tid()
+    if tid >= contact_count[0]:
+        return
+    sa = contact_shape0[tid]
+    sb = contact_shape1[tid]
+    if sa < 0 or sb < 0:
+        return
+    ra = shape_role[sa]
+    rb = shape_role[sb]
+    if ra == ROLE_OTHER or rb == ROLE_OTHER or ra == rb:
+        return
+    slot = int(2)
+    if ra == ROLE_BOX or rb == ROLE_BOX:
+        slot = wp.max(ra, rb) - ROLE_ROBOT0
+    n = -contact_normal[tid]
+    pa = wp.transform_point(body_q[shape_body[sa]], contact_point0[tid]) - contact_margin0[tid] * n
+    pb = wp.transform_point(body_q[shape_body[sb]], contact_point1[tid]) + contact_margin1[tid] * n
+    if wp.dot(n, pa - pb) < touch_distance:
+        flags[shape_env[sa] * 3 + slot] = 1
+
+
+@wp.kernel
+def latch_on_contact(
+    flags: wp.array[wp.int32],
+    body_q: wp.array[wp.transform],
+    box_body: wp.array[wp.int32],
+    robot_body: wp.array[wp.int32],
+    latched: wp.array[wp.int32],
+    rel_pose: wp.array[wp.transform],
+):
+    """Attached mode: a robot that touches the box is joined to it at the current relative pose."""
+    tid = wp.tid()
+    if latched[tid] != 0:
+        return
+    env = tid / 2
+    if flags[env * 3 + tid % 2] == 0:
+        return
+    latched[tid] = 1
+    rel_pose[tid] = wp.transform_multiply(wp.transform_inverse(body_q[box_body[tid]]), body_q[robot_body[tid]])
+
+
+@wp.kernel
+def hold_attachment(
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    latched: wp.array[wp.int32],
+    rel_pose: wp.array[wp.transform],
+    box_body: wp.array[wp.int32],
+    robot_body: wp.array[wp.int32],
+    k_lin: float,
+    d_lin: float,
+    k_rot: float,
+    d_rot: float,
+    body_f: wp.array[wp.spatial_vector],
+):
+    """Stiff 6-DoF spring-damper that holds a latched robot at its relative pose on the box.
+
+    Equal and opposite wrenches: force k_lin e + d_lin (v_box_at_robot - v_robot) [N] at the robot's
+    centre of mass, torque k_rot theta + d_rot (w_box - w_robot) [N m] with theta the small-angle
+    rotation vector of the orientation error.
+    """
+    tid = wp.tid()
+    if latched[tid] == 0:
+        return
+    bb = box_body[tid]
+    rb = robot_body[tid]
+    xb = body_q[bb]
+    xr = body_q[rb]
+    target = wp.transform_multiply(xb, rel_pose[tid])
+    pb = wp.transform_get_translation(xb)
+    pr = wp.transform_get_translation(xr)
+    r = pr - pb
+    vb = wp.spatial_top(body_qd[bb])
+    wb = wp.spatial_bottom(body_qd[bb])
+    vr = wp.spatial_top(body_qd[rb])
+    wr = wp.spatial_bottom(body_qd[rb])
+    force = k_lin * (wp.transform_get_translation(target) - pr) + d_lin * (vb + wp.cross(wb, r) - vr)
+    q_err = wp.mul(wp.transform_get_rotation(target), wp.quat_inverse(wp.transform_get_rotation(xr)))
+    sign = 1.0
+    if q_err[3] < 0.0:
+        sign = -1.0
+    theta = 2.0 * sign * wp.vec3(q_err[0], q_err[1], q_err[2])
+    torque = k_rot * theta + d_rot * (wb - wr)
+    wp.atomic_add(body_f, rb, wp.spatial_vector(force, torque))
+    wp.atomic_add(body_f, bb, wp.spatial_vector(-force, -torque - wp.cross(r, force)))

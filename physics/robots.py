@@ -1,0 +1,172 @@
+"""Robot models behind one interface.
+
+A robot model adds its bodies and shapes to the per-world :class:`newton.ModelBuilder` and turns
+the velocity command (vx, vy in the base frame [m/s], wz [rad/s]) into forces on its bodies each
+physics substep. ``EnvConfig.robot`` picks the model from :data:`ROBOT_MODELS`.
+
+Only ``base`` exists: the robot is one rigid floating body. A leg-level model (``legged``) plugs in
+here by subclassing :class:`RobotModel`; it is not part of the package yet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import newton
+import warp as wp
+
+from physics import kernels
+
+GRAVITY = 9.81
+"""Gravitational acceleration [m/s^2] (Newton's default, -z)."""
+
+
+@dataclass(frozen=True)
+class BaseRobotParams:
+    """Constants of the single-body quadruped, with their sources."""
+
+    mass: float = 12.0
+    """[kg] Unitree Go1 datasheet: 12 kg with battery."""
+    length: float = 0.60
+    """[m] body length incl. legs' envelope; Go1 is 0.645 m long standing."""
+    width: float = 0.30
+    """[m] body width incl. legs' envelope; Go1 is 0.28 m wide."""
+    stance_height: float = 0.30
+    """[m] trunk centre above the ground while standing (Go1 nominal base height ~0.28-0.32 m)."""
+    envelope_bottom: float = 0.05
+    """[m] lowest point of the collision envelope above the ground while standing; the feet are
+    not collision shapes, so the standing robot never rubs on the ground."""
+    envelope_top: float = 0.40
+    """[m] top of the collision envelope (trunk top plus hips) above the ground."""
+    tau: float = 0.1
+    """[s] time constant of the first-order velocity response of the locomotion layer (typical
+    of learned Go1 velocity controllers, 0.05-0.15 s)."""
+    mu_feet: float = 0.8
+    """[-] foot-ground friction bounding the traction force: rubber feet on concrete/linoleum."""
+    yaw_lever: float = 0.20
+    """[m] lever arm of the feet's traction about the vertical axis (half the stance diagonal)."""
+    max_speed: float = 1.0
+    """[m/s] command limit on vx and vy (the CoLF paper's command range)."""
+    max_yaw_rate: float = 1.0
+    """[rad/s] command limit on wz."""
+    stance_frequency_hz: float = 4.0
+    """[Hz] natural frequency of the height spring (stiff legged stance)."""
+    stance_damping_ratio: float = 0.7
+    """[-] damping ratio of the height and roll/pitch stance."""
+    tilt_stiffness: float = 200.0
+    """[N m/rad] roll/pitch restoring stiffness of the stance (about 5 Hz with the body's inertia)."""
+    max_tilt_torque_factor: float = 0.15
+    """[m] the stance's roll/pitch torque is at most m*g times this lever (the support polygon's
+    half width): a shove beyond it tips the robot."""
+
+    @property
+    def traction_limit(self) -> float:
+        """Largest horizontal force the feet can exert [N]."""
+        return self.mu_feet * self.mass * GRAVITY
+
+    @property
+    def yaw_torque_limit(self) -> float:
+        """Largest yaw torque the feet can exert [N m]."""
+        return self.traction_limit * self.yaw_lever
+
+    @property
+    def inertia_diag(self) -> tuple[float, float, float]:
+        """Principal inertia [kg m^2] of a uniform box of the body's envelope."""
+        m, lx, ly = self.mass, self.length, self.width
+        lz = self.envelope_top - self.envelope_bottom
+        return (m * (ly**2 + lz**2) / 12, m * (lx**2 + lz**2) / 12, m * (lx**2 + ly**2) / 12)
+
+    @property
+    def height_stiffness(self) -> float:
+        """[N/m]"""
+        return self.mass * (2 * math.pi * self.stance_frequency_hz) ** 2
+
+    @property
+    def height_damping(self) -> float:
+        """[N s/m]"""
+        return 2 * self.stance_damping_ratio * math.sqrt(self.height_stiffness * self.mass)
+
+    @property
+    def tilt_damping(self) -> float:
+        """[N m s/rad]"""
+        return 2 * self.stance_damping_ratio * math.sqrt(self.tilt_stiffness * min(self.inertia_diag[:2]))
+
+
+class RobotModel:
+    """Interface of a robot fidelity level."""
+
+    name: str = ""
+    bodies_per_robot: int = 1
+
+    def add_to_builder(self, builder: newton.ModelBuilder, x: float, y: float, label: str, shape_cfg) -> int:
+        """Add the robot's bodies and shapes; return its root body index."""
+        raise NotImplementedError
+
+    def apply_commands(self, model, state, commands: wp.array, robot_body: wp.array, fall_tilt: float) -> None:
+        """Accumulate the locomotion forces for ``commands`` [N*2] (vec3) into ``state.body_f``."""
+        raise NotImplementedError
+
+
+class BaseRobot(RobotModel):
+    """One rigid floating body with a velocity-tracking locomotion layer and a spring-damper stance."""
+
+    name = "base"
+
+    def __init__(self, params: BaseRobotParams | None = None):
+        self.params = params or BaseRobotParams()
+
+    def add_to_builder(self, builder, x, y, label, shape_cfg):
+        p = self.params
+        ixx, iyy, izz = p.inertia_diag
+        body = builder.add_link(
+            xform=wp.transform((x, y, p.stance_height), wp.quat_identity()),
+            mass=p.mass,
+            inertia=wp.mat33(ixx, 0.0, 0.0, 0.0, iyy, 0.0, 0.0, 0.0, izz),
+            lock_inertia=True,
+            label=label,
+        )
+        half_height = 0.5 * (p.envelope_top - p.envelope_bottom)
+        centre_z = 0.5 * (p.envelope_top + p.envelope_bottom) - p.stance_height
+        builder.add_shape_box(
+            body,
+            xform=wp.transform((0.0, 0.0, centre_z), wp.quat_identity()),
+            hx=0.5 * p.length,
+            hy=0.5 * p.width,
+            hz=half_height,
+            cfg=shape_cfg,
+            label=f"{label}_envelope",
+        )
+        return body
+
+    def apply_commands(self, model, state, commands, robot_body, fall_tilt):
+        p = self.params
+        wp.launch(
+            kernels.base_robot_drive,
+            dim=commands.shape[0],
+            inputs=[
+                state.body_q,
+                state.body_qd,
+                commands,
+                robot_body,
+                p.mass,
+                wp.vec3(*p.inertia_diag),
+                p.tau,
+                p.traction_limit,
+                p.yaw_torque_limit,
+                p.stance_height,
+                p.height_stiffness,
+                p.height_damping,
+                p.tilt_stiffness,
+                p.tilt_damping,
+                p.max_tilt_torque_factor * p.mass * GRAVITY,
+                fall_tilt,
+                GRAVITY,
+            ],
+            outputs=[state.body_f],
+            device=model.device,
+        )
+
+
+ROBOT_MODELS: dict[str, type[RobotModel]] = {"base": BaseRobot}
+"""Robot fidelity levels by name (``EnvConfig.robot``)."""

@@ -1,0 +1,104 @@
+"""Named initial-state distributions.
+
+A scenario samples, for ``n`` environments, the object pose [n, 3] (x, y [m], yaw [rad]), the
+robots' poses [n, 2, 3] and the landmarks' positions [n, G, 2] [m]. ``landmarks_collide`` says
+whether the landmarks are physical cylinders (evaluation scenarios) or point goals (training).
+
+Built-in scenarios (CoLF paper, Sec. V):
+
+- ``train``: randomised. Object uniform in [-1, 1]^2 m with uniform yaw; goal 1.5-3.0 m from the
+  object in a uniform direction; each robot 1.0-2.5 m from the object, the follower's bearing
+  within +-90 deg of the opposite of the leader's (so they never start on top of each other), yaws
+  uniform. Point goal (no collision).
+- ``one_goal``: leader in (-3, -2) x (-2.5, -1) m with yaw -1.5 rad, follower in (-3, -2) x
+  (1, 2.5) m with yaw 1.5 rad, landmark at (0.5, 0). The paper does not give the object's start;
+  here it is uniform in (-1.5, -1.0) x (-0.3, 0.3) m with yaw in (-0.3, 0.3) rad: between the robots
+  and the goal, 1.5-2.0 m from the landmark, so the robots must go around it to push.
+- ``two_goal``: the same robots and object, landmarks at (0.5, -1.5) and (0.5, 1.5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import torch
+
+Sampler = Callable[[int, torch.Generator, str], tuple[torch.Tensor, torch.Tensor, torch.Tensor]]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    num_landmarks: int
+    landmarks_collide: bool
+    sample: Sampler
+    description: str = ""
+
+
+_REGISTRY: dict[str, Scenario] = {}
+
+
+def register_scenario(scenario: Scenario) -> None:
+    """Add a scenario (e.g. the perception layer's real-world counterparts)."""
+    _REGISTRY[scenario.name] = scenario
+
+
+def scenario_names() -> tuple[str, ...]:
+    return tuple(_REGISTRY)
+
+
+def get_scenario(name: str) -> Scenario:
+    if name not in _REGISTRY:
+        raise ValueError(f"unknown scenario {name!r}; valid choices: {', '.join(_REGISTRY)}")
+    return _REGISTRY[name]
+
+
+def uniform(lo: float, hi: float, shape: tuple[int, ...], gen: torch.Generator, device: str) -> torch.Tensor:
+    return lo + (hi - lo) * torch.rand(shape, generator=gen, device=device)
+
+
+def _sample_train(n, gen, device):
+    obj_xy = uniform(-1.0, 1.0, (n, 2), gen, device)
+    obj_yaw = uniform(-math.pi, math.pi, (n, 1), gen, device)
+    goal_dir = uniform(-math.pi, math.pi, (n,), gen, device)
+    goal_dist = uniform(1.5, 3.0, (n,), gen, device)
+    goal = obj_xy + goal_dist[:, None] * torch.stack([goal_dir.cos(), goal_dir.sin()], -1)
+    bearing0 = uniform(-math.pi, math.pi, (n,), gen, device)
+    bearing1 = bearing0 + math.pi + uniform(-0.5 * math.pi, 0.5 * math.pi, (n,), gen, device)
+    bearings = torch.stack([bearing0, bearing1], -1)
+    dist = uniform(1.0, 2.5, (n, 2), gen, device)
+    robot_xy = obj_xy[:, None, :] + dist[..., None] * torch.stack([bearings.cos(), bearings.sin()], -1)
+    robot_yaw = uniform(-math.pi, math.pi, (n, 2, 1), gen, device)
+    return torch.cat([obj_xy, obj_yaw], -1), torch.cat([robot_xy, robot_yaw], -1), goal[:, None, :]
+
+
+def _sample_paper_start(n, gen, device):
+    """Robots' and object's start of the paper's one- and two-goal scenarios."""
+    leader = torch.stack(
+        [uniform(-3, -2, (n,), gen, device), uniform(-2.5, -1, (n,), gen, device), torch.full((n,), -1.5, device=device)], -1
+    )
+    follower = torch.stack(
+        [uniform(-3, -2, (n,), gen, device), uniform(1, 2.5, (n,), gen, device), torch.full((n,), 1.5, device=device)], -1
+    )
+    obj = torch.stack(
+        [uniform(-1.5, -1.0, (n,), gen, device), uniform(-0.3, 0.3, (n,), gen, device), uniform(-0.3, 0.3, (n,), gen, device)], -1
+    )
+    return obj, torch.stack([leader, follower], 1)
+
+
+def _fixed_goals(points: list[tuple[float, float]]) -> Sampler:
+    def sample(n, gen, device):
+        obj, robots = _sample_paper_start(n, gen, device)
+        goals = torch.tensor(points, dtype=torch.float32, device=device).expand(n, -1, -1).clone()
+        return obj, robots, goals
+
+    return sample
+
+
+register_scenario(Scenario("train", 1, False, _sample_train, "randomised robots, object and point goal"))
+register_scenario(Scenario("one_goal", 1, True, _fixed_goals([(0.5, 0.0)]), "paper's one-goal scenario"))
+register_scenario(
+    Scenario("two_goal", 2, True, _fixed_goals([(0.5, -1.5), (0.5, 1.5)]), "paper's two-goal scenario")
+)

@@ -1,0 +1,135 @@
+"""The Newton scene: per world a ground plane, the box, two robots and the goal landmarks.
+
+One world is built with :class:`newton.ModelBuilder` and replicated ``num_envs`` times. Body order
+inside each world (see :class:`SceneLayout`): box, robot 0 (leader), robot 1 (follower), landmarks.
+SI units, z up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import newton
+import numpy as np
+import warp as wp
+
+from physics import kernels
+from physics.robots import RobotModel
+
+BOX_SIZE = (0.59, 0.59, 0.35)
+"""Box extents [m] (x, y, z)."""
+LANDMARK_RADIUS = 0.3
+"""Goal landmark (cylinder) radius [m]."""
+LANDMARK_HEIGHT = 0.8
+"""Goal landmark height [m]."""
+PARKED_Z = -20.0
+"""z [m] of a landmark that is only a point goal: parked below the ground, far from every shape."""
+
+
+@dataclass(frozen=True)
+class ContactMaterial:
+    """Penalty-contact constants of Newton's SemiImplicit contact model (per shape; Newton averages
+    the two shapes' values for a pair). Chosen for stability at dt = 5 ms and accuracy of sliding:
+
+    - ke: the resting 11 kg box sinks 0.27 mm; the box-ground contact frequency (~30 Hz) keeps
+      omega*dt < 1 at 4 substeps of 50 Hz.
+    - kd: damping ratio ~0.5 for the box on its four corner contacts.
+    - kf: friction's viscous regularisation; below slip speed mu*F_n/kf (2.7 cm/s for the box at
+      mu=0.5) friction is viscous. Larger values make the explicit friction update unstable.
+    """
+
+    ke: float = 5.0e4
+    kd: float = 150.0
+    kf: float = 200.0
+
+
+@dataclass(frozen=True)
+class SceneLayout:
+    """Where each entity sits in Newton's arrays."""
+
+    num_envs: int
+    num_landmarks: int
+
+    @property
+    def bodies_per_world(self) -> int:
+        return 3 + self.num_landmarks
+
+    def box_bodies(self) -> np.ndarray:
+        return np.arange(self.num_envs) * self.bodies_per_world
+
+    def robot_bodies(self) -> np.ndarray:
+        """Robot body index for robot ``env * 2 + i``."""
+        return (self.box_bodies()[:, None] + np.array([1, 2])[None, :]).reshape(-1)
+
+    def landmark_bodies(self) -> np.ndarray:
+        """[num_envs, num_landmarks]"""
+        return self.box_bodies()[:, None] + 3 + np.arange(self.num_landmarks)[None, :]
+
+
+def robot_shape_mu(box_friction: float, robot_box_friction: float) -> float:
+    """Per-shape friction of the robots so that Newton's pair average with the box is ``robot_box_friction``."""
+    mu = 2.0 * robot_box_friction - box_friction
+    if mu < 0.0:
+        raise ValueError(
+            f"robot_box_friction={robot_box_friction} with box_friction={box_friction} is not representable: "
+            "Newton averages the two shapes' friction, so robot_box_friction must be at least box_friction / 2"
+        )
+    return mu
+
+
+def build_scene(
+    num_envs: int,
+    num_landmarks: int,
+    robot: RobotModel,
+    box_mass: float,
+    box_friction: float,
+    robot_box_friction: float,
+    device: str,
+    material: ContactMaterial = ContactMaterial(),
+) -> tuple[newton.Model, SceneLayout, np.ndarray, np.ndarray]:
+    """Build and finalize the replicated scene.
+
+    Returns the model, its layout, and per-shape ``role`` (see :mod:`physics.kernels`) and ``env``
+    arrays used to interpret Newton's contacts.
+    """
+    def shape_cfg(mu: float, density: float = 0.0, collide: bool = True) -> newton.ModelBuilder.ShapeConfig:
+        return newton.ModelBuilder.ShapeConfig(
+            ke=material.ke, kd=material.kd, kf=material.kf, mu=mu, density=density, has_shape_collision=collide
+        )
+
+    world = newton.ModelBuilder()
+    world.add_ground_plane(cfg=shape_cfg(box_friction), label="ground")
+    hx, hy, hz = (0.5 * s for s in BOX_SIZE)
+    box = world.add_link(xform=wp.transform((0.0, 0.0, hz), wp.quat_identity()), label="box")
+    world.add_shape_box(
+        box, hx=hx, hy=hy, hz=hz, cfg=shape_cfg(box_friction, density=float(box_mass / np.prod(BOX_SIZE))), label="box"
+    )
+    mu_robot = robot_shape_mu(box_friction, robot_box_friction)
+    for i, y in enumerate((-1.5, 1.5)):
+        robot.add_to_builder(world, -2.0, y, f"robot{i}", shape_cfg(mu_robot))
+    for k in range(num_landmarks):
+        mark = world.add_link(
+            xform=wp.transform((3.0, 2.0 * k, PARKED_Z), wp.quat_identity()), is_kinematic=True, label=f"landmark{k}"
+        )
+        world.add_shape_cylinder(
+            mark, radius=LANDMARK_RADIUS, half_height=0.5 * LANDMARK_HEIGHT, cfg=shape_cfg(box_friction), label="landmark"
+        )
+
+    builder = newton.ModelBuilder()
+    builder.replicate(world, num_envs)
+    model = builder.finalize(device=device)
+    layout = SceneLayout(num_envs, num_landmarks)
+    role, env = _shape_roles(model, layout)
+    return model, layout, role, env
+
+
+def _shape_roles(model: newton.Model, layout: SceneLayout) -> tuple[np.ndarray, np.ndarray]:
+    shape_body = model.shape_body.numpy()
+    per_world = layout.bodies_per_world
+    local = np.where(shape_body >= 0, shape_body % per_world, -1)
+    role = np.full(model.shape_count, int(kernels.ROLE_OTHER), dtype=np.int32)
+    role[local == 0] = int(kernels.ROLE_BOX)
+    role[local == 1] = int(kernels.ROLE_ROBOT0)
+    role[local == 2] = int(kernels.ROLE_ROBOT1)
+    env = np.where(shape_body >= 0, shape_body // per_world, 0).astype(np.int32)
+    return role, env
