@@ -42,13 +42,15 @@ TOUCH_DISTANCE = 0.01
 class AttachmentGains:
     """Gains of the 6-DoF attachment constraint (``attached`` mode).
 
-    k_lin = 5e4 N/m deflects 1.9 mm under a robot's full traction (94 N); with the robot-box reduced
-    mass (5.7 kg at 11 kg box) its frequency is 94 rad/s, omega*dt = 0.47 at dt = 5 ms, inside the
-    explicit integrator's stability range for box masses down to ~4 kg. Damping ratio ~0.7 on both.
+    The constraint acts at the robot's centre of mass, 0.6 m from the box's: there the box's
+    effective mass (translation plus rotation, 1 / (1/m + r^2/I)) is only about 1.1 kg at 11 kg,
+    0.7 kg at 5 kg, so the explicit integrator bounds the gains: k_lin = 2e4 N/m gives
+    omega*dt = 0.68 (0.85 at 5 kg) and d_lin = 100 N s/m keeps d*dt/m_eff < 0.75 at dt = 5 ms.
+    Under a robot's full traction (94 N) the joint stretches 4.7 mm.
     """
 
-    k_lin = 5.0e4
-    d_lin = 750.0
+    k_lin = 2.0e4
+    d_lin = 100.0
     k_rot = 2.0e3
     d_rot = 20.0
 
@@ -95,6 +97,7 @@ class TransportEnv:
         self._flags = wp.zeros(n * 3, dtype=wp.int32, device=self.device)
         self._latched = wp.zeros(n * 2, dtype=wp.int32, device=self.device)
         self._rel_pose = wp.zeros(n * 2, dtype=wp.transform, device=self.device)
+        self.robot_model.allocate(n * 2, self.device)
 
         b = self.layout.bodies_per_world
         self._body_q = wp.to_torch(self.state_0.body_q).view(n, b, 7)
@@ -103,6 +106,8 @@ class TransportEnv:
         self._flags_t = wp.to_torch(self._flags).view(n, 3)
         self._latched_t = wp.to_torch(self._latched).view(n, 2)
 
+        self.box_friction = torch.full((n,), cfg.box_friction, device=self.device)
+        self.robot_box_friction = torch.full((n,), cfg.robot_box_friction, device=self.device)
         self.generator = torch.Generator(device=self.device)
         self.generator.manual_seed(cfg.seed)
         self.episode_step = torch.zeros(n, dtype=torch.long, device=self.device)
@@ -118,6 +123,17 @@ class TransportEnv:
         return newton.solvers.SolverXPBD(self.model, iterations=2, angular_damping=0.0)
 
     # ------------------------------------------------------------------ state views
+    @property
+    def body_q(self) -> torch.Tensor:
+        """Newton body poses, writable view [N, B, 7]: position [m] (3), quaternion (x, y, z, w).
+        Bodies per world: box, robot 0, robot 1, landmarks."""
+        return self._body_q
+
+    @property
+    def body_qd(self) -> torch.Tensor:
+        """Newton body velocities, writable view [N, B, 6]: linear [m/s] (3), angular [rad/s] (3), world frame."""
+        return self._body_qd
+
     @property
     def object_pose(self) -> torch.Tensor:
         """Box (x, y [m], yaw [rad]), shape [N, 3]."""
@@ -159,6 +175,51 @@ class TransportEnv:
         """Robot i touched the box during the last step, bool [N, 2]."""
         return self._flags_t[:, :2].bool()
 
+    # ------------------------------------------------------------------ parameters
+    def set_box_params(self, mass=None, friction=None, robot_box_friction=None) -> None:
+        """Set the box mass [kg] and the box-ground and robot-box friction [-] per environment.
+
+        Each argument is a scalar or a tensor [N]; None keeps the current value. The box's inertia
+        scales with its mass (uniform density). Takes effect at the next step.
+        """
+        box = self.layout.box_bodies()
+        if mass is not None:
+            mass = self._per_env("mass", mass, positive=True)
+            scale = mass / self.box_mass
+            body_mass = wp.to_torch(self.model.body_mass)
+            body_inertia = wp.to_torch(self.model.body_inertia)
+            body_mass[box] = mass
+            wp.to_torch(self.model.body_inv_mass)[box] = 1.0 / mass
+            body_inertia[box] = body_inertia[box] * scale[:, None, None]
+            wp.to_torch(self.model.body_inv_inertia)[box] = torch.linalg.inv(body_inertia[box])
+            self.solver.notify_model_changed(newton.ModelFlags.BODY_INERTIAL_PROPERTIES)
+        if friction is not None or robot_box_friction is not None:
+            self.box_friction = self._per_env("friction", self.box_friction if friction is None else friction)
+            if robot_box_friction is not None:
+                self.robot_box_friction = self._per_env("robot_box_friction", robot_box_friction)
+            robot_mu = 2.0 * self.robot_box_friction - self.box_friction
+            if (robot_mu < 0).any():
+                raise ValueError("robot_box_friction must be at least box_friction / 2 (Newton averages the pair's friction)")
+            mu = wp.to_torch(self.model.shape_material_mu)
+            shapes = self.layout.shape_index
+            mu[shapes("ground")] = self.box_friction
+            mu[shapes("box")] = self.box_friction
+            mu[shapes("robot0")] = robot_mu
+            mu[shapes("robot1")] = robot_mu
+            self.solver.notify_model_changed(newton.ModelFlags.SHAPE_PROPERTIES)
+
+    @property
+    def box_mass(self) -> torch.Tensor:
+        """Box mass per environment [kg], shape [N]."""
+        return wp.to_torch(self.model.body_mass)[self.layout.box_bodies()].clone()
+
+    def _per_env(self, name: str, value, positive: bool = False) -> torch.Tensor:
+        t = torch.as_tensor(value, dtype=torch.float32, device=self.device).expand(self.num_envs).clone()
+        out_of_range = (t <= 0).any() if positive else (t < 0).any()
+        if not torch.isfinite(t).all() or out_of_range:
+            raise ValueError(f"{name} must be {'positive' if positive else 'non-negative'} and finite, got {value!r}")
+        return t
+
     # ------------------------------------------------------------------ physics
     def _detect_contacts(self, state) -> None:
         self.collision.collide(state, self.contacts)
@@ -184,7 +245,9 @@ class TransportEnv:
             )
 
     def _apply_forces(self, state) -> None:
-        self.robot_model.apply_commands(self.model, state, self._commands, self._robot_body, self.cfg.fall_tilt_rad)
+        self.robot_model.apply_commands(
+            self.model, state, self._commands, self._robot_body, self.cfg.fall_tilt_rad, self.sim_dt
+        )
         if self.cfg.contact == "attached":
             g = AttachmentGains
             wp.launch(
@@ -237,6 +300,7 @@ class TransportEnv:
         self._body_qd.masked_fill_(m, 0.0)
         self.goal_pos.copy_(torch.where(m, goal_pos, self.goal_pos))
         self._latched_t.masked_fill_(mask[:, None], 0)
+        self.robot_model.reset(mask.repeat_interleave(2))
         self.episode_step.masked_fill_(mask, 0)
 
     def _reset_masked(self, mask: torch.Tensor) -> None:
@@ -246,10 +310,16 @@ class TransportEnv:
         self.goal_index.copy_(torch.where(mask[:, None], index, self.goal_index))
         self._write_state(mask, obj, robots, goals)
 
-    def reset(self) -> dict[str, torch.Tensor]:
-        """Reset every environment from the scenario; returns the observations."""
-        self._reset_masked(torch.ones(self.num_envs, dtype=torch.bool, device=self.device))
-        self._flags.zero_()
+    def reset(self, mask: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Reset the environments in ``mask`` [N] (bool; all when None) from the scenario; the others
+        are untouched. Returns the observations of all environments."""
+        if mask is None:
+            mask = torch.ones(self.num_envs, dtype=torch.bool, device=self.device)
+        mask = torch.as_tensor(mask, dtype=torch.bool, device=self.device)
+        if tuple(mask.shape) != (self.num_envs,):
+            raise ValueError(f"mask must have shape [{self.num_envs}], got {list(mask.shape)}")
+        self._reset_masked(mask)
+        self._flags_t.masked_fill_(mask[:, None], 0)
         return self.observe()
 
     def reset_to(self, object_pose, robot_pose, goal_pos, env_ids=None, goal_index=None) -> dict[str, torch.Tensor]:

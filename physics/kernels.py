@@ -35,6 +35,11 @@ def base_robot_drive(
     tilt_torque_limit: float,
     fall_tilt: float,
     gravity: float,
+    dt: float,
+    observer_tau: float,
+    drive_prev_v: wp.array[wp.vec3],
+    drive_prev_f: wp.array[wp.vec3],
+    drive_load: wp.array[wp.vec3],
     body_f: wp.array[wp.spatial_vector],
 ):
     """Locomotion layer of the single-body robot.
@@ -44,6 +49,13 @@ def base_robot_drive(
     a one-sided height spring-damper about stance_height [m] (legs push, never pull) and a saturated
     roll/pitch restoring torque. A fallen robot (tilt > fall_tilt) or one lifted off the ground
     gets no leg forces.
+
+    A disturbance observer makes the tracking hold under load, as a legged velocity controller
+    does: the planar load (fx, fy, tz) on the robot is estimated from the last substep's velocity
+    change and applied effort, low-passed with time constant observer_tau [s], and compensated, so
+    the free response is first order with time constant tau and a pushing robot keeps its commanded
+    speed until the traction limit. drive_prev_v / drive_prev_f / drive_load [N*2] hold the
+    observer's state (planar velocity, applied effort, load estimate).
     """
     tid = wp.tid()
     b = robot_body[tid]
@@ -54,21 +66,33 @@ def base_robot_drive(
     w = wp.spatial_bottom(body_qd[b])
     up = wp.quat_rotate(q, wp.vec3(0.0, 0.0, 1.0))
     if up[2] < wp.cos(fall_tilt) or p[2] > stance_height + 0.15:
+        drive_prev_v[tid] = wp.vec3(v[0], v[1], w[2])
+        drive_prev_f[tid] = wp.vec3(0.0)
+        drive_load[tid] = wp.vec3(0.0)
         return
+
+    # disturbance observer: load = M dv/dt - applied effort, low-passed
+    v_planar = wp.vec3(v[0], v[1], w[2])
+    inertia_planar = wp.vec3(mass, mass, inertia[2])
+    measured = wp.cw_mul(inertia_planar, v_planar - drive_prev_v[tid]) / dt - drive_prev_f[tid]
+    load = drive_load[tid] + (dt / observer_tau) * (measured - drive_load[tid])
 
     fwd = wp.quat_rotate(q, wp.vec3(1.0, 0.0, 0.0))
     yaw = wp.atan2(fwd[1], fwd[0])
     c = commands[tid]
     cy = wp.cos(yaw)
     sy = wp.sin(yaw)
-    fx = mass * (cy * c[0] - sy * c[1] - v[0]) / tau
-    fy = mass * (sy * c[0] + cy * c[1] - v[1]) / tau
+    fx = mass * (cy * c[0] - sy * c[1] - v[0]) / tau - load[0]
+    fy = mass * (sy * c[0] + cy * c[1] - v[1]) / tau - load[1]
     f_sq = fx * fx + fy * fy
     if f_sq > traction_limit * traction_limit:
         scale = traction_limit / wp.sqrt(f_sq)
         fx = fx * scale
         fy = fy * scale
-    tz = wp.clamp(inertia[2] * (c[2] - w[2]) / tau, -yaw_torque_limit, yaw_torque_limit)
+    tz = wp.clamp(inertia[2] * (c[2] - w[2]) / tau - load[2], -yaw_torque_limit, yaw_torque_limit)
+    drive_prev_v[tid] = v_planar
+    drive_prev_f[tid] = wp.vec3(fx, fy, tz)
+    drive_load[tid] = load
 
     fz = wp.clamp(
         mass * gravity + height_stiffness * (stance_height - p[2]) - height_damping * v[2],

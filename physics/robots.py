@@ -42,6 +42,9 @@ class BaseRobotParams:
     tau: float = 0.1
     """[s] time constant of the first-order velocity response of the locomotion layer (typical
     of learned Go1 velocity controllers, 0.05-0.15 s)."""
+    observer_tau: float = 0.05
+    """[s] time constant of the load (disturbance) observer that keeps the commanded speed under a
+    push load; several substeps long so that contact jitter is filtered."""
     mu_feet: float = 0.8
     """[-] foot-ground friction bounding the traction force: rubber feet on concrete/linoleum."""
     yaw_lever: float = 0.20
@@ -103,7 +106,15 @@ class RobotModel:
         """Add the robot's bodies and shapes; return its root body index."""
         raise NotImplementedError
 
-    def apply_commands(self, model, state, commands: wp.array, robot_body: wp.array, fall_tilt: float) -> None:
+    def allocate(self, num_robots: int, device: str) -> None:
+        """Allocate the locomotion layer's internal state for ``num_robots`` robots."""
+        raise NotImplementedError
+
+    def reset(self, robot_mask) -> None:
+        """Clear the internal state of the robots in ``robot_mask`` (torch bool [N*2])."""
+        raise NotImplementedError
+
+    def apply_commands(self, model, state, commands: wp.array, robot_body: wp.array, fall_tilt: float, dt: float) -> None:
         """Accumulate the locomotion forces for ``commands`` [N*2] (vec3) into ``state.body_f``."""
         raise NotImplementedError
 
@@ -139,7 +150,17 @@ class BaseRobot(RobotModel):
         )
         return body
 
-    def apply_commands(self, model, state, commands, robot_body, fall_tilt):
+    def allocate(self, num_robots, device):
+        self.prev_v = wp.zeros(num_robots, dtype=wp.vec3, device=device)
+        self.prev_f = wp.zeros(num_robots, dtype=wp.vec3, device=device)
+        self.load = wp.zeros(num_robots, dtype=wp.vec3, device=device)
+        self._views = [wp.to_torch(a) for a in (self.prev_v, self.prev_f, self.load)]
+
+    def reset(self, robot_mask):
+        for view in self._views:
+            view.masked_fill_(robot_mask[:, None], 0.0)
+
+    def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt):
         p = self.params
         wp.launch(
             kernels.base_robot_drive,
@@ -162,6 +183,11 @@ class BaseRobot(RobotModel):
                 p.max_tilt_torque_factor * p.mass * GRAVITY,
                 fall_tilt,
                 GRAVITY,
+                dt,
+                p.observer_tau,
+                self.prev_v,
+                self.prev_f,
+                self.load,
             ],
             outputs=[state.body_f],
             device=model.device,

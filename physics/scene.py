@@ -61,6 +61,15 @@ class SceneLayout:
         """Robot body index for robot ``env * 2 + i``."""
         return (self.box_bodies()[:, None] + np.array([1, 2])[None, :]).reshape(-1)
 
+    @property
+    def shapes_per_world(self) -> int:
+        return 4 + self.num_landmarks
+
+    def shape_index(self, name: str) -> np.ndarray:
+        """Shape indices [num_envs] of ``ground``, ``box``, ``robot0`` or ``robot1`` (build order)."""
+        local = ("ground", "box", "robot0", "robot1").index(name)
+        return np.arange(self.num_envs) * self.shapes_per_world + local
+
     def landmark_bodies(self) -> np.ndarray:
         """[num_envs, num_landmarks]"""
         return self.box_bodies()[:, None] + 3 + np.arange(self.num_landmarks)[None, :]
@@ -120,7 +129,22 @@ def build_scene(
     model = builder.finalize(device=device)
     layout = SceneLayout(num_envs, num_landmarks)
     role, env = _shape_roles(model, layout)
+    _check_layout(model, layout)
     return model, layout, role, env
+
+
+def _check_layout(model: newton.Model, layout: SceneLayout) -> None:
+    """The index arithmetic of :class:`SceneLayout` must match what replicate() built."""
+    shape_body = model.shape_body.numpy()
+    ok = (
+        model.body_count == layout.num_envs * layout.bodies_per_world
+        and model.shape_count == layout.num_envs * layout.shapes_per_world
+        and (shape_body[layout.shape_index("ground")] == -1).all()
+        and (shape_body[layout.shape_index("box")] == layout.box_bodies()).all()
+        and (shape_body[layout.shape_index("robot1")] == layout.robot_bodies()[1::2]).all()
+    )
+    if not ok:
+        raise RuntimeError("Newton's replicated body/shape order differs from SceneLayout; the scene cannot be indexed")
 
 
 def _shape_roles(model: newton.Model, layout: SceneLayout) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,106 @@
+"""Physics of the scene against closed-form results."""
+
+import math
+
+import pytest
+import torch
+
+from helpers import FAR, make_env, place, run
+from physics.robots import BaseRobotParams
+
+G = 9.81
+HALF_BOX = 0.295
+ROBOT_HALF_LENGTH = 0.30
+IDLE = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+
+
+def long_episode(**kw):
+    return make_env(episode_length_s=100.0, **kw)
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.8])
+def test_sliding_box_decelerates_at_mu_g_and_stops_at_v2_over_2mug(mu):
+    env = long_episode(box_friction=mu, robot_box_friction=0.5)
+    place(env, [0.0, 0.0, 0.0], [[-FAR, FAR, 0.0], [-FAR, -FAR, 0.0]])
+    v0 = 1.0
+    env.body_qd[:, 0, 0] = v0
+    t_stop = v0 / (mu * G)
+    steps = int(round(0.5 * t_stop / env.dt))
+    run(env, IDLE, steps)
+    decel = (v0 - env.object_velocity[0, 0].item()) / (steps * env.dt)
+    assert decel == pytest.approx(mu * G, rel=0.10)
+    run(env, IDLE, int(2 * t_stop / env.dt) + 25)
+    assert abs(env.object_velocity[0, 0].item()) < 0.01
+    assert env.object_pose[0, 0].item() == pytest.approx(v0**2 / (2 * mu * G), rel=0.10)
+
+
+def test_robot_tracks_constant_command_with_first_order_lag():
+    env = long_episode()
+    tau = BaseRobotParams().tau
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.5], [-FAR, -FAR, 0.0]])
+    cmd = [[0.6, -0.3, 0.4], IDLE[1]]
+    steps_tau = int(round(tau / env.dt))
+    run(env, cmd, steps_tau)
+    # velocity in the base frame after one time constant: (1 - 1/e) of the command
+    yaw = env.robot_pose[0, 0, 2]
+    v = env.robot_velocity[0, 0]
+    vx_b = math.cos(yaw) * v[0] + math.sin(yaw) * v[1]
+    vy_b = -math.sin(yaw) * v[0] + math.cos(yaw) * v[1]
+    frac = 1 - math.exp(-1)
+    assert vx_b.item() == pytest.approx(0.6 * frac, rel=0.12)
+    assert v[2].item() == pytest.approx(0.4 * frac, rel=0.12)
+    run(env, cmd, 50)
+    yaw = env.robot_pose[0, 0, 2]
+    v = env.robot_velocity[0, 0]
+    assert (math.cos(yaw) * v[0] + math.sin(yaw) * v[1]).item() == pytest.approx(0.6, abs=0.03)
+    assert (-math.sin(yaw) * v[0] + math.cos(yaw) * v[1]).item() == pytest.approx(-0.3, abs=0.03)
+    assert v[2].item() == pytest.approx(0.4, abs=0.03)
+    assert vy_b.item() == pytest.approx(-0.3 * frac, rel=0.2)
+
+
+def behind_box(gap=0.005):
+    """Robot 0 behind the box facing +x, nose at ``gap`` [m] from the box face; robot 1 parked."""
+    return [[-(HALF_BOX + ROBOT_HALF_LENGTH + gap), 0.0, 0.0], [-FAR, FAR, 0.0]]
+
+
+def test_robot_pushing_straight_moves_the_box_forward():
+    env = long_episode()
+    place(env, [0.0, 0.0, 0.0], behind_box())
+    run(env, [[0.5, 0.0, 0.0], IDLE[1]], 100)
+    pose = env.object_pose[0]
+    assert pose[0].item() > 0.6  # 2 s at up to 0.5 m/s
+    assert abs(pose[1].item()) < 0.05 and abs(pose[2].item()) < 0.1
+
+
+@pytest.mark.parametrize("contact, follows", [("free", False), ("attached", True)])
+def test_backing_away_leaves_the_box_in_free_mode_and_drags_it_when_attached(contact, follows):
+    env = long_episode(contact=contact)
+    place(env, [0.0, 0.0, 0.0], behind_box())
+    run(env, [[0.5, 0.0, 0.0], IDLE[1]], 50)
+    assert env.box_contact[0, 0] or env.latched[0, 0]
+    x_before = env.object_pose[0, 0].item()
+    run(env, [[-0.5, 0.0, 0.0], IDLE[1]], 75)
+    moved_back = x_before - env.object_pose[0, 0].item()
+    if follows:
+        assert env.latched[0, 0]
+        assert moved_back > 0.4
+    else:
+        assert not env.latched[0, 0]
+        assert moved_back < 0.03
+
+
+def test_attachment_holds_under_full_traction():
+    """Two latched robots on opposite faces pull apart at full command: the joint must hold."""
+    env = long_episode(contact="attached")
+    gap = 0.005
+    x = HALF_BOX + ROBOT_HALF_LENGTH + gap
+    place(env, [0.0, 0.0, 0.0], [[-x, 0.0, 0.0], [x, 0.0, math.pi]])
+    assert env.latched.all(), "robots placed touching the box must start joined"
+    rel0 = env.robot_pose[0] - env.object_pose[0]
+    run(env, [[-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]], 100)
+    rel1 = env.robot_pose[0] - env.object_pose[0]
+    assert torch.allclose(rel0[:, :2], rel1[:, :2], atol=0.01)
+    # and the pair holds when one robot yaws hard
+    run(env, [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]], 50)
+    rel2 = env.robot_pose[0] - env.object_pose[0]
+    assert torch.allclose(rel0[:, :2], rel2[:, :2], atol=0.02)
