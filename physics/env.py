@@ -33,7 +33,7 @@ from physics import kernels, observations, rewards
 from physics.config import EnvConfig
 from physics.robots import ROBOT_MODELS
 from physics.scenarios import get_scenario
-from physics.scene import BOX_SIZE, LANDMARK_HEIGHT, PARKED_Z, build_scene
+from physics.scene import BOX_SIZE, FRICTION_GAIN_PER_KG, LANDMARK_HEIGHT, PARKED_Z, build_scene
 
 TOUCH_DISTANCE = 0.01
 """[m] a robot-box or robot-robot pair whose contact gap is below this counts as touching."""
@@ -192,7 +192,12 @@ class TransportEnv:
             wp.to_torch(self.model.body_inv_mass)[box] = 1.0 / mass
             body_inertia[box] = body_inertia[box] * scale[:, None, None]
             wp.to_torch(self.model.body_inv_inertia)[box] = torch.linalg.inv(body_inertia[box])
-            self.solver.notify_model_changed(newton.ModelFlags.BODY_INERTIAL_PROPERTIES)
+            kf = wp.to_torch(self.model.shape_material_kf)
+            for name in ("ground", "box"):
+                kf[self.layout.shape_index(name)] = FRICTION_GAIN_PER_KG * mass
+            self.solver.notify_model_changed(
+                newton.ModelFlags.BODY_INERTIAL_PROPERTIES | newton.ModelFlags.SHAPE_PROPERTIES
+            )
         if friction is not None or robot_box_friction is not None:
             self.box_friction = self._per_env("friction", self.box_friction if friction is None else friction)
             if robot_box_friction is not None:

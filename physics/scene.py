@@ -26,16 +26,28 @@ PARKED_Z = -20.0
 """z [m] of a landmark that is only a point goal: parked below the ground, far from every shape."""
 
 
+FRICTION_GAIN_PER_KG = 20.0
+"""[N s/(m kg)] viscous friction gain kf of the box's and ground's shapes per kg of box mass.
+
+SemiImplicit regularises Coulomb friction: below the slip speed mu F_n / kf friction is viscous
+(F = kf v per contact). With the box on its four corner contacts the yaw mode has effective mass
+m/3, so the explicit update is stable only for kf < m / (6 dt) = 33 m at dt = 5 ms; kf = 20 m keeps
+a margin for every box mass and makes the slip speed mass-independent (mu g / 80 = 6 cm/s at
+mu = 0.5). Known limitation: a push below the Coulomb limit creeps the box at F / (4 kf)
+instead of not moving it."""
+
+
 @dataclass(frozen=True)
 class ContactMaterial:
     """Penalty-contact constants of Newton's SemiImplicit contact model (per shape; Newton averages
-    the two shapes' values for a pair). Chosen for stability at dt = 5 ms and accuracy of sliding:
+    the two shapes' values for a pair). Chosen for stability at dt = 5 ms:
 
-    - ke: the resting 11 kg box sinks 0.27 mm; the box-ground contact frequency (~30 Hz) keeps
-      omega*dt < 1 at 4 substeps of 50 Hz.
-    - kd: damping ratio ~0.5 for the box on its four corner contacts.
-    - kf: friction's viscous regularisation; below slip speed mu*F_n/kf (2.7 cm/s for the box at
-      mu=0.5) friction is viscous. Larger values make the explicit friction update unstable.
+    - ke: the resting 11 kg box sinks 0.54 mm; the box's rocking mode (about 230 rad/s on its
+      corners) keeps omega*dt near 1 at 4 substeps of 50 Hz.
+    - kd: damping ratio ~0.2 on the box's four corner contacts; explicit damping bounds it
+      (kd r^2 dt / I < 1 for the rocking mode).
+    - kf: robots' shapes; the box's and the ground's scale with the box mass (see
+      :data:`FRICTION_GAIN_PER_KG`).
     """
 
     ke: float = 5.0e4
@@ -101,17 +113,16 @@ def build_scene(
     Returns the model, its layout, and per-shape ``role`` (see :mod:`physics.kernels`) and ``env``
     arrays used to interpret Newton's contacts.
     """
-    def shape_cfg(mu: float, density: float = 0.0, collide: bool = True) -> newton.ModelBuilder.ShapeConfig:
-        return newton.ModelBuilder.ShapeConfig(
-            ke=material.ke, kd=material.kd, kf=material.kf, mu=mu, density=density, has_shape_collision=collide
-        )
+    def shape_cfg(mu: float, density: float = 0.0, kf: float = material.kf) -> newton.ModelBuilder.ShapeConfig:
+        return newton.ModelBuilder.ShapeConfig(ke=material.ke, kd=material.kd, kf=kf, mu=mu, density=density)
 
+    box_kf = FRICTION_GAIN_PER_KG * box_mass
     world = newton.ModelBuilder()
-    world.add_ground_plane(cfg=shape_cfg(box_friction), label="ground")
+    world.add_ground_plane(cfg=shape_cfg(box_friction, kf=box_kf), label="ground")
     hx, hy, hz = (0.5 * s for s in BOX_SIZE)
     box = world.add_link(xform=wp.transform((0.0, 0.0, hz), wp.quat_identity()), label="box")
     world.add_shape_box(
-        box, hx=hx, hy=hy, hz=hz, cfg=shape_cfg(box_friction, density=float(box_mass / np.prod(BOX_SIZE))), label="box"
+        box, hx=hx, hy=hy, hz=hz, cfg=shape_cfg(box_friction, density=float(box_mass / np.prod(BOX_SIZE)), kf=box_kf), label="box"
     )
     mu_robot = robot_shape_mu(box_friction, robot_box_friction)
     for i, y in enumerate((-1.5, 1.5)):

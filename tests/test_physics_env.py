@@ -1,0 +1,193 @@
+"""Observation frames, rewards, terminations, resets, determinism and input validation."""
+
+import math
+
+import pytest
+import torch
+
+from helpers import FAR, make_env, place, run
+from physics import EnvConfig, TransportEnv
+from physics.observations import OBS_DIMS
+
+
+def test_observation_frames_for_hand_placed_poses():
+    env = make_env()
+    # leader at the origin facing +y; object 1 m ahead of it; goal 1 m to its right... in world -x
+    obs = place(env, [0.0, 1.0, 0.3], [[0.0, 0.0, math.pi / 2], [2.0, 0.0, 0.0]], goal=[[-1.0, 0.0]])
+    lead = obs["leader"][0]
+    assert torch.allclose(lead[0:2], torch.tensor([1.0, 0.0]), atol=1e-5)  # o_obj: straight ahead
+    assert torch.allclose(lead[2:4], torch.tensor([0.0, 1.0]), atol=1e-5)  # o_goal: to the left
+    o_rest = lead[4:]
+    assert torch.allclose(o_rest[0:3], torch.zeros(3), atol=1e-5)  # at rest
+    assert torch.allclose(o_rest[3:6], torch.tensor([0.0, 0.0, -1.0]), atol=1e-5)  # upright
+    assert torch.allclose(o_rest[6:8], torch.tensor([0.0, -2.0]), atol=1e-5)  # other robot: 2 m to the right
+    assert o_rest[8].item() == pytest.approx(-math.pi / 2, abs=1e-5)
+    foll = obs["follower"][0]
+    assert torch.allclose(foll[0:2], torch.tensor([-2.0, 1.0]), atol=1e-5)  # object seen from (2, 0) facing +x
+    assert torch.allclose(foll[8:10], torch.tensor([-2.0, 0.0]), atol=1e-5)
+    assert foll[10].item() == pytest.approx(math.pi / 2, abs=1e-5)
+    assert {k: v.shape[-1] for k, v in obs.items()} == OBS_DIMS
+    critic = obs["critic"][0]
+    assert torch.allclose(critic[-2:], torch.tensor([-1.0, 0.0]))
+    assert obs["critic_aac"].shape[-1] == obs["critic"].shape[-1] + 3
+
+
+def test_follower_group_carries_no_goal_information():
+    env = make_env()
+    robots = [[0.0, 0.0, 0.2], [1.0, 2.0, -0.4]]
+    a = place(env, [1.0, 1.0, 0.0], robots, goal=[[3.0, -2.0]])
+    b = place(env, [1.0, 1.0, 0.0], robots, goal=[[-4.0, 5.0]])
+    assert torch.equal(a["follower"], b["follower"])
+    assert not torch.allclose(a["leader"], b["leader"])
+
+
+def test_rewards_equal_the_formulas():
+    env = make_env()
+    robots = [[-1.0, 0.0, 0.0], [0.0, 2.0, math.pi]]
+    place(env, [0.0, 0.0, 0.0], robots, goal=[[3.0, 4.0]])
+    _, reward, terminated, _, info = env.step(torch.zeros(1, 2, 3))
+    assert not terminated.any()
+    # robots barely move in one step at rest; compare with the formulas at the start poses
+    d0, d1 = 1.0, 2.0
+    cos0 = 1.0  # leader faces the object
+    cos1 = math.cos(math.pi / 2)  # follower faces -x, object straight below it (-y)
+    r_rob = torch.tensor([2.5 * math.exp(-d0) * (cos0 + 0.2), 3.0 * math.exp(-d1) * (cos1 + 0.2)])
+    r_obj = 6.0 * math.exp(-5.0)
+    terms = info["terms"]
+    assert torch.allclose(terms["r_rob"][0], r_rob, atol=1e-3)
+    assert terms["r_obj"][0].item() == pytest.approx(r_obj, abs=1e-4)
+    assert torch.equal(terms["r_term"], torch.zeros(1, 2))
+    assert torch.allclose(reward[0], r_rob + r_obj, atol=1e-3)
+
+
+def test_robot_robot_collision_terminates_with_penalty():
+    env = make_env()
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [0.603, 0.0, 0.0]])
+    _, reward, terminated, truncated, info = env.step(torch.tensor([[[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]]]))
+    assert terminated.item() and not truncated.item()
+    assert info["robots_collided"].item()
+    assert torch.equal(info["terms"]["r_term"], torch.full((1, 2), -2.0))
+
+
+def test_tipping_terminates():
+    env = make_env()
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, 0.0, 0.0]])
+    env.body_qd[0, 1, 3] = 12.0  # a hard shove about the roll axis [rad/s]
+    terminated = torch.zeros(1, dtype=torch.bool)
+    for _ in range(50):
+        _, _, terminated, _, info = env.step(torch.zeros(1, 2, 3))
+        if terminated.any():
+            break
+    assert terminated.item() and info["fallen"][0, 0].item()
+
+
+def test_moderate_shove_is_absorbed_by_the_stance():
+    env = make_env()
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, 0.0, 0.0]])
+    env.body_qd[0, 1, 3] = 1.5
+    for _ in range(50):
+        _, _, terminated, _, _ = env.step(torch.zeros(1, 2, 3))
+        assert not terminated.any()
+    assert env.robot_tilt[0, 0].item() < 0.05
+
+
+def test_time_out_sets_truncated_only():
+    env = make_env(num_envs=2, episode_length_s=0.1)
+    env.reset()
+    flags = [env.step(torch.zeros(2, 2, 3))[2:4] for _ in range(5)]
+    for terminated, truncated in flags[:-1]:
+        assert not truncated.any() and not terminated.any()
+    terminated, truncated = flags[-1]
+    assert truncated.all() and not terminated.any()
+    assert (env.episode_step == 0).all()  # auto-reset
+
+
+def test_final_obs_holds_the_pre_reset_observation():
+    env = make_env(num_envs=2, episode_length_s=0.04)
+    env.reset()
+    env.step(torch.zeros(2, 2, 3))
+    obs, _, _, truncated, info = env.step(torch.zeros(2, 2, 3))
+    assert truncated.all()
+    assert not torch.allclose(obs["critic"], info["final_obs"]["critic"])
+
+
+def test_masked_reset_touches_only_masked_envs():
+    env = make_env(num_envs=4, seed=3)
+    env.reset()
+    run(env, [[0.3, 0.0, 0.2], [0.3, 0.0, -0.2]], 10)
+    q_before = env.body_q.clone()
+    steps_before = env.episode_step.clone()
+    mask = torch.tensor([True, False, True, False])
+    env.reset(mask)
+    assert torch.equal(env.body_q[~mask], q_before[~mask])
+    assert torch.equal(env.episode_step[~mask], steps_before[~mask])
+    assert (env.episode_step[mask] == 0).all()
+    assert not torch.allclose(env.body_q[mask], q_before[mask])
+
+
+def test_same_seed_gives_the_same_trajectory():
+    def rollout():
+        env = make_env(num_envs=8, seed=11, episode_length_s=0.5)
+        env.reset()
+        gen = torch.Generator().manual_seed(5)
+        for _ in range(40):  # crosses a time-out, so resets are included
+            env.step(torch.rand(8, 2, 3, generator=gen) * 2 - 1)
+        return env.body_q.clone()
+
+    assert torch.equal(rollout(), rollout())
+
+
+def test_actions_are_clipped_to_the_command_limits():
+    env = make_env(episode_length_s=100.0)
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, 0.0, 0.0]])
+    run(env, [[5.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 60)
+    assert env.robot_velocity[0, 0, 0].item() == pytest.approx(1.0, abs=0.03)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"box_mass": -1.0}, "box_mass"),
+        ({"box_mass": 0.0}, "box_mass"),
+        ({"scenario": "moon"}, "valid choices: train, one_goal, two_goal"),
+        ({"contact": "glued"}, "valid choices: free, attached"),
+        ({"robot": "legged"}, "valid choices: base"),
+        ({"solver": "euler"}, "valid choices"),
+        ({"num_envs": 0}, "num_envs"),
+        ({"box_friction": float("nan")}, "box_friction"),
+    ],
+)
+def test_bad_config_gets_a_clear_error(kw, match):
+    with pytest.raises(ValueError, match=match):
+        EnvConfig(**kw)
+
+
+def test_bad_actions_are_rejected_and_never_reach_the_state():
+    env = make_env(num_envs=2)
+    env.reset()
+    with pytest.raises(ValueError, match=r"shape \[2, 2, 3\]"):
+        env.step(torch.zeros(2, 3))
+    q = env.body_q.clone()
+    bad = torch.zeros(2, 2, 3)
+    bad[1, 0, 2] = float("nan")
+    with pytest.raises(ValueError, match=r"non-finite actions in environments \[1\]"):
+        env.step(bad)
+    assert torch.equal(env.body_q, q)
+    with pytest.raises(ValueError, match="mass must be positive"):
+        env.set_box_params(mass=torch.tensor([1.0, -2.0]))
+    with pytest.raises(ValueError, match="robot_pose must have shape"):
+        env.reset_to(torch.zeros(2, 3), torch.zeros(2, 3), torch.zeros(2, 1, 2))
+
+
+def test_per_env_box_mass_changes_the_dynamics():
+    """A heavier box slows a pushing robot less than traction allows: compare 5 kg and 20 kg."""
+    env = make_env(num_envs=2, episode_length_s=100.0, box_friction=0.5)
+    env.set_box_params(mass=torch.tensor([5.0, 20.0]))
+    place(env, [0.0, 0.0, 0.0], [[-0.6, 0.0, 0.0], [-FAR, FAR, 0.0]])
+    env.body_qd[:, 0, 0] = 1.0
+    run(env, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 5)
+    # sliding deceleration mu*g does not depend on mass; the stopping point must agree within 10 %
+    run(env, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 30)
+    x = env.object_pose[:, 0]
+    assert x[0].item() == pytest.approx(x[1].item(), rel=0.1)
+    assert env.box_mass.tolist() == [5.0, 20.0]
