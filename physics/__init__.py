@@ -2,7 +2,7 @@
 
 import warp as wp
 
-wp.config.quiet = True
+wp.config.log_level = 30  # warnings and errors only: keeps JSON output on stdout clean
 
 from physics.config import CONTACT_MODES, SCENARIOS, SOLVERS, EnvConfig  # noqa: E402
 from physics.env import TransportEnv  # noqa: E402

@@ -8,5 +8,4 @@ torch.set_num_threads(1)
 def _quiet_warp():
     import warp as wp
 
-    wp.config.quiet = True
-    wp.config.verbose = False
+    wp.config.log_level = 30  # warnings and errors only: keeps JSON output on stdout clean

@@ -1,0 +1,116 @@
+"""Throughput benchmarks of the environment (used by ``colf-mb bench env``)."""
+
+from __future__ import annotations
+
+import platform
+import time
+from datetime import datetime, timezone
+
+import torch
+
+from physics.config import EnvConfig
+from physics.env import TransportEnv
+
+
+def device_name(device: str) -> str:
+    if device.startswith("cuda"):
+        return torch.cuda.get_device_name(torch.device(device))
+    return f"{platform.processor() or platform.machine()} ({torch.get_num_threads()} torch threads)"
+
+
+def _sync(device: str) -> None:
+    if device.startswith("cuda"):
+        torch.cuda.synchronize(device)
+
+
+def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, bare: bool = False, seed: int = 0, **cfg) -> dict:
+    """Time ``steps`` full environment steps (physics, observations, rewards, resets) with random
+    actions, or with ``bare`` only the Newton substeps. Returns a JSON-ready dict."""
+    if num_envs < 1 or steps < 1:
+        raise ValueError("num_envs and steps must be positive")
+    env = TransportEnv(EnvConfig(num_envs=num_envs, device=device, seed=seed, **cfg))
+    env.reset()
+    gen = torch.Generator(device=device).manual_seed(seed)
+    actions = [torch.rand(num_envs, 2, 3, generator=gen, device=device) * 2 - 1 for _ in range(8)]
+
+    def one(i: int) -> None:
+        if bare:
+            env._commands_t.copy_(actions[i % 8])
+            env.simulate()
+        else:
+            env.step(actions[i % 8])
+
+    for i in range(warmup):
+        one(i)
+    _sync(device)
+    start = time.perf_counter()
+    for i in range(steps):
+        one(i)
+    _sync(device)
+    wall = time.perf_counter() - start
+    rate = num_envs * steps / wall
+    return {
+        "env_steps_per_s": rate,
+        "sim_seconds_per_s": rate * env.dt,
+        "num_envs": num_envs,
+        "steps": steps,
+        "device": device,
+        "device_name": device_name(device),
+        "mode": "bare_newton_step" if bare else "full_env_step",
+        "solver": env.cfg.solver,
+        "substeps": env.cfg.substeps,
+        "contact": env.cfg.contact,
+        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
+    }
+
+
+def _placed_env(solver: str, **cfg) -> TransportEnv:
+    env = TransportEnv(EnvConfig(num_envs=1, solver=solver, episode_length_s=100.0, **cfg))
+    env.reset_to(torch.tensor([[0.0, 0.0, 0.0]]), torch.tensor([[[-0.6, 0.0, 0.0], [-6.0, 6.0, 0.0]]]), torch.tensor([[[5.0, 5.0]]]))
+    return env
+
+
+def _run(env: TransportEnv, command, steps: int) -> None:
+    a = torch.tensor(command, dtype=torch.float32, device=env.device).expand(env.num_envs, 2, 3)
+    for _ in range(steps):
+        env.step(a)
+
+
+def solver_comparison(num_envs: int = 256, steps: int = 100) -> list[dict]:
+    """Measurements behind the default solver: box-ground sliding (stopping distance against
+    v^2 / (2 mu g)), a robot pushing the 11 kg box at 0.5 m/s (box speed reached), a 5 kg box
+    given a 3 rad/s spin (residual spin after 1 s, which must be 0), and throughput."""
+    from physics.config import SOLVERS
+
+    rows = []
+    for solver in SOLVERS:
+        env = _placed_env(solver)
+        env.body_q[0, 1, 0] = -6.0  # robot out of the way for the slide
+        env.body_qd[0, 0, 0] = 1.0
+        _run(env, [[0.0] * 3] * 2, 60)
+        stop = float(env.object_pose[0, 0])
+        expected = 1.0 / (2 * 0.5 * 9.81)
+        env = _placed_env(solver)
+        _run(env, [[0.5, 0.0, 0.0], [0.0, 0.0, 0.0]], 100)
+        push_speed = float(env.object_velocity[0, 0])
+        env = _placed_env(solver)
+        env.set_box_params(mass=5.0)
+        env.body_q[0, 1, 0] = -6.0
+        env.body_qd[0, 0, 5] = 3.0
+        _run(env, [[0.0] * 3] * 2, 50)
+        spin = abs(float(env.object_velocity[0, 2]))
+        speed = bench_env(num_envs, steps, solver=solver)["env_steps_per_s"]
+        rows.append(
+            {
+                "solver": solver,
+                "slide_stop_m": stop,
+                "slide_stop_expected_m": expected,
+                "slide_error_rel": abs(stop - expected) / expected,
+                "push_box_speed_m_s": push_speed,
+                "push_command_m_s": 0.5,
+                "spin_after_1s_rad_s": spin,
+                "env_steps_per_s": speed,
+                "num_envs": num_envs,
+            }
+        )
+    return rows
