@@ -60,6 +60,8 @@ class EnvConfig:
     """Physics substeps per control step."""
     fall_tilt_rad: float = 0.8
     """A robot whose up axis tilts beyond this angle [rad] from vertical has fallen (terminates)."""
+    cuda_graph: bool = True
+    """On CUDA, capture the physics substeps of a step in a CUDA graph and replay it."""
     check_nan: bool = True
     """Check actions and the physics state for NaN/inf every step (one host sync per step)."""
     seed: int = 0

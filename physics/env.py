@@ -114,6 +114,8 @@ class TransportEnv:
         self.goal_pos = torch.zeros(n, self.scenario.num_landmarks, 2, device=self.device)
         self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
         self._stream = wp.stream_from_torch(self.device) if self.device.startswith("cuda") else None
+        self._graph = None  # CUDA graph of one control period of physics (see simulate)
+        self._warm = False
 
     # ------------------------------------------------------------------ set-up
     def _make_solver(self):
@@ -278,12 +280,26 @@ class TransportEnv:
             self.state_0.assign(s0)
 
     def simulate(self) -> None:
-        """Advance the physics by one control period with the current commands (no rewards, no resets)."""
-        if self._stream is not None:
-            with wp.ScopedStream(self._stream):
-                self._simulate()
-        else:
+        """Advance the physics by one control period with the current commands (no rewards, no resets).
+
+        On CUDA with ``cuda_graph`` the substeps are captured in a CUDA graph at the second call
+        (the first loads the kernels) and replayed from then on; Warp runs on torch's current
+        stream, so torch reads of the state views are ordered after the physics.
+        """
+        if self._stream is None:
             self._simulate()
+            return
+        with wp.ScopedStream(self._stream):
+            if self._graph is not None:
+                wp.capture_launch(self._graph)
+            elif self.cfg.cuda_graph and self._warm:
+                with wp.ScopedCapture(stream=self._stream) as capture:
+                    self._simulate()
+                self._graph = capture.graph
+                wp.capture_launch(self._graph)
+            else:
+                self._simulate()
+                self._warm = True
 
     # ------------------------------------------------------------------ resets
     def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos) -> None:
