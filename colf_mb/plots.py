@@ -1,0 +1,54 @@
+"""Figures: top-down trajectories of the box and both robots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from physics.scene import BOX_SIZE, LANDMARK_RADIUS  # noqa: E402
+
+
+def trajectory_panel(ax, object_traj, robot_traj, goal_pos, title: str, trial: int = 0) -> None:
+    """Draw one trial's paths: object_traj [T, N, 3], robot_traj [T, N, 2, 3], goal_pos [N, G, 2]."""
+    obj = np.asarray(object_traj)[:, trial]
+    rob = np.asarray(robot_traj)[:, trial]
+    for g in np.asarray(goal_pos)[trial]:
+        ax.add_patch(plt.Circle(g, LANDMARK_RADIUS, color="tab:green", alpha=0.4))
+    ax.plot(obj[:, 0], obj[:, 1], color="tab:red", lw=2, label="box")
+    half = 0.5 * BOX_SIZE[0]
+    for k, alpha in ((0, 0.3), (-1, 0.9)):
+        x, y, yaw = obj[k]
+        c, s = np.cos(yaw), np.sin(yaw)
+        corners = np.array([[half, half], [-half, half], [-half, -half], [half, -half], [half, half]])
+        pts = corners @ np.array([[c, s], [-s, c]]) + [x, y]
+        ax.plot(pts[:, 0], pts[:, 1], color="tab:red", alpha=alpha)
+    for i, (name, color) in enumerate((("leader", "tab:blue"), ("follower", "tab:orange"))):
+        ax.plot(rob[:, i, 0], rob[:, i, 1], color=color, lw=1.5, label=name)
+        ax.plot(*rob[0, i, :2], "o", color=color)
+        ax.plot(*rob[-1, i, :2], "s", color=color)
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+
+
+def save_trajectory_figure(panels: list[dict], path: str | Path, trial: int = 0) -> Path:
+    """One panel per entry (keys: title, object_traj, robot_traj, goal_pos); returns the path."""
+    cols = min(4, len(panels))
+    rows = (len(panels) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
+    for ax, p in zip(axes.flat, panels):
+        trajectory_panel(ax, p["object_traj"], p["robot_traj"], p["goal_pos"], p["title"], trial)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
