@@ -52,3 +52,25 @@ def save_trajectory_figure(panels: list[dict], path: str | Path, trial: int = 0)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def save_scaling_plot(results: list[dict], path: str | Path, key: str = "env_steps_per_s") -> Path:
+    """env-steps/s against the number of environments (log-log) from ``bench env`` results; peer
+    columns (``vmas_env_steps_per_s``) are drawn beside ours."""
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    sizes = [r["num_envs"] for r in results]
+    label = f"colf-mb ({results[0]['mode']}, {results[0]['device_name']})"
+    ax.loglog(sizes, [r[key] for r in results], "o-", label=label)
+    if all("vmas_env_steps_per_s" in r for r in results):
+        ax.loglog(sizes, [r["vmas_env_steps_per_s"] for r in results], "s--", label="VMAS transport (2-D)")
+    ax.set_xlabel("number of environments")
+    ax.set_ylabel("env-steps/s")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7)
+    ax.set_title(f"{results[0]['date']}", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -15,25 +15,45 @@ def register(groups: dict) -> None:
 def _register_env(groups: dict) -> None:
     @groups["bench"].command("env")
     def bench_env_cmd(
-        num_envs: int = typer.Option(256, help="Number of parallel environments."),
+        num_envs: str = typer.Option("256", help="Number of parallel environments; a comma-separated list sweeps sizes."),
         steps: int = typer.Option(200, help="Timed environment steps (after warm-up)."),
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
         contact: str = typer.Option("free", help="free or attached."),
         solver: str = typer.Option("semi_implicit", help="semi_implicit or xpbd."),
         bare: bool = typer.Option(False, help="Time only the Newton substeps (no observations, rewards, resets)."),
-        as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+        peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
+        plot: str = typer.Option("", help="Write a PNG of env-steps/s against the number of environments here."),
+        as_json: bool = typer.Option(False, "--json", help="Print one JSON object (a list when sweeping)."),
     ) -> None:
         """Env-steps per second of the full step: physics, observations, rewards and resets."""
         from physics.bench import bench_env
 
-        result = bench_env(num_envs, steps, device=device, bare=bare, contact=contact, solver=solver)
+        sizes = [int(s) for s in num_envs.split(",")]
+        if peer not in ("", "vmas"):
+            raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
+        results = []
+        for n in sizes:
+            r = bench_env(n, steps, device=device, bare=bare, contact=contact, solver=solver)
+            results.append(r)
+            if peer:
+                from physics.peers import bench_vmas_transport
+
+                v = bench_vmas_transport(n, steps, device=device)
+                r["vmas_env_steps_per_s"] = v["env_steps_per_s"]
+                r["vmas_sim_seconds_per_s"] = v["sim_seconds_per_s"]
+                r["ratio_ours_over_vmas"] = r["env_steps_per_s"] / v["env_steps_per_s"]
+            if not as_json:
+                extra = f", VMAS transport {r['vmas_env_steps_per_s']:,.0f}" if peer else ""
+                typer.echo(
+                    f"{r['env_steps_per_s']:,.0f} env-steps/s ({r['mode']}, {n} envs, {r['device_name']}, "
+                    f"{solver}, {r['substeps']} substeps){extra}"
+                )
+        if plot:
+            from colf_mb.plots import save_scaling_plot
+
+            save_scaling_plot(results, plot)
         if as_json:
-            typer.echo(json.dumps(result))
-        else:
-            typer.echo(
-                f"{result['env_steps_per_s']:,.0f} env-steps/s ({result['mode']}, {num_envs} envs, "
-                f"{result['device_name']}, {solver}, {result['substeps']} substeps)"
-            )
+            typer.echo(json.dumps(results[0] if len(results) == 1 else results))
 
 
 def _register_solver(groups: dict) -> None:
