@@ -60,6 +60,7 @@ def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, 
         "solver": env.cfg.solver,
         "substeps": env.cfg.substeps,
         "contact": env.cfg.contact,
+        "cuda_graph": bool(env.cfg.cuda_graph and device.startswith("cuda")),
         "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
     }
 
