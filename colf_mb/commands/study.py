@@ -1,0 +1,31 @@
+"""``colf-mb study NAME``: run a study from ``studies/``."""
+
+from __future__ import annotations
+
+import importlib
+
+import typer
+
+STUDIES = ("paper", "rigid_vs_free", "misalignment", "real_scenarios", "scaling")
+
+
+def register(groups: dict) -> None:
+    @groups["root"].command("study")
+    def study_cmd(
+        name: str = typer.Argument(..., help=f"Study: {', '.join(STUDIES)}."),
+        quick: bool = typer.Option(False, help="Small budgets and few trials (minutes on the CPU); what CI runs."),
+        out: str = typer.Option("results", help="Parent folder of the study's results folder."),
+        device: str = typer.Option("cpu", help="cpu or cuda:0."),
+        gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
+    ) -> None:
+        """Run a study; writes CSV, Markdown tables, PNG figures and provenance, prints a one-line summary."""
+        if name not in STUDIES:
+            raise typer.BadParameter(f"unknown study {name!r}; valid choices: {', '.join(STUDIES)}")
+        try:
+            module = importlib.import_module(f"studies.{name}")
+        except ModuleNotFoundError as err:
+            if err.name != f"studies.{name}":
+                raise
+            raise typer.BadParameter(f"study {name!r} is not implemented yet") from err
+        kwargs = {"gpu_results": gpu_results} if name == "scaling" else {}
+        typer.echo(module.run(out, quick=quick, device=device, **kwargs))

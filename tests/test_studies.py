@@ -1,0 +1,42 @@
+"""Study infrastructure and the quick studies' outputs (files exist, numbers finite and in range)."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from studies.common import bootstrap_ci, markdown_table
+
+
+def test_bootstrap_ci_of_the_mean_matches_the_normal_approximation():
+    rng = np.random.default_rng(1)
+    x = rng.normal(2.0, 1.0, size=400)
+    lo, hi = bootstrap_ci(x, n_boot=4000)
+    half = 1.96 / math.sqrt(400)
+    assert lo < 2.0 < hi or abs(x.mean() - 2.0) > half  # contains the truth unless the sample is unlucky
+    assert (hi - lo) == pytest.approx(2 * half, rel=0.15)
+    assert bootstrap_ci(np.ones(10)) == (1.0, 1.0)
+
+
+def test_markdown_table_has_one_row_per_entry():
+    table = markdown_table([{"a": 1, "b": 0.5}, {"a": 2, "b": 12345.0}])
+    lines = table.strip().splitlines()
+    assert lines[0] == "| a | b |" and len(lines) == 4 and "12,345" in lines[3]
+
+
+def test_quick_scaling_study_writes_its_table_figure_and_provenance(tmp_path):
+    from studies import scaling
+
+    summary = scaling.run(str(tmp_path), quick=True)
+    folder = tmp_path / "scaling"
+    assert summary.startswith("scaling:") and (folder / "summary.txt").read_text().strip() == summary
+    assert (folder / "env_scaling.png").stat().st_size > 1000
+    rows = list(csv.DictReader(open(folder / "env_scaling.csv")))
+    assert len(rows) == 2 * len(scaling.QUICK["sizes"])
+    for r in rows:
+        rate = float(r["env_steps_per_s"])
+        assert math.isfinite(rate) and 10 < rate < 1e9
+    prov = json.loads((folder / "provenance.json").read_text())
+    assert prov["device"] == "cpu" and prov["code_version"]
