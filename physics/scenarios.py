@@ -15,6 +15,8 @@ Built-in scenarios (CoLF paper, Sec. V):
   here it is uniform in (-1.5, -1.0) x (-0.3, 0.3) m with yaw in (-0.3, 0.3) rad: between the robots
   and the goal, 1.5-2.0 m from the landmark, so the robots must go around it to push.
 - ``two_goal``: the same robots and object, landmarks at (0.5, -1.5) and (0.5, 1.5).
+- ``side_goal``: the same robots and object, landmark at (0, 2.5): the box must travel about
+  65 deg away from the robots' approach direction (the rigid-vs-free study's "goal requiring a turn").
 """
 
 from __future__ import annotations
@@ -101,4 +103,13 @@ register_scenario(Scenario("train", 1, False, _sample_train, "randomised robots,
 register_scenario(Scenario("one_goal", 1, True, _fixed_goals([(0.5, 0.0)]), "paper's one-goal scenario"))
 register_scenario(
     Scenario("two_goal", 2, True, _fixed_goals([(0.5, -1.5), (0.5, 1.5)]), "paper's two-goal scenario")
+)
+register_scenario(
+    Scenario(
+        "side_goal",
+        1,
+        True,
+        _fixed_goals([(0.0, 2.5)]),
+        "one-goal start with the landmark at (0, 2.5): the box must travel about 65 deg off the robots' approach (a turn)",
+    )
 )
