@@ -1,0 +1,164 @@
+"""Hyperparameters of one training run, in one dataclass.
+
+Each field carries a docstring (the string literal right below it); :func:`field_docs` reads them
+so that ``colf-mb train --help`` shows the same text as this file. Defaults follow rsl_rl's PPO
+and the MAPPO paper unless a comment says otherwise.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import functools
+import inspect
+import textwrap
+from dataclasses import dataclass
+
+
+@dataclass
+class TrainConfig:
+    """Everything that defines a training run; saved as ``config.json`` beside its checkpoints."""
+
+    # --- run ---------------------------------------------------------------------------------
+    method: str = "colf"
+    """Learning method: mappo, mappo_aac, colf, colf_no_aac or colf_no_ce (see rl/methods.py)."""
+    seed: int = 0
+    """Seed of the environment, the network initialisation and the sampling."""
+    device: str = "cpu"
+    """Torch device of environment, networks and rollout storage, e.g. cpu or cuda:0."""
+    total_steps: int = 10_000_000
+    """Training budget in environment steps (summed over environments); rounded up to whole iterations."""
+    out: str = "runs"
+    """Parent folder of the run folder <method>_seed<seed>_<YYYYmmdd-HHMMSS>."""
+    run_name: str = ""
+    """Run folder name inside --out; empty: <method>_seed<seed>_<time>."""
+    torch_threads: int = 0
+    """torch.set_num_threads for CPU training; 0 leaves torch's default."""
+
+    # --- environment -------------------------------------------------------------------------
+    num_envs: int = 1024
+    """Number of parallel environments."""
+    scenario: str = "train"
+    """Initial-state scenario of the environment: train, one_goal or two_goal."""
+    contact: str = "free"
+    """Robot-box contact mode: free (pushing only) or attached (latching)."""
+    robot: str = "base"
+    """Robot model fidelity of the environment."""
+    box_mass: float = 11.0
+    """Box mass [kg]."""
+    box_friction: float = 0.5
+    """Box-ground friction coefficient [-]."""
+    episode_length_s: float = 20.0
+    """Episode time-out [s]; time-outs bootstrap from the critic (they are not terminal)."""
+
+    # --- PPO ---------------------------------------------------------------------------------
+    num_steps_per_env: int = 24
+    """Rollout length per environment and iteration [steps]."""
+    num_learning_epochs: int = 5
+    """Passes over each rollout per iteration."""
+    num_mini_batches: int = 4
+    """Minibatches per epoch (the rollout's num_envs*num_steps_per_env samples are split evenly)."""
+    gamma: float = 0.99
+    """Discount factor per control step (50 Hz)."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    clip_param: float = 0.2
+    """PPO ratio clip epsilon; also the clip of the value change (in normalised value units)."""
+    value_loss_coef: float = 1.0
+    """Weight of the clipped value loss."""
+    entropy_coef: float = 0.005
+    """Weight of the entropy bonus (per robot)."""
+    learning_rate: float = 5e-4
+    """Adam learning rate (initial value when the schedule is adaptive)."""
+    schedule: str = "adaptive"
+    """Learning-rate schedule: fixed, or adaptive (rsl_rl: scale by 1.5 to keep approx-KL near --desired-kl)."""
+    desired_kl: float = 0.01
+    """Target approx-KL of the adaptive schedule."""
+    max_grad_norm: float = 1.0
+    """Gradient-norm clip, applied separately to leader, follower and critic parameters."""
+    ce_coef: float = -1.0
+    """CoLF lambda, weight of the follower's cross-entropy loss L_CE; negative: the method's default (0.03 for colf and colf_no_aac, 0 otherwise)."""
+    value_norm_beta: float = 0.99
+    """Per-iteration decay of the running mean/std used to normalise the critic's value target."""
+    normalize_observations: bool = True
+    """Normalise actor and critic inputs with running mean/std (statistics frozen at export)."""
+
+    # --- networks ----------------------------------------------------------------------------
+    hidden_dims: tuple[int, ...] = (256, 256, 128)
+    """Hidden layer widths of every actor and critic MLP (ReLU, linear output)."""
+    init_std: float = 0.5
+    """Initial standard deviation of every Gaussian policy (state independent) [m/s or rad/s]."""
+
+    # --- logging and checkpoints -------------------------------------------------------------
+    log_interval: int = 1
+    """Iterations between TensorBoard/progress-bar updates (the only host syncs of the rollout loop)."""
+    save_interval: int = 50
+    """Iterations between checkpoints (the final one is always written)."""
+    progress: bool = True
+    """Show a tqdm progress bar."""
+    resume: str = ""
+    """Checkpoint (or run folder, meaning its latest checkpoint) to continue; the run keeps its folder and config."""
+
+    def validate(self) -> None:
+        """Raise ValueError naming the bad field and its valid choices."""
+        from rl.methods import METHODS
+
+        _choice("method", self.method, sorted(METHODS))
+        _choice("schedule", self.schedule, ["adaptive", "fixed"])
+        for name in ("num_envs", "total_steps", "num_steps_per_env", "num_learning_epochs",
+                     "num_mini_batches", "log_interval", "save_interval"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if (self.num_envs * self.num_steps_per_env) % self.num_mini_batches:
+            raise ValueError(
+                f"num_envs*num_steps_per_env ({self.num_envs * self.num_steps_per_env}) must be divisible "
+                f"by num_mini_batches ({self.num_mini_batches})")
+        if not 0.0 < self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
+            raise ValueError(f"need 0 < gamma <= 1 and 0 <= gae_lambda <= 1, got {self.gamma}, {self.gae_lambda}")
+        if self.init_std <= 0 or self.learning_rate <= 0 or self.clip_param <= 0:
+            raise ValueError("init_std, learning_rate and clip_param must be positive")
+        if not self.hidden_dims or min(self.hidden_dims) <= 0:
+            raise ValueError(f"hidden_dims must be non-empty positive widths, got {self.hidden_dims}")
+
+    def to_dict(self) -> dict:
+        data = dataclasses.asdict(self)
+        data["hidden_dims"] = list(self.hidden_dims)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "TrainConfig":
+        """Build from a saved dict; unknown keys are errors (a config from another version)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig fields {unknown}; valid: {sorted(names)}")
+        data = dict(data)
+        if "hidden_dims" in data:
+            data["hidden_dims"] = tuple(int(w) for w in data["hidden_dims"])
+        return cls(**data)
+
+
+def _choice(name: str, value: str, valid: list[str]) -> None:
+    if value not in valid:
+        raise ValueError(f"unknown {name} {value!r}; valid choices: {', '.join(valid)}")
+
+
+@functools.lru_cache(maxsize=None)
+def field_docs(cls: type = TrainConfig) -> dict[str, str]:
+    """Map field name -> the docstring written below it in the class body."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs: dict[str, str] = {}
+    for node, following in zip(body, body[1:]):
+        if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+                and isinstance(following, ast.Expr) and isinstance(following.value, ast.Constant)
+                and isinstance(following.value.value, str)):
+            docs[node.target.id] = " ".join(following.value.value.split())
+    return docs
+
+
+def config_fields() -> list[dataclasses.Field]:
+    return list(dataclasses.fields(TrainConfig))
+
+
+__all__ = ["TrainConfig", "field_docs", "config_fields"]

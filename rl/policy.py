@@ -1,0 +1,53 @@
+"""A trained checkpoint as a :class:`colf_mb.controller.Controller` (deterministic mean actions)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from rl import checkpoint as ckpt
+from rl.methods import select
+
+#: Where shipped checkpoints live inside the package: colf_mb/assets/policies/<method>.pt
+SHIPPED_DIR = Path(__file__).resolve().parent.parent / "colf_mb" / "assets" / "policies"
+
+
+def resolve_checkpoint(name_or_path: str | Path) -> Path:
+    """A checkpoint file, a run folder (its latest checkpoint) or the name of a shipped policy."""
+    path = Path(name_or_path)
+    if path.exists():
+        return ckpt.latest_checkpoint(path)
+    shipped = SHIPPED_DIR / f"{name_or_path}.pt"
+    if shipped.is_file():
+        return shipped
+    available = sorted(p.stem for p in SHIPPED_DIR.glob("*.pt")) if SHIPPED_DIR.is_dir() else []
+    raise FileNotFoundError(f"no checkpoint file or run folder {str(name_or_path)!r}, and no shipped policy of "
+                            f"that name (shipped: {', '.join(available) or 'none'})")
+
+
+class LearnedPolicy:
+    """Leader and follower actors of a checkpoint; ``act`` returns their mean actions, clipped.
+
+    Each actor reads only its own observation source (CoLF's follower: obs["follower"], which has
+    no goal information). The policies are memoryless, so ``reset`` has nothing to clear.
+    """
+
+    def __init__(self, checkpoint: str | Path, device: str | torch.device = "cpu"):
+        payload = ckpt.load(resolve_checkpoint(checkpoint), device=device)
+        self.model, self.cfg = ckpt.model_from_checkpoint(payload, device)
+        self.sources = payload["sources"]
+        self.action_limit = torch.tensor(payload["action_limit"], dtype=torch.float32, device=device)
+        self.checkpoint_path = payload["path"]
+        self.name = self.cfg.method
+
+    def reset(self, env, env_ids: torch.Tensor | None = None) -> None:
+        """Stateless policies: nothing to reset."""
+
+    @torch.no_grad()
+    def act(self, env, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Mean commands [N, 2, 3] (vx, vy [m/s], wz [rad/s]) in each robot's base frame."""
+        leader = self.model.leader(select(obs, self.sources["leader"]))
+        follower = self.model.follower(select(obs, self.sources["follower"]))
+        actions = torch.stack([leader, follower], 1)
+        return torch.maximum(torch.minimum(actions, self.action_limit), -self.action_limit)

@@ -1,0 +1,293 @@
+"""On-policy runner: collects rollouts from a TransportEnv, updates MAPPO/CoLF, logs, checkpoints.
+
+Everything stays on ``cfg.device``. The rollout loop has no host sync; statistics accumulate in
+device tensors and are read once per ``log_interval`` iterations (one ``tolist``), and the update
+syncs once per minibatch (NaN check, adaptive learning rate).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from datetime import datetime
+from pathlib import Path
+
+import torch
+
+from rl import checkpoint as ckpt
+from rl.algorithm import MAPPO
+from rl.checks import RolloutFiniteMonitor
+from rl.config import TrainConfig
+from rl.methods import get_method, resolve_ce_coef, select, source_dim
+from rl.storage import RolloutStorage
+
+ROLES = ("leader", "follower", "critic")
+
+
+def make_env(cfg: TrainConfig, seed: int):
+    """The TransportEnv that ``cfg`` describes."""
+    from physics import EnvConfig, TransportEnv
+
+    return TransportEnv(EnvConfig(num_envs=cfg.num_envs, device=cfg.device, scenario=cfg.scenario,
+                                  contact=cfg.contact, robot=cfg.robot, box_mass=cfg.box_mass,
+                                  box_friction=cfg.box_friction, seed=seed,
+                                  episode_length_s=cfg.episode_length_s))
+
+
+def default_run_name(cfg: TrainConfig) -> str:
+    return f"{cfg.method}_seed{cfg.seed}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+
+
+class EpisodeStats:
+    """Device-side sums of per-step reward terms and of finished episodes' returns."""
+
+    def __init__(self, num_envs: int, device: torch.device):
+        self.num_envs, self.device = num_envs, device
+        self.running: dict[str, torch.Tensor] = {}
+        self.sums: dict[str, torch.Tensor] = {}
+        self.steps = 0
+
+    @staticmethod
+    def terms(reward: torch.Tensor, info: dict) -> dict[str, torch.Tensor]:
+        """Per-environment [N] scalars to log: the mean reward and each reward term (per robot)."""
+        out = {"reward_mean_over_robots": reward.mean(-1)}
+        for name, value in info.get("terms", {}).items():
+            if value.dim() == 2 and value.shape[1] == 2:
+                out[f"{name}_leader"], out[f"{name}_follower"] = value[:, 0], value[:, 1]
+            else:
+                out[name] = value.reshape(value.shape[0], -1).mean(-1)
+        return out
+
+    def _add(self, name: str, value: torch.Tensor) -> None:
+        if name not in self.sums:
+            self.sums[name] = torch.zeros((), device=self.device)
+        self.sums[name] += value
+
+    def record(self, reward: torch.Tensor, info: dict, terminated: torch.Tensor, truncated: torch.Tensor,
+               dt: float) -> None:
+        done = terminated | truncated
+        done_f = done.float()
+        for name, value in self.terms(reward, info).items():
+            self._add(f"step/{name}", value.mean())
+            if name not in self.running:
+                self.running[name] = torch.zeros(self.num_envs, device=self.device)
+            self.running[name] += value
+            self._add(f"episode/{name}", (self.running[name] * done_f).sum())
+            self.running[name] *= 1.0 - done_f
+        if "length_s" not in self.running:
+            self.running["length_s"] = torch.zeros(self.num_envs, device=self.device)
+        self.running["length_s"] += dt
+        self._add("episode/length_s", (self.running["length_s"] * done_f).sum())
+        self.running["length_s"] *= 1.0 - done_f
+        self._add("count/episodes", done_f.sum())
+        self._add("count/terminated", terminated.float().sum())
+        self._add("count/truncated", (truncated & ~terminated).float().sum())
+        self.steps += 1
+
+    def read_and_reset(self) -> dict[str, float]:
+        """Means: per-step terms over steps, episode sums over finished episodes (one host sync)."""
+        if not self.sums:
+            return {}
+        names = list(self.sums)
+        values = dict(zip(names, torch.stack([self.sums[n] for n in names]).tolist()))
+        episodes = values["count/episodes"]
+        out = {}
+        for name, value in values.items():
+            if name.startswith("step/"):
+                out[name] = value / max(self.steps, 1)
+            elif name.startswith("episode/") and episodes > 0:
+                out[name] = value / episodes
+            elif name.startswith("count/"):
+                out[name] = value
+        for tensor in self.sums.values():
+            tensor.zero_()
+        self.steps = 0
+        return out
+
+
+class Runner:
+    """Trains one method on one environment; ``learn()`` runs until ``cfg.total_steps``."""
+
+    def __init__(self, cfg: TrainConfig, env=None, resume_payload: dict | None = None):
+        cfg.validate()
+        self.cfg = cfg
+        self.spec = get_method(cfg.method)
+        self.ce_coef = resolve_ce_coef(self.spec, cfg.ce_coef)
+        self.device = torch.device(cfg.device)
+        if cfg.torch_threads > 0:
+            torch.set_num_threads(cfg.torch_threads)
+        self.iteration, self.env_steps = 0, 0
+        torch.manual_seed(cfg.seed)
+        self.generator = torch.Generator(device=self.device)
+        self.generator.manual_seed(cfg.seed)
+        if resume_payload is not None:
+            self.iteration, self.env_steps = resume_payload["iteration"], resume_payload["env_steps"]
+        # A resumed run gets a fresh environment; a different seed keeps it from replaying the
+        # initial states of the first segment.
+        self.env = env if env is not None else make_env(cfg, seed=cfg.seed + self.iteration)
+        if self.env.num_envs != cfg.num_envs:
+            raise ValueError(f"environment has {self.env.num_envs} envs, config says {cfg.num_envs}")
+        self.sources = {"leader": self.spec.leader_obs, "follower": self.spec.follower_obs,
+                        "critic": self.spec.critic_obs}
+        self.input_dims = {role: source_dim(self.env.obs_dims, src) for role, src in self.sources.items()}
+        self.model = ckpt.build_model(cfg, self.input_dims).to(self.device)
+        self.algorithm = MAPPO(self.model, cfg, self.ce_coef)
+        self.storage = RolloutStorage(cfg.num_steps_per_env, cfg.num_envs, self.input_dims, device=self.device)
+        self.monitor = RolloutFiniteMonitor(self.device)
+        self.stats = EpisodeStats(cfg.num_envs, self.device)
+        if resume_payload is not None:
+            self._restore(resume_payload)
+        self.run_dir = Path(cfg.out) / (cfg.run_name or default_run_name(cfg))
+        self.writer = None
+
+    # --- checkpoints ---------------------------------------------------------------------------
+    def state(self) -> dict:
+        return {"format_version": ckpt.FORMAT_VERSION, "config": self.cfg.to_dict(), "method": self.cfg.method,
+                "ce_coef": self.ce_coef, "input_dims": self.input_dims, "sources": self.sources,
+                "action_limit": self.env.action_limit.detach().cpu().tolist(), "dt": float(self.env.dt),
+                "iteration": self.iteration, "env_steps": self.env_steps, "model": self.model.state_dict(),
+                "optimizer": self.algorithm.optimizer.state_dict(), "learning_rate": self.algorithm.learning_rate,
+                "rng": {"torch": torch.get_rng_state(), "generator": self.generator.get_state()}}
+
+    def _restore(self, payload: dict) -> None:
+        self.model.load_state_dict(payload["model"])
+        self.algorithm.optimizer.load_state_dict(payload["optimizer"])
+        self.algorithm.learning_rate = payload["learning_rate"]
+        for group in self.algorithm.optimizer.param_groups:
+            group["lr"] = payload["learning_rate"]
+        torch.set_rng_state(payload["rng"]["torch"].cpu())
+        self.generator.set_state(payload["rng"]["generator"].cpu())
+
+    def save(self, final: bool = False) -> Path:
+        path = ckpt.save_atomic(self.state(), self.run_dir / "checkpoints" / ckpt.checkpoint_name(self.iteration))
+        if final:
+            ckpt.save_atomic(self.state(), self.run_dir / "checkpoints" / "final.pt")
+        return path
+
+    @classmethod
+    def resume(cls, path: str | Path, total_steps: int | None = None, device: str | None = None,
+               progress: bool | None = None, env=None) -> "Runner":
+        """Continue the run of checkpoint ``path`` (file or run folder) in its own folder."""
+        payload = ckpt.load(path, device=device or "cpu")
+        cfg = TrainConfig.from_dict(payload["config"])
+        if total_steps is not None:
+            cfg.total_steps = total_steps
+        if device is not None:
+            cfg.device = device
+        if progress is not None:
+            cfg.progress = progress
+        run_dir = Path(payload["path"]).resolve().parent.parent
+        cfg.out, cfg.run_name = str(run_dir.parent), run_dir.name
+        return cls(cfg, env=env, resume_payload=payload)
+
+    # --- rollout -------------------------------------------------------------------------------
+    def inputs(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        return {role: select(obs, src) for role, src in self.sources.items()}
+
+    def _check_inputs(self, inputs: dict[str, torch.Tensor], step: int, prefix: str = "observation") -> None:
+        for role, tensor in inputs.items():
+            self.monitor.observe(f"{prefix} {self.sources[role]!r} ({role} input)", tensor, step)
+
+    @torch.no_grad()
+    def collect(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Fill the storage with one rollout; returns the observation after its last step."""
+        self.storage.clear()
+        self.monitor.reset()
+        for step in range(self.cfg.num_steps_per_env):
+            inputs = self.inputs(obs)
+            self._check_inputs(inputs, step)
+            actions, log_probs = self.algorithm.act(inputs["leader"], inputs["follower"], self.generator)
+            self.monitor.observe("sampled actions (policy output)", actions, step)
+            values, values_normalized = self.algorithm.values(inputs["critic"])
+            self.monitor.observe("critic value (critic output)", values, step)
+            obs, reward, terminated, truncated, info = self.env.step(actions)
+            self.monitor.observe("reward", reward, step)
+            final_critic = select(info["final_obs"], self.sources["critic"])
+            self.monitor.observe(f"final observation {self.sources['critic']!r} (time-out bootstrap)",
+                                 final_critic, step)
+            timeout = truncated & ~terminated
+            bootstrap = torch.where(timeout, self.algorithm.values(final_critic)[0], 0.0)
+            self.storage.add(inputs, actions, log_probs, values, values_normalized, reward,
+                             terminated | truncated, bootstrap)
+            self.stats.record(reward, info, terminated, truncated, float(self.env.dt))
+        last_critic = select(obs, self.sources["critic"])
+        self.monitor.observe(f"observation {self.sources['critic']!r} (critic input)", last_critic,
+                             self.cfg.num_steps_per_env)
+        self.storage.compute_returns(self.algorithm.values(last_critic)[0], self.cfg.gamma, self.cfg.gae_lambda)
+        return obs
+
+    def explained_variance(self) -> torch.Tensor:
+        returns, values = self.storage.returns, self.storage.values
+        return 1.0 - (returns - values).var() / returns.var().clamp(min=1e-8)
+
+    # --- training loop -------------------------------------------------------------------------
+    @property
+    def steps_per_iteration(self) -> int:
+        return self.cfg.num_envs * self.cfg.num_steps_per_env
+
+    def _open_logs(self) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        (self.run_dir / "config.json").write_text(json.dumps(self.cfg.to_dict(), indent=2) + "\n")
+        # purge_step drops events a killed run wrote after its last checkpoint.
+        self.writer = SummaryWriter(log_dir=str(self.run_dir), purge_step=self.env_steps or None)
+
+    def learn(self) -> dict[str, float]:
+        """Train until ``total_steps``; returns the last logged scalars."""
+        from tqdm import tqdm
+
+        cfg = self.cfg
+        self._open_logs()
+        obs = self.env.reset()
+        target_iterations = -(-cfg.total_steps // self.steps_per_iteration)
+        bar = tqdm(total=target_iterations * self.steps_per_iteration, initial=self.env_steps, unit="step",
+                   unit_scale=True, disable=not cfg.progress, desc=f"{cfg.method} seed {cfg.seed}")
+        logged: dict[str, float] = {}
+        last_time, last_steps = time.perf_counter(), self.env_steps
+        try:
+            while self.iteration < target_iterations:
+                start = time.perf_counter()
+                obs = self.collect(obs)
+                self.monitor.raise_if_bad(self.iteration)
+                explained_variance = self.explained_variance()
+                collected = time.perf_counter()
+                losses = self.algorithm.update(self.storage, self.generator)
+                # Statistics change only between iterations, so collection and update of one
+                # rollout see the same normalised inputs (the PPO ratio starts at exactly 1).
+                self.model.update_normalizers(*(self.storage.obs[role].flatten(0, 1) for role in ROLES))
+                self.iteration += 1
+                self.env_steps += self.steps_per_iteration
+                bar.update(self.steps_per_iteration)
+                if self.iteration % cfg.log_interval == 0 or self.iteration == target_iterations:
+                    now = time.perf_counter()
+                    logged = self._log(losses, explained_variance, (now - last_time), self.env_steps - last_steps,
+                                       collected - start, now - collected)
+                    last_time, last_steps = now, self.env_steps
+                    bar.set_postfix({"reward": f"{logged.get('step/reward_mean_over_robots', float('nan')):.3f}",
+                                     "r_obj": f"{logged.get('step/r_obj', float('nan')):.3f}",
+                                     "steps/s": f"{logged['perf/steps_per_s']:.0f}"})
+                if self.iteration % cfg.save_interval == 0 and self.iteration < target_iterations:
+                    self.save()
+            self.save(final=True)
+        finally:
+            bar.close()
+            self.writer.close()
+        return logged
+
+    def _log(self, losses: dict[str, float], explained_variance: torch.Tensor, wall_s: float, steps: int,
+             collect_s: float, update_s: float) -> dict[str, float]:
+        scalars = self.stats.read_and_reset()
+        scalars["value/explained_variance"] = float(explained_variance)
+        for name, value in losses.items():
+            group = "loss" if not name.startswith(("approx_kl", "clip_fraction", "grad_norm", "learning_rate")) \
+                else "policy"
+            scalars[f"{group}/{name}"] = value
+        for robot, actor in zip(("leader", "follower"), self.model.actors):
+            scalars[f"policy/std_{robot}"] = float(actor.log_std.exp().mean())
+        scalars["perf/steps_per_s"] = steps / max(wall_s, 1e-9)
+        scalars["perf/collect_s"], scalars["perf/update_s"] = collect_s, update_s
+        scalars["train/iteration"] = self.iteration
+        for name, value in scalars.items():
+            self.writer.add_scalar(name, value, self.env_steps)
+        return scalars
