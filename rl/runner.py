@@ -284,7 +284,7 @@ class Runner:
                 else "policy"
             scalars[f"{group}/{name}"] = value
         for robot, actor in zip(("leader", "follower"), self.model.actors):
-            scalars[f"policy/std_{robot}"] = float(actor.log_std.exp().mean())
+            scalars[f"policy/std_{robot}"] = float(actor.log_std.detach().exp().mean())
         scalars["perf/steps_per_s"] = steps / max(wall_s, 1e-9)
         scalars["perf/collect_s"], scalars["perf/update_s"] = collect_s, update_s
         scalars["train/iteration"] = self.iteration
