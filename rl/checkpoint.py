@@ -64,7 +64,7 @@ def build_model(cfg: TrainConfig, input_dims: dict[str, int]) -> ActorCritic:
     ce_coef = resolve_ce_coef(spec, cfg.ce_coef)
     return ActorCritic(input_dims["leader"], input_dims["follower"], input_dims["critic"], tuple(cfg.hidden_dims),
                        cfg.init_std, follower_predicts_leader=ce_coef > 0, value_norm_beta=cfg.value_norm_beta,
-                       normalize_observations=cfg.normalize_observations)
+                       normalize_observations=cfg.obs_norm)
 
 
 def model_from_checkpoint(payload: dict, device: str | torch.device = "cpu") -> tuple[ActorCritic, TrainConfig]:

@@ -50,6 +50,8 @@ class TrainConfig:
     """Box-ground friction coefficient [-]."""
     episode_length_s: float = 20.0
     """Episode time-out [s]; time-outs bootstrap from the critic (they are not terminal)."""
+    env_check_nan: str = "auto"
+    """Environment's own per-step NaN check (a host sync each step): on, off, or auto (on for cpu, off on a GPU; the learner still checks observations once per rollout)."""
 
     # --- PPO ---------------------------------------------------------------------------------
     num_steps_per_env: int = 24
@@ -80,7 +82,7 @@ class TrainConfig:
     """CoLF lambda, weight of the follower's cross-entropy loss L_CE; negative: the method's default (0.03 for colf and colf_no_aac, 0 otherwise)."""
     value_norm_beta: float = 0.99
     """Per-iteration decay of the running mean/std used to normalise the critic's value target."""
-    normalize_observations: bool = True
+    obs_norm: bool = True
     """Normalise actor and critic inputs with running mean/std (statistics frozen at export)."""
 
     # --- networks ----------------------------------------------------------------------------
@@ -105,6 +107,7 @@ class TrainConfig:
 
         _choice("method", self.method, sorted(METHODS))
         _choice("schedule", self.schedule, ["adaptive", "fixed"])
+        _choice("env_check_nan", self.env_check_nan, ["auto", "on", "off"])
         for name in ("num_envs", "total_steps", "num_steps_per_env", "num_learning_epochs",
                      "num_mini_batches", "log_interval", "save_interval"):
             if getattr(self, name) <= 0:
@@ -119,6 +122,12 @@ class TrainConfig:
             raise ValueError("init_std, learning_rate and clip_param must be positive")
         if not self.hidden_dims or min(self.hidden_dims) <= 0:
             raise ValueError(f"hidden_dims must be non-empty positive widths, got {self.hidden_dims}")
+
+    @property
+    def env_nan_check_enabled(self) -> bool:
+        if self.env_check_nan == "auto":
+            return not self.device.startswith("cuda")
+        return self.env_check_nan == "on"
 
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)

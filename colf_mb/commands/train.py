@@ -1,0 +1,147 @@
+"""``colf-mb train``, ``colf-mb eval`` and ``colf-mb export policy``.
+
+``train``'s options are generated from :class:`rl.config.TrainConfig`: one option per field, its
+help text the field's docstring, so the dataclass stays the single source of hyperparameters.
+Heavy imports (torch, physics) happen inside the commands.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import json
+from typing import Annotated
+
+import typer
+
+# CLI type of each TrainConfig annotation (the dataclass uses postponed annotations: strings).
+_CLI_TYPES = {"str": str, "int": int, "float": float, "bool": bool, "tuple[int, ...]": str}
+# Options a resumed run may change; everything else is the saved run's configuration.
+_RESUME_OVERRIDES = {"total_steps", "device", "progress", "torch_threads", "resume"}
+
+
+def _option_name(field_name: str) -> str:
+    return "--" + field_name.replace("_", "-")
+
+
+def _parse_widths(text: str) -> tuple[int, ...]:
+    try:
+        widths = tuple(int(part) for part in text.split(",") if part.strip())
+    except ValueError:
+        raise typer.BadParameter(f"hidden widths must be comma-separated integers, got {text!r}") from None
+    return widths
+
+
+def _config_from_options(options: dict):
+    from rl.config import TrainConfig
+
+    values = dict(options)
+    values["hidden_dims"] = _parse_widths(values["hidden_dims"])
+    cfg = TrainConfig(**values)
+    try:
+        cfg.validate()
+    except ValueError as error:
+        raise typer.BadParameter(str(error)) from None
+    return cfg
+
+
+def _explicit_options(ctx: typer.Context, names) -> list[str]:
+    from click.core import ParameterSource
+
+    return [n for n in names if ctx.get_parameter_source(n) == ParameterSource.COMMANDLINE]
+
+
+def train(ctx: typer.Context, **options) -> None:
+    """Train a MAPPO/CoLF policy pair on the transport environment (every option: a TrainConfig field)."""
+    from rl.runner import Runner
+
+    if options["resume"]:
+        changed = [n for n in _explicit_options(ctx, options) if n not in _RESUME_OVERRIDES]
+        if changed:
+            raise typer.BadParameter(
+                f"--resume keeps the run's saved configuration; cannot change {', '.join(map(_option_name, changed))} "
+                f"(allowed: {', '.join(map(_option_name, sorted(_RESUME_OVERRIDES - {'resume'})))})")
+        given = set(_explicit_options(ctx, options))
+        runner = Runner.resume(options["resume"],
+                               total_steps=options["total_steps"] if "total_steps" in given else None,
+                               device=options["device"] if "device" in given else None,
+                               progress=options["progress"] if "progress" in given else None)
+    else:
+        runner = Runner(_config_from_options(options))
+    typer.echo(f"run folder: {runner.run_dir}  (iteration {runner.iteration}, {runner.env_steps} env-steps so far)")
+    logged = runner.learn()
+    typer.echo(json.dumps({"final_checkpoint": str(runner.run_dir / "checkpoints" / "final.pt"),
+                           "env_steps": runner.env_steps, "iteration": runner.iteration,
+                           "steps_per_s": logged.get("perf/steps_per_s"),
+                           "r_obj_per_step": logged.get("step/r_obj")}))
+
+
+def _train_signature() -> inspect.Signature:
+    from rl.config import TrainConfig, field_docs
+
+    docs = field_docs(TrainConfig)
+    params = [inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=typer.Context)]
+    for field in dataclasses.fields(TrainConfig):
+        cli_type = _CLI_TYPES[field.type]
+        default = field.default
+        help_text = docs.get(field.name, "")
+        if field.type == "tuple[int, ...]":
+            default = ",".join(str(w) for w in default)
+            help_text += " Comma-separated."
+        # Escape "[": typer renders help with rich markup, which would swallow units like "[kg]".
+        names = _option_name(field.name)
+        if cli_type is bool:
+            names += "/--no-" + names[2:]
+        option = typer.Option(names, help=help_text.replace("[", "\\["))
+        params.append(inspect.Parameter(field.name, inspect.Parameter.KEYWORD_ONLY, default=default,
+                                        annotation=Annotated[cli_type, option]))
+    return inspect.Signature(params)
+
+
+train.__signature__ = _train_signature()
+
+
+def evaluate_checkpoint(
+    checkpoint: Annotated[str, typer.Option(help="Checkpoint file, run folder (latest checkpoint) or shipped policy name.")],
+    scenario: Annotated[str, typer.Option(help="Evaluation scenario: one_goal or two_goal.")] = "one_goal",
+    trials: Annotated[int, typer.Option(help="Episodes, run as that many parallel environments.")] = 100,
+    contact: Annotated[str, typer.Option(help="Contact mode: free or attached.")] = "free",
+    seed: Annotated[int, typer.Option(help="Seed of the initial states.")] = 0,
+    device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Run a checkpoint's deterministic (mean) actions with ground-truth object and goal positions."""
+    try:
+        from colf_mb.evaluation import evaluate
+    except ImportError as error:
+        raise typer.Exit(f"colf_mb.evaluation is not available ({error}); it lands with the evaluation issue") from None
+    from rl.policy import LearnedPolicy
+
+    policy = LearnedPolicy(checkpoint, device=device)
+    result = evaluate(policy, scenario, trials, contact=contact, seed=seed, device=device)
+    result = {"checkpoint": policy.checkpoint_path, "method": policy.name, **result}
+    if as_json:
+        typer.echo(json.dumps(result))
+    else:
+        typer.echo(" ".join(f"{k}={v}" for k, v in result.items()))
+
+
+def export_policy_command(
+    checkpoint: Annotated[str, typer.Option(help="Checkpoint file, run folder or shipped policy name.")],
+    out: Annotated[str, typer.Option(help="Output folder for leader/follower .pt (TorchScript), .onnx and export.json.")],
+    onnx: Annotated[str, typer.Option(help="ONNX export: auto (if the onnx package is installed), on or off.")] = "auto",
+) -> None:
+    """Export each actor (observation -> clipped mean command) for deployment."""
+    from rl.export import export_policy
+
+    choices = {"auto": None, "on": True, "off": False}
+    if onnx not in choices:
+        raise typer.BadParameter(f"unknown --onnx {onnx!r}; valid choices: {', '.join(choices)}")
+    typer.echo(json.dumps(export_policy(checkpoint, out, onnx=choices[onnx]), indent=2))
+
+
+def register(groups: dict) -> None:
+    root, export = groups["root"], groups["export"]
+    root.command("train", context_settings={"show_default": True})(train)
+    root.command("eval")(evaluate_checkpoint)
+    export.command("policy")(export_policy_command)
