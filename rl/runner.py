@@ -216,6 +216,15 @@ class Runner:
         self.storage.compute_returns(self.algorithm.values(last_critic)[0], self.cfg.gamma, self.cfg.gae_lambda)
         return obs
 
+    def _randomize_episode_start(self) -> None:
+        """Desynchronise time-outs: each env's step counter uniform in [0, max_episode_steps)."""
+        counter = getattr(self.env, "episode_step", None)
+        if counter is None:
+            raise AttributeError("randomize_episode_start needs env.episode_step (per-env step counter); "
+                                 "pass --no-randomize-episode-start for this environment")
+        counter.copy_(torch.randint(0, int(self.env.max_episode_steps), counter.shape, device=counter.device,
+                                    generator=self.generator))
+
     def explained_variance(self) -> torch.Tensor:
         returns, values = self.storage.returns, self.storage.values
         return 1.0 - (returns - values).var() / returns.var().clamp(min=1e-8)
@@ -240,6 +249,8 @@ class Runner:
         cfg = self.cfg
         self._open_logs()
         obs = self.env.reset()
+        if cfg.randomize_episode_start:
+            self._randomize_episode_start()
         target_iterations = -(-cfg.total_steps // self.steps_per_iteration)
         bar = tqdm(total=target_iterations * self.steps_per_iteration, initial=self.env_steps, unit="step",
                    unit_scale=True, disable=not cfg.progress, desc=f"{cfg.method} seed {cfg.seed}")

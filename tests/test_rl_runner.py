@@ -1,0 +1,108 @@
+"""Runner plumbing on a small torch stand-in env: time-out bootstrap, resume, NaN stops."""
+
+import pytest
+import torch
+from rl_fakes import PointTransportEnv
+
+from rl import checkpoint as ckpt
+from rl.checks import NonFiniteError
+from rl.config import TrainConfig
+from rl.runner import Runner
+
+NUM_ENVS, STEPS = 8, 4
+
+
+def _cfg(tmp_path, iterations=2, **kw):
+    base = dict(method="colf", num_envs=NUM_ENVS, num_steps_per_env=STEPS, num_mini_batches=2, num_learning_epochs=2,
+                total_steps=NUM_ENVS * STEPS * iterations, out=str(tmp_path), run_name="run", progress=False,
+                save_interval=1, hidden_dims=(32, 32), seed=3)
+    base.update(kw)
+    return TrainConfig(**base)
+
+
+class RecordingEnv(PointTransportEnv):
+    """Keeps what step() returned, to compare with what the runner stored."""
+
+    def step(self, actions):
+        out = super().step(actions)
+        self.record.append(out)
+        return out
+
+
+def test_time_outs_bootstrap_from_final_observation_and_terminations_do_not(tmp_path):
+    env = RecordingEnv(NUM_ENVS, max_episode_steps=3)
+    env.record = []
+    runner = Runner(_cfg(tmp_path), env=env)
+    obs = env.reset()
+    # Make env 0 end by success (terminated) at its 3rd step, when the others time out.
+    env.goal[0] = env.box_pos[0] + torch.tensor([0.15, 0.0])
+    env.robot_pos[0] = torch.tensor([[-5.0, -5.0], [5.0, 5.0]])
+    runner.collect(obs)
+    storage = runner.storage
+    for t, (_, _, terminated, truncated, info) in enumerate(env.record):
+        final_values = runner.model.value(info["final_obs"]["critic_aac"])
+        expected = torch.where(truncated & ~terminated, final_values, 0.0)
+        torch.testing.assert_close(storage.bootstrap_values[t], expected)
+        assert torch.equal(storage.dones[t], terminated | truncated)
+    assert storage.dones[0].sum() == 1 and bool(storage.dones[0, 0])  # env 0 terminated at step 1 of the rollout
+    assert storage.dones[2].sum() == NUM_ENVS - 1  # the others time out at their 3rd step
+    assert (storage.bootstrap_values[2, 1:] != 0).all() and storage.bootstrap_values[0, 0] == 0
+
+
+def test_resume_continues_step_counter_optimiser_and_run_folder(tmp_path):
+    first = Runner(_cfg(tmp_path, iterations=2), env=PointTransportEnv(NUM_ENVS))
+    first.learn()
+    run_dir = first.run_dir
+    saved = ckpt.load(run_dir)
+    assert saved["path"].endswith("model_000002.pt") and saved["env_steps"] == 2 * NUM_ENVS * STEPS
+
+    resumed = Runner.resume(run_dir, total_steps=3 * NUM_ENVS * STEPS, env=PointTransportEnv(NUM_ENVS, seed=1))
+    assert (resumed.iteration, resumed.env_steps) == (2, 2 * NUM_ENVS * STEPS)
+    assert resumed.run_dir.resolve() == run_dir.resolve()
+    restored = resumed.algorithm.optimizer.state_dict()
+    for key, state in saved["optimizer"]["state"].items():
+        for name in ("exp_avg", "exp_avg_sq", "step"):
+            torch.testing.assert_close(restored["state"][key][name], state[name])
+    for name, tensor in saved["model"].items():
+        torch.testing.assert_close(resumed.model.state_dict()[name], tensor)
+    assert resumed.algorithm.learning_rate == saved["learning_rate"]
+
+    resumed.learn()
+    updates_per_iteration = 2 * 2  # epochs * minibatches
+    final = ckpt.load(run_dir / "checkpoints" / "final.pt")
+    assert (final["iteration"], final["env_steps"]) == (3, 3 * NUM_ENVS * STEPS)
+    adam_steps = {float(s["step"]) for s in final["optimizer"]["state"].values()}
+    assert adam_steps == {3.0 * updates_per_iteration}
+    assert (run_dir / "checkpoints" / "model_000003.pt").is_file()
+
+
+def test_nan_observation_stops_training_naming_the_group(tmp_path):
+    env = PointTransportEnv(NUM_ENVS, nan_group="follower", nan_at_step=6)
+    runner = Runner(_cfg(tmp_path, iterations=3), env=env)
+    with pytest.raises(NonFiniteError, match=r"observation 'follower' \(follower input\) \(first at rollout step 2\)"):
+        runner.learn()
+    # Iteration 1 (steps 0-3) was fine; the NaN came in iteration 2 and nothing was saved after it.
+    assert runner.iteration == 1
+    assert not (runner.run_dir / "checkpoints" / "final.pt").exists()
+
+
+def test_nan_loss_stops_training_naming_the_loss(tmp_path):
+    runner = Runner(_cfg(tmp_path), env=PointTransportEnv(NUM_ENVS))
+    before = {k: v.clone() for k, v in runner.model.state_dict().items()}
+    with torch.no_grad():
+        runner.model.follower.aux_log_std.fill_(float("nan"))
+    with pytest.raises(NonFiniteError, match="non-finite cross_entropy.*PPO update, minibatch 0"):
+        runner.learn()
+    # The optimiser never stepped on the bad loss: the leader is untouched.
+    for name, value in runner.model.leader.state_dict().items():
+        if not name.startswith("normalizer"):
+            torch.testing.assert_close(value, before[f"leader.{name}"])
+
+
+def test_bad_config_is_refused_with_choices():
+    with pytest.raises(ValueError, match="valid choices: colf, colf_no_aac, colf_no_ce, mappo, mappo_aac"):
+        TrainConfig(method="ppo").validate()
+    with pytest.raises(ValueError, match="divisible"):
+        TrainConfig(num_envs=5, num_steps_per_env=3, num_mini_batches=4).validate()
+    with pytest.raises(ValueError, match="unknown TrainConfig fields"):
+        TrainConfig.from_dict({"method": "colf", "lr": 1.0})
