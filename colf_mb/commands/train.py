@@ -46,9 +46,8 @@ def _config_from_options(options: dict):
 
 
 def _explicit_options(ctx: typer.Context, names) -> list[str]:
-    from click.core import ParameterSource
-
-    return [n for n in names if ctx.get_parameter_source(n) == ParameterSource.COMMANDLINE]
+    # Compare by name: recent typer vendors click, so its ParameterSource is not click's.
+    return [n for n in names if getattr(ctx.get_parameter_source(n), "name", None) == "COMMANDLINE"]
 
 
 def train(ctx: typer.Context, **options) -> None:

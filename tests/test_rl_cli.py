@@ -1,0 +1,80 @@
+"""colf-mb train / eval / export policy: options from TrainConfig, errors, an end-to-end run."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from colf_mb.cli import app
+from rl import checkpoint as ckpt
+from rl.config import TrainConfig, field_docs
+
+cli = CliRunner()
+SMALL = ["--num-envs", "4", "--num-steps-per-env", "4", "--num-mini-batches", "2", "--num-learning-epochs", "1",
+         "--hidden-dims", "32,32", "--no-progress"]
+
+
+def test_every_config_field_is_an_option_with_its_docstring():
+    import typer.main
+
+    train = typer.main.get_command(app).commands["train"]
+    options = {p.name: p for p in train.params if p.name != "ctx"}
+    docs = field_docs(TrainConfig)
+    assert set(docs) == set(TrainConfig.__dataclass_fields__) == set(options) - {"help"}
+    for name, doc in docs.items():
+        assert "--" + name.replace("_", "-") in options[name].opts
+        # help text is the docstring ("[" escaped for rich markup; tuples get a format hint)
+        assert options[name].help.replace("\\[", "[").startswith(doc)
+    result = cli.invoke(app, ["train", "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0 and "Box mass [kg]." in result.output
+
+
+def test_unknown_option_and_bad_values_are_errors():
+    result = cli.invoke(app, ["train", "--learning-rat", "1e-3"])
+    assert result.exit_code == 2 and "No such option" in result.output
+    result = cli.invoke(app, ["train", "--method", "ppo"], env={"COLUMNS": "200"})
+    assert result.exit_code == 2 and "valid choices: colf, colf_no_aac, colf_no_ce, mappo, mappo_aac" in result.output
+    result = cli.invoke(app, ["train", "--hidden-dims", "64,x"], env={"COLUMNS": "200"})
+    assert result.exit_code == 2 and "comma-separated integers" in result.output
+
+
+def test_train_resume_and_export_end_to_end(tmp_path):
+    pytest.importorskip("physics")
+    out = str(tmp_path)
+    result = cli.invoke(app, ["train", "--method", "colf_no_ce", "--total-steps", "32", "--out", out,
+                              "--run-name", "cli", *SMALL])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output.strip().splitlines()[-1])
+    assert summary["env_steps"] == 32 and summary["iteration"] == 2
+    run_dir = tmp_path / "cli"
+    assert json.loads((run_dir / "config.json").read_text())["method"] == "colf_no_ce"
+    assert list(run_dir.glob("events.out.tfevents.*"))
+
+    refused = cli.invoke(app, ["train", "--resume", str(run_dir), "--num-envs", "8"], env={"COLUMNS": "200"})
+    assert refused.exit_code == 2 and "cannot change --num-envs" in refused.output
+    result = cli.invoke(app, ["train", "--resume", str(run_dir), "--total-steps", "48", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    assert ckpt.load(run_dir)["env_steps"] == 48
+
+    result = cli.invoke(app, ["export", "policy", "--checkpoint", str(run_dir), "--out", str(tmp_path / "exp"),
+                              "--onnx", "off"])
+    assert result.exit_code == 0, result.output
+    written = json.loads(result.output)
+    meta = json.loads(open(written["meta"]).read())
+    assert meta["actors"]["follower"] == {"observation": "follower", "obs_dim": 11,
+                                          "action": "vx, vy [m/s], wz [rad/s] in the robot's base frame",
+                                          "action_limit": [1.0, 1.0, 1.0]}
+
+
+def test_eval_prints_the_metrics_as_json(tmp_path):
+    pytest.importorskip("colf_mb.evaluation")
+    result = cli.invoke(app, ["train", "--total-steps", "16", "--out", str(tmp_path), "--run-name", "e", *SMALL])
+    assert result.exit_code == 0, result.output
+    result = cli.invoke(app, ["eval", "--checkpoint", str(tmp_path / "e"), "--scenario", "one_goal", "--trials", "4",
+                              "--json"])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads(result.output.strip().splitlines()[-1])
+    assert metrics["trials"] == 4 and metrics["method"] == "colf"
+    for key in ("sr_065", "sr_075"):
+        assert 0.0 <= metrics[key] <= 1.0
+    assert metrics["sr_065"] <= metrics["sr_075"] and metrics["ogd_mean"] > 0

@@ -1,0 +1,85 @@
+"""The deployed follower is blind to the goal; the checkpoint Controller and the export agree."""
+
+import pytest
+import torch
+
+from rl.config import TrainConfig
+from rl.export import export_policy
+from rl.policy import LearnedPolicy
+from rl.runner import Runner
+
+physics = pytest.importorskip("physics")
+from physics import EnvConfig, TransportEnv  # noqa: E402
+
+NUM_ENVS = 4
+
+
+def _checkpoint(tmp_path, method, env=None, iterations=0):
+    env = env or TransportEnv(EnvConfig(num_envs=NUM_ENVS, seed=0))
+    cfg = TrainConfig(method=method, num_envs=NUM_ENVS, num_steps_per_env=8, num_mini_batches=2, num_learning_epochs=1,
+                      total_steps=max(iterations, 1) * NUM_ENVS * 8, out=str(tmp_path), run_name=method,
+                      progress=False, seed=1)
+    runner = Runner(cfg, env=env)
+    if iterations:
+        runner.learn()  # moves the input normalisers off identity, so the export must carry them
+        return runner.run_dir / "checkpoints" / "final.pt", env
+    return runner.save(), env
+
+
+def _two_goals(env):
+    """Observations of the same robots and box with two different goal positions."""
+    obj = torch.tensor([[0.0, 0.0, 0.3]]).expand(NUM_ENVS, 3)
+    robots = torch.tensor([[[-1.0, -0.5, 0.2], [-1.0, 0.8, -0.4]]]).expand(NUM_ENVS, 2, 3)
+    goal_a = torch.tensor([[[2.0, 0.5]]]).expand(NUM_ENVS, 1, 2)
+    goal_b = torch.tensor([[[-0.5, 2.5]]]).expand(NUM_ENVS, 1, 2)
+    return env.reset_to(obj, robots, goal_a), env.reset_to(obj, robots, goal_b)
+
+
+def test_colf_follower_action_does_not_depend_on_the_goal(tmp_path):
+    path, env = _checkpoint(tmp_path, "colf", iterations=2)
+    policy = LearnedPolicy(path)
+    obs_a, obs_b = _two_goals(env)
+    act_a, act_b = policy.act(env, obs_a), policy.act(env, obs_b)
+    torch.testing.assert_close(act_a[:, 1], act_b[:, 1], rtol=0, atol=0)
+    assert (act_a[:, 0] - act_b[:, 0]).abs().max() > 1e-4  # the leader does see the goal
+
+
+def test_mappo_follower_sees_the_goal(tmp_path):
+    # The same check fails for MAPPO, whose follower observes the goal: the test can tell.
+    path, env = _checkpoint(tmp_path, "mappo")
+    policy = LearnedPolicy(path)
+    obs_a, obs_b = _two_goals(env)
+    assert (policy.act(env, obs_a)[:, 1] - policy.act(env, obs_b)[:, 1]).abs().max() > 1e-4
+
+
+def test_torchscript_export_gives_the_live_actions(tmp_path):
+    path, env = _checkpoint(tmp_path, "colf", iterations=2)
+    policy = LearnedPolicy(path)
+    written = export_policy(path, tmp_path / "export", onnx=False)
+    leader, follower = torch.jit.load(written["leader_torchscript"]), torch.jit.load(written["follower_torchscript"])
+    obs = env.reset()
+    g = torch.Generator().manual_seed(0)
+    for scale in (1.0, 30.0):  # 30: far-off inputs that drive the commands into the clip
+        noisy = {k: v + scale * torch.randn(v.shape, generator=g) for k, v in obs.items()}
+        live = policy.act(env, noisy)
+        torch.testing.assert_close(leader(noisy["leader"]), live[:, 0], rtol=1e-6, atol=1e-6)
+        torch.testing.assert_close(follower(noisy["follower"]), live[:, 1], rtol=1e-6, atol=1e-6)
+    assert live.abs().max() == pytest.approx(1.0)  # the clip was exercised
+    assert policy.model.follower.normalizer.count > 0
+
+
+def test_onnx_export_gives_the_live_actions(tmp_path):
+    pytest.importorskip("onnx")
+    ort = pytest.importorskip("onnxruntime")
+    path, env = _checkpoint(tmp_path, "colf", iterations=1)
+    written = export_policy(path, tmp_path / "export", onnx=True)
+    obs = env.reset()
+    live = LearnedPolicy(path).act(env, obs)
+    session = ort.InferenceSession(written["follower_onnx"])
+    (out,) = session.run(None, {"obs": obs["follower"].numpy()})
+    torch.testing.assert_close(torch.from_numpy(out), live[:, 1], rtol=1e-5, atol=1e-5)
+
+
+def test_unknown_checkpoint_names_what_is_shipped(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no shipped policy"):
+        LearnedPolicy(tmp_path / "missing.pt")
