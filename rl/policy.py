@@ -9,8 +9,8 @@ import torch
 from rl import checkpoint as ckpt
 from rl.methods import select
 
-#: Where shipped checkpoints live inside the package: colf_mb/assets/policies/<method>.pt
-SHIPPED_DIR = Path(__file__).resolve().parent.parent / "colf_mb" / "assets" / "policies"
+#: Where shipped checkpoints live inside the package (see colf_mb.registry): <method>.pt
+SHIPPED_DIR = Path(__file__).resolve().parent.parent / "colf_mb" / "assets" / "checkpoints"
 
 
 def resolve_checkpoint(name_or_path: str | Path) -> Path:
@@ -51,3 +51,13 @@ class LearnedPolicy:
         follower = self.model.follower(select(obs, self.sources["follower"]))
         actions = torch.stack([leader, follower], 1)
         return torch.maximum(torch.minimum(actions, self.action_limit), -self.action_limit)
+
+
+def register_shipped_policies() -> list[str]:
+    """Register each shipped checkpoint ``<name>.pt`` as controller ``<name>`` in colf_mb.registry."""
+    from colf_mb.registry import register_controller
+
+    names = sorted(p.stem for p in SHIPPED_DIR.glob("*.pt")) if SHIPPED_DIR.is_dir() else []
+    for name in names:
+        register_controller(name, lambda device, path=SHIPPED_DIR / f"{name}.pt": LearnedPolicy(path, device))
+    return names
