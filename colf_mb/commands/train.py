@@ -139,8 +139,44 @@ def export_policy_command(
     typer.echo(json.dumps(export_policy(checkpoint, out, onnx=choices[onnx]), indent=2))
 
 
+def bench_train(
+    method: Annotated[str, typer.Option(help="Learning method (see colf-mb train --help).")] = "colf",
+    num_envs: Annotated[int, typer.Option(help="Parallel environments.")] = 256,
+    iterations: Annotated[int, typer.Option(help="Timed iterations (after one warm-up iteration).")] = 10,
+    device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
+    torch_threads: Annotated[int, typer.Option(help="torch.set_num_threads; 0 leaves torch's default.")] = 0,
+    num_learning_epochs: Annotated[int, typer.Option(help="PPO epochs per iteration.")] = 5,
+    num_mini_batches: Annotated[int, typer.Option(help="Minibatches per epoch.")] = 4,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Training throughput: env-steps/s of whole iterations (rollout collection plus PPO update)."""
+    import tempfile
+    import time
+
+    from rl.config import TrainConfig
+    from rl.runner import Runner
+
+    with tempfile.TemporaryDirectory() as out:
+        cfg = TrainConfig(method=method, num_envs=num_envs, device=device, torch_threads=torch_threads,
+                          num_learning_epochs=num_learning_epochs, num_mini_batches=num_mini_batches,
+                          out=out, run_name="bench", progress=False, save_interval=10**9, log_interval=10**9)
+        cfg.total_steps = num_envs * cfg.num_steps_per_env  # one warm-up iteration
+        runner = Runner(cfg)
+        runner.learn()
+        cfg.total_steps = (1 + iterations) * runner.steps_per_iteration
+        start = time.perf_counter()
+        runner.learn()
+        wall = time.perf_counter() - start
+    result = {"env_steps_per_s": iterations * runner.steps_per_iteration / wall, "num_envs": num_envs,
+              "device": device, "method": method, "iterations": iterations, "wall_s": wall,
+              "num_steps_per_env": cfg.num_steps_per_env, "num_learning_epochs": num_learning_epochs,
+              "num_mini_batches": num_mini_batches, "torch_threads": torch_threads}
+    typer.echo(json.dumps(result) if as_json else " ".join(f"{k}={v}" for k, v in result.items()))
+
+
 def register(groups: dict) -> None:
     root, export = groups["root"], groups["export"]
+    groups["bench"].command("train")(bench_train)
     root.command("train", context_settings={"show_default": True})(train)
     root.command("eval")(evaluate_checkpoint)
     export.command("policy")(export_policy_command)
