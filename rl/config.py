@@ -168,8 +168,4 @@ def field_docs(cls: type = TrainConfig) -> dict[str, str]:
     return docs
 
 
-def config_fields() -> list[dataclasses.Field]:
-    return list(dataclasses.fields(TrainConfig))
-
-
-__all__ = ["TrainConfig", "field_docs", "config_fields"]
+__all__ = ["TrainConfig", "field_docs"]
