@@ -1,0 +1,78 @@
+"""``colf-mb bench env``: environment throughput."""
+
+from __future__ import annotations
+
+import json
+
+import typer
+
+
+def register(groups: dict) -> None:
+    _register_env(groups)
+    _register_solver(groups)
+
+
+def _register_env(groups: dict) -> None:
+    @groups["bench"].command("env")
+    def bench_env_cmd(
+        num_envs: str = typer.Option("256", help="Number of parallel environments; a comma-separated list sweeps sizes."),
+        steps: int = typer.Option(200, help="Timed environment steps (after warm-up)."),
+        device: str = typer.Option("cpu", help="cpu or cuda:0."),
+        contact: str = typer.Option("free", help="free or attached."),
+        solver: str = typer.Option("semi_implicit", help="semi_implicit or xpbd."),
+        bare: bool = typer.Option(False, help="Time only the Newton substeps (no observations, rewards, resets)."),
+        cuda_graph: bool = typer.Option(True, help="On CUDA, replay the physics substeps from a captured CUDA graph."),
+        peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
+        plot: str = typer.Option("", help="Write a PNG of env-steps/s against the number of environments here."),
+        as_json: bool = typer.Option(False, "--json", help="Print one JSON object (a list when sweeping)."),
+    ) -> None:
+        """Env-steps per second of the full step: physics, observations, rewards and resets."""
+        from physics.bench import bench_env
+
+        sizes = [int(s) for s in num_envs.split(",")]
+        if peer not in ("", "vmas"):
+            raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
+        results = []
+        for n in sizes:
+            r = bench_env(n, steps, device=device, bare=bare, contact=contact, solver=solver, cuda_graph=cuda_graph)
+            results.append(r)
+            if peer:
+                from physics.peers import bench_vmas_transport
+
+                v = bench_vmas_transport(n, steps, device=device)
+                r["vmas_env_steps_per_s"] = v["env_steps_per_s"]
+                r["vmas_sim_seconds_per_s"] = v["sim_seconds_per_s"]
+                r["ratio_ours_over_vmas"] = r["env_steps_per_s"] / v["env_steps_per_s"]
+            if not as_json:
+                extra = f", VMAS transport {r['vmas_env_steps_per_s']:,.0f}" if peer else ""
+                typer.echo(
+                    f"{r['env_steps_per_s']:,.0f} env-steps/s ({r['mode']}, {n} envs, {r['device_name']}, "
+                    f"{solver}, {r['substeps']} substeps){extra}"
+                )
+        if plot:
+            from colf_mb.plots import save_scaling_plot
+
+            save_scaling_plot(results, plot)
+        if as_json:
+            typer.echo(json.dumps(results[0] if len(results) == 1 else results))
+
+
+def _register_solver(groups: dict) -> None:
+    @groups["bench"].command("solver")
+    def bench_solver_cmd(
+        num_envs: int = typer.Option(256, help="Environments for the throughput column."),
+        as_json: bool = typer.Option(False, "--json", help="Print a JSON list."),
+    ) -> None:
+        """Compare the supported Newton solvers on sliding accuracy, pushing, spin stability and speed."""
+        from physics.bench import solver_comparison
+
+        rows = solver_comparison(num_envs=num_envs)
+        if as_json:
+            typer.echo(json.dumps(rows))
+            return
+        for r in rows:
+            typer.echo(
+                f"{r['solver']:>14}: slide stop {r['slide_stop_m']:.4f} m (closed form {r['slide_stop_expected_m']:.4f}), "
+                f"push speed {r['push_box_speed_m_s']:.3f}/{r['push_command_m_s']} m/s, "
+                f"spin after 1 s {r['spin_after_1s_rad_s']:.3f} rad/s, {r['env_steps_per_s']:,.0f} env-steps/s"
+            )
