@@ -44,15 +44,19 @@ class AttachmentGains:
 
     The constraint acts at the robot's centre of mass, 0.6 m from the box's: there the box's
     effective mass (translation plus rotation, 1 / (1/m + r^2/I)) is only about 1.1 kg at 11 kg,
-    0.7 kg at 5 kg, so the explicit integrator bounds the gains: k_lin = 2e4 N/m gives
-    omega*dt = 0.68 (0.85 at 5 kg) and d_lin = 100 N s/m keeps d*dt/m_eff < 0.75 at dt = 5 ms.
-    Under a robot's full traction (94 N) the joint stretches 4.7 mm.
+    0.7 kg at 5 kg, and with both robots latched each constraint sees roughly half of it, so the
+    explicit integrator bounds the gains: k_lin = 1e4 N/m gives omega*dt = 0.68 with both robots
+    latched at 11 kg, and d_lin = 50 N s/m keeps d*dt/m_eff < 0.75 at dt = 5 ms. (The earlier
+    2e4 / 100, tuned for one latched robot, diverged within 4 steps once both robots were latched
+    and pushed; measured in controllers' model-vs-simulation checks.) Under a robot's full traction
+    (94 N) the joint stretches 9.4 mm. A 5 kg box with both robots latched is still not reliably
+    stable at these gains.
     """
 
-    k_lin = 2.0e4
-    d_lin = 100.0
-    k_rot = 2.0e3
-    d_rot = 20.0
+    k_lin = 1.0e4
+    d_lin = 50.0
+    k_rot = 1.0e3
+    d_rot = 10.0
 
 
 def _yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
