@@ -3,70 +3,73 @@ leader's model of its partner).
 
 After Wang and Schwager, "Kinematic multi-robot manipulation with no communication using force
 feedback" (ICRA 2016): a follower knows neither the goal nor the leader's intent; it senses how
-the object moves at its own contact and moves along with it, so that its effort adds to the
-leader's. Our robots are velocity-commanded through a first-order locomotion layer
-(force = m_r (v_cmd - v) / tau), so "push along the sensed motion" becomes a velocity command a
-little *ahead* of the sensed contact velocity:
+the object moves at its own contact and pushes along that motion, so that its effort adds to the
+leader's (their force-amplification law f_i = k v_i, v_i the object's velocity at follower i's
+contact).
 
-    u_xy = L_xy * tanh(((1 + k_v) v_c + k_c n) / L_xy)
-    u_w  = L_w  * tanh(((1 + k_w) w_obj) / L_w)
+Our robots are velocity-commanded through a locomotion layer with a load observer (see
+``physics.kernels.base_robot_drive``): the applied planar force is
+``F = m_r (u - v) / tau - l`` (base frame), with ``l`` the observer's load estimate, which is the
+force the box exerts on the robot. The observer is integral action: any persistent velocity
+error winds the force up to the traction limit, so a follower that only biases its *velocity*
+command ends up pushing at full traction whatever the gain. The follower therefore closes the
+loop on force, using its own locomotion state (v, l: proprioception, not communication):
 
-v_c [m/s] (2): the object's velocity at the follower's contact point, in the follower's base frame;
-w_obj [rad/s]: the object's yaw rate; n (2): unit vector from the follower to the object centre
-in its base frame (the follower's own o_obj direction); L: the command limits.
+    F_des = clip_Fcap(k_f v_c + f_c n),           T_des = clip_Tcap(k_t w_obj)
+    u_xy  = v_xy + tau / m_r (F_des + l_xy),     u_w   = w + tau / I_r (T_des + l_z)
 
-With the robot moving with the object (v = v_c), the tracking force is
-m_r (k_v v_c + k_c n) / tau: the amplification term is Wang and Schwager's force proportional to
-the sensed motion (gain m_r k_v / tau [N s/m]), the small k_c term keeps the follower pressed on
-its face of the box (free contact) instead of drifting off. ``k_v < 1`` keeps the closed loop
-damped: the leader's own tracking damping m_r/tau exceeds the follower's positive feedback.
-The tanh keeps the command smooth (the leader's NMPC differentiates it) and inside the limits.
+which makes the applied drive force equal F_des. v_c [m/s] (2): the object's velocity at the
+follower's contact point in the follower's base frame; w_obj [rad/s]: the object's yaw rate;
+n (2): unit vector from the follower to the object centre (its o_obj direction); v, w: the
+follower's own base-frame velocity; l (3): its load estimate; clip_c: norm clip at c.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 
 @dataclass(frozen=True)
 class FollowerGains:
-    """Gains of the force-feedback follower.
+    """Gains of the force-feedback follower (SI units).
 
-    velocity_gain k_v [-]: amplification of the sensed contact velocity (0: pure compliance);
-    yaw_gain k_w [-]: amplification of the sensed object yaw rate;
-    contact_speed k_c [m/s]: constant push toward the object centre;
-    command_limit (vx, vy [m/s], wz [rad/s]).
+    force_gain k_f [N s/m]: push force per unit of sensed contact velocity (Wang & Schwager's k);
+    contact_force f_c [N]: constant push toward the object centre that keeps a free contact closed;
+    force_cap [N]: largest push (below the traction limit, so the leader keeps authority);
+    torque_gain k_t [N m s/rad]: yaw torque per unit of sensed object yaw rate; torque_cap [N m].
     """
 
-    velocity_gain: float = 0.6
-    yaw_gain: float = 0.3
-    contact_speed: float = 0.05
-    command_limit: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    force_gain: float = 60.0
+    contact_force: float = 5.0
+    force_cap: float = 60.0
+    torque_gain: float = 5.0
+    torque_cap: float = 8.0
 
     def __post_init__(self) -> None:
-        checks = {
-            "velocity_gain": (self.velocity_gain, "in [0, 1) (>= 1 lets the follower's feedback outrun the leader's damping)"),
-            "yaw_gain": (self.yaw_gain, "in [0, 1)"),
-        }
-        for name, (value, valid) in checks.items():
-            if not (math.isfinite(value) and 0.0 <= value < 1.0):
-                raise ValueError(f"{name} must be {valid}, got {value!r}")
-        if not (math.isfinite(self.contact_speed) and self.contact_speed >= 0.0):
-            raise ValueError(f"contact_speed must be a finite number >= 0 [m/s], got {self.contact_speed!r}")
-        if len(self.command_limit) != 3 or any(not (v > 0) for v in self.command_limit):
-            raise ValueError(f"command_limit must be 3 numbers > 0, got {self.command_limit!r}")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            strictly = f.name.endswith("cap")
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0 or (strictly and value == 0):
+                raise ValueError(f"{f.name} must be a finite number {'> 0' if strictly else '>= 0'}, got {value!r}")
+
+    @classmethod
+    def create(cls, **kwargs) -> "FollowerGains":
+        """Like the constructor, but unknown gain names raise and list the valid ones."""
+        valid = [f.name for f in fields(cls)]
+        unknown = sorted(set(kwargs) - set(valid))
+        if unknown:
+            raise ValueError(f"unknown follower gain(s) {unknown}; valid: {valid}")
+        return cls(**kwargs)
 
 
-def follower_command(gains: FollowerGains, vcx, vcy, w_obj, nx, ny, tanh):
-    """Command (ux, uy [m/s], uw [rad/s]) of the follower; elementwise, any backend.
+def follower_push_unclipped(gains: FollowerGains, vcx, vcy, w_obj, nx, ny):
+    """Desired push (F_x, F_y [N], T_z [N m]) before the caps: (k_f v_c + f_c n, k_t w_obj).
 
-    vcx, vcy: sensed object velocity at the contact in the follower's base frame [m/s];
-    w_obj: object yaw rate [rad/s]; nx, ny: unit direction follower -> object centre (base frame);
-    tanh: the backend's tanh (``torch.tanh`` or ``casadi.tanh``). Shapes: anything broadcastable.
+    Elementwise arithmetic only, so torch tensors and CasADi symbols both work (the leader's
+    NMPC uses this linear form: with the box speed bound of the NMPC, k_f v + f_c stays below the
+    force cap, where the follower's law is exactly this).
     """
-    lx, ly, lw = gains.command_limit
-    raw_x = (1.0 + gains.velocity_gain) * vcx + gains.contact_speed * nx
-    raw_y = (1.0 + gains.velocity_gain) * vcy + gains.contact_speed * ny
-    raw_w = (1.0 + gains.yaw_gain) * w_obj
-    return lx * tanh(raw_x / lx), ly * tanh(raw_y / ly), lw * tanh(raw_w / lw)
+    return (gains.force_gain * vcx + gains.contact_force * nx,
+            gains.force_gain * vcy + gains.contact_force * ny,
+            gains.torque_gain * w_obj)

@@ -7,26 +7,33 @@ Coulomb friction.
 
 Pipeline (acados / do-mpc style: the model lives here, solvers are built from it elsewhere):
 
-1. :class:`TransportParams` holds the physical constants (masses, sizes, the locomotion layer's
-   time constant and traction limit, friction). :func:`TransportParams.from_physics` takes them
-   from ``physics/`` so that the controller's model and the simulator never disagree by copy.
+1. :class:`TransportParams` holds the physical constants. :meth:`TransportParams.from_physics`
+   takes them from ``physics/`` (robot, locomotion layer, box, friction gain), so the controller's
+   model and the simulator never disagree by a copied number.
 2. :func:`build_composite` builds a Pinocchio model: a planar joint for the box, the two robot
    bodies appended to it at their attachment placements, one frame per contact. From it we take,
-   numerically, the composite mass matrix ``M`` [3, 3] (body coordinates of the box joint) and the
-   contact Jacobians ``J_i`` [3, 3] (box twist -> robot i's planar twist in its own base frame).
-   Both are constant in body coordinates, which is why a planar joint is the right choice.
-3. :func:`continuous_dynamics` writes the equations of motion in CasADi, with ``M`` and ``J_i``
-   as numeric *parameters* (so one compiled solver serves any attachment geometry).
+   numerically, the composite mass matrix ``M`` [3, 3] (body coordinates of the box joint), its
+   inverse, and the contact Jacobians ``J_i`` [3, 3] (box twist -> robot i's planar twist in its
+   own base frame). All are constant in body coordinates, which is why a planar joint is used.
+3. :func:`continuous_dynamics` writes the equations of motion in CasADi with these matrices as
+   numeric *parameters* (one compiled solver serves any attachment geometry).
 
-State ``x`` [6]: box pose (X [m], Y [m], theta [rad]) in the world, and the box twist in its own
-frame (vx_b [m/s], vy_b [m/s], omega [rad/s]) at the box centre.
+State ``x`` [12]: box pose (X [m], Y [m], theta [rad]) in the world; box twist in its own frame at
+the box centre (vx_b [m/s], vy_b [m/s], omega [rad/s]); each robot's locomotion load estimate in
+its base frame (l_x, l_y [N], l_z [N m]), robot 0 then robot 1.
 Robot command ``u_i`` [3]: (vx, vy [m/s], wz [rad/s]) in robot i's base frame (the env's action).
 
-Robot wrench (the env's locomotion law, see ``physics``): robot i tracks its command with a
-first-order response of time constant ``tau``, i.e. the force it applies is
-``F_i = m_r (v_cmd - v_i) / tau`` saturated at the traction limit, and the yaw torque
-``T_i = I_r (wz_cmd - wz_i) / tau`` saturated likewise. With the robot welded to the box, ``v_i``
-is the box's motion seen at the contact, ``J_i @ nu``.
+Robot wrench: the env's locomotion layer (``physics.kernels.base_robot_drive``), written in the
+robot's base frame with its twist ``v_i = J_i nu`` (welded to the box):
+
+    F_i = sat_Fmax( m_r (u_xy - v_xy) / tau - l_xy ),   T_i = sat_Tmax( I_r (u_w - v_w) / tau - l_z )
+    l_dot = (F_ext - l) / tau_obs - omega x l,           F_ext = diag(m_r, m_r, I_r) a_i - (F_i, T_i)
+
+where ``a_i`` is robot i's acceleration (from the composite's) and ``F_ext`` the load that the
+robot's disturbance observer estimates (low-passed with ``tau_obs``). The observer is what makes a
+pushing robot keep its commanded speed until the traction limit; it acts as integral action, so
+it has to be in the model (a model with the bare tracking law m_r (u - v) / tau under-predicts the
+pushed box's speed by about half).
 """
 
 from __future__ import annotations
@@ -38,9 +45,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-STATE_DIM = 6
+STATE_DIM = 12
+POSE_DIM = 3
 COMMAND_DIM = 3
-GRAVITY = 9.81  # [m/s^2]
+GRAVITY = 9.81  # [m/s^2]; physics.robots.GRAVITY is checked equal in the tests
 
 
 def _check_positive(name: str, value: float) -> None:
@@ -50,56 +58,83 @@ def _check_positive(name: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class TransportParams:
-    """Physical constants of the rigid-contact model (SI units).
+    """Physical constants of the rigid-contact model (SI units). Build with :meth:`from_physics`.
 
-    box_mass [kg], box_size (x, y, z) [m], box_friction (box-ground Coulomb coefficient [-]),
-    robot_mass [kg], robot_size (length, width, height) [m] of the trunk used for the robot's
-    inertia, robot_yaw_inertia [kg m^2] (None: from ``robot_size`` as a solid box),
-    tau [s] locomotion time constant, traction_force [N] limit on |F_i|, yaw_torque_limit [N m],
-    command_limit (vx, vy [m/s], wz [rad/s]), friction_smoothing [m/s] the velocity scale of the
-    sqrt-regularised Coulomb law (smaller = closer to Coulomb, stiffer for the solver).
+    box_mass [kg]; box_size (x, y, z) [m]; box_friction box-ground Coulomb coefficient [-];
+    friction_smoothing [m/s] velocity scale of the sqrt-regularised Coulomb law at each of the
+    box's four corner contacts; robot_mass [kg]; robot_size (length, width, height) [m] of the
+    collision envelope; robot_izz [kg m^2] robot yaw inertia; tau [s] locomotion time constant;
+    observer_tau [s] the load observer's low-pass time constant; traction_force [N] limit on
+    |(F_x, F_y)|; yaw_torque_limit [N m]; command_limit (vx, vy [m/s], wz [rad/s]).
     """
 
-    box_mass: float = 11.0
-    box_size: tuple[float, float, float] = (0.59, 0.59, 0.35)
-    box_friction: float = 0.5
-    robot_mass: float = 12.0
-    robot_size: tuple[float, float, float] = (0.6, 0.3, 0.3)
-    robot_yaw_inertia: float | None = None
-    tau: float = 0.1
-    traction_force: float = 0.6 * 12.0 * GRAVITY
-    yaw_torque_limit: float = 20.0
-    command_limit: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    friction_smoothing: float = 0.05
+    box_mass: float
+    box_size: tuple[float, float, float]
+    box_friction: float
+    friction_smoothing: float
+    robot_mass: float
+    robot_size: tuple[float, float, float]
+    robot_izz: float
+    tau: float
+    observer_tau: float
+    traction_force: float
+    yaw_torque_limit: float
+    command_limit: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        for name in ("box_mass", "robot_mass", "tau", "traction_force", "yaw_torque_limit", "friction_smoothing"):
-            _check_positive(name, getattr(self, name))
+        for name in ("box_mass", "robot_mass", "robot_izz", "tau", "observer_tau", "traction_force", "yaw_torque_limit", "friction_smoothing"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         if not (math.isfinite(self.box_friction) and self.box_friction >= 0.0):
             raise ValueError(f"box_friction must be a finite number >= 0, got {self.box_friction!r}")
         for name in ("box_size", "robot_size", "command_limit"):
             values = getattr(self, name)
-            if len(values) != 3:
-                raise ValueError(f"{name} must have 3 entries, got {values!r}")
-            for v in values:
-                _check_positive(f"each entry of {name}", float(v))
-        if self.robot_yaw_inertia is not None:
-            _check_positive("robot_yaw_inertia", self.robot_yaw_inertia)
+            if len(values) != 3 or any(not (math.isfinite(float(v)) and float(v) > 0.0) for v in values):
+                raise ValueError(f"{name} must be 3 finite numbers > 0, got {values!r}")
 
-    @property
-    def robot_izz(self) -> float:
-        """Robot yaw inertia about its base [kg m^2]."""
-        if self.robot_yaw_inertia is not None:
-            return self.robot_yaw_inertia
-        length, width, _ = self.robot_size
-        return self.robot_mass * (length**2 + width**2) / 12.0
+    @classmethod
+    def from_physics(cls, box_mass: float | None = None, box_friction: float | None = None) -> "TransportParams":
+        """Constants of ``physics`` (``BaseRobotParams``, ``BOX_SIZE``, ``FRICTION_GAIN_PER_KG``).
+
+        box_mass [kg] and box_friction [-] default to ``physics.EnvConfig``'s defaults. The friction
+        smoothing matches the simulator's regularised Coulomb law: Newton's SemiImplicit contact is
+        viscous with gain kf = FRICTION_GAIN_PER_KG * m per corner below its slip speed, and the
+        sqrt law mu N/4 * v / sqrt(v^2 + eps^2) has the same slope at eps = mu g / (4 kf / m).
+        """
+        from physics.config import EnvConfig
+        from physics.robots import BaseRobotParams
+        from physics.scene import BOX_SIZE, FRICTION_GAIN_PER_KG
+
+        defaults = EnvConfig()
+        box_mass = defaults.box_mass if box_mass is None else box_mass
+        box_friction = defaults.box_friction if box_friction is None else box_friction
+        _check_positive("box_mass", box_mass)
+        if not (isinstance(box_friction, (int, float)) and math.isfinite(box_friction) and box_friction >= 0):
+            raise ValueError(f"box_friction must be a finite number >= 0, got {box_friction!r}")
+        robot = BaseRobotParams()
+        slip_speed = box_friction * GRAVITY / (4.0 * FRICTION_GAIN_PER_KG)
+        return cls(
+            box_mass=float(box_mass),
+            box_size=tuple(float(v) for v in BOX_SIZE),
+            box_friction=float(box_friction),
+            friction_smoothing=max(slip_speed, 1e-3),  # mu = 0: no friction, any positive eps is exact
+            robot_mass=robot.mass,
+            robot_size=(robot.length, robot.width, robot.envelope_top - robot.envelope_bottom),
+            robot_izz=robot.inertia_diag[2],
+            tau=robot.tau,
+            observer_tau=robot.observer_tau,
+            traction_force=robot.traction_limit,
+            yaw_torque_limit=robot.yaw_torque_limit,
+            command_limit=(robot.max_speed, robot.max_speed, robot.max_yaw_rate),
+        )
 
     def replace(self, **changes) -> "TransportParams":
         """Copy with some fields changed; unknown names raise and list the valid ones."""
-        valid = {f.name for f in dataclasses.fields(self)}
-        unknown = sorted(set(changes) - valid)
+        valid = [f.name for f in dataclasses.fields(self)]
+        unknown = sorted(set(changes) - set(valid))
         if unknown:
-            raise ValueError(f"unknown TransportParams field(s) {unknown}; valid: {sorted(valid)}")
+            raise ValueError(f"unknown TransportParams field(s) {unknown}; valid: {valid}")
         return dataclasses.replace(self, **changes)
 
 
@@ -119,12 +154,23 @@ class Composite:
     contact_jacobians: np.ndarray
     attach_poses: np.ndarray
 
+    @property
+    def wrench_split(self) -> np.ndarray:
+        """[6, 3]: least-squares robot wrenches (F_0; F_1) that sum (through J_i^T) to a composite wrench."""
+        return np.linalg.pinv(np.concatenate([j.T for j in self.contact_jacobians], axis=1))
+
+    @property
+    def leader_wrench_map(self) -> np.ndarray:
+        """[3, 3] J_0^-T: the leader's wrench (its base frame) that produces a composite wrench alone."""
+        return np.linalg.inv(self.contact_jacobians[0]).T
+
     def as_vector(self) -> np.ndarray:
-        """Flat parameter vector [36] = M, M^-1, J_0, J_1 (each 3x3, row-major)."""
-        return np.concatenate([self.mass_matrix.ravel(), self.mass_matrix_inv.ravel(), self.contact_jacobians.reshape(-1)])
+        """Flat parameter vector [63]: M, M^-1, J_0, J_1 (3x3 each), wrench_split (6x3), J_0^-T (3x3); row-major."""
+        parts = [self.mass_matrix, self.mass_matrix_inv, *self.contact_jacobians, self.wrench_split, self.leader_wrench_map]
+        return np.concatenate([np.asarray(m).ravel() for m in parts])
 
 
-COMPOSITE_PARAM_DIM = 36
+COMPOSITE_PARAM_DIM = 63
 
 
 def _planar_placement(pose) -> "pin.SE3":
@@ -146,12 +192,10 @@ def build_pinocchio_model(params: TransportParams, attach_poses: np.ndarray, rob
     model = pin.Model()
     box_joint = model.addJoint(0, pin.JointModelPlanar(), pin.SE3.Identity(), "box")
     model.appendBodyToJoint(box_joint, pin.Inertia.FromBox(params.box_mass, *params.box_size), pin.SE3.Identity())
-    length, width, height = params.robot_size
-    robot_inertia = pin.Inertia.FromBox(params.robot_mass, length, width, height)
-    if params.robot_yaw_inertia is not None:  # keep mass and COM, set the yaw entry the env uses
-        inertia = robot_inertia.inertia.copy()
-        inertia[2, 2] = params.robot_yaw_inertia
-        robot_inertia = pin.Inertia(params.robot_mass, np.zeros(3), inertia)
+    robot_inertia = pin.Inertia.FromBox(params.robot_mass, *params.robot_size)
+    inertia = robot_inertia.inertia.copy()
+    inertia[2, 2] = params.robot_izz  # the yaw entry the simulator uses (planar model: only Izz matters)
+    robot_inertia = pin.Inertia(params.robot_mass, np.zeros(3), inertia)
     frame_ids = []
     for i, pose in enumerate(np.asarray(attach_poses, dtype=float)):
         placement = _planar_placement(pose)
@@ -194,6 +238,13 @@ def unpack_composite(p):
     return blocks[0], blocks[1], blocks[2:4]
 
 
+def unpack_wrench_maps(p):
+    """(wrench_split [6x3], leader_wrench_map [3x3]) from a composite parameter vector."""
+    split = ca.reshape(p[36:54], 3, 6).T
+    leader = ca.reshape(p[54:63], 3, 3).T
+    return split, leader
+
+
 def coriolis(mass_matrix, nu):
     """Velocity-product terms b(nu) [3] of ``M nu_dot + b = wrench`` for a planar body.
 
@@ -212,27 +263,22 @@ def smooth_saturate_norm(vec, limit, sharpness: float = 8.0):
     return vec * (1.0 + ratio_sq ** (sharpness / 2.0)) ** (-1.0 / sharpness)
 
 
-def box_patch_points(params: TransportParams) -> np.ndarray:
-    """Four friction sample points [4, 2] in the box frame [m].
-
-    They sit at (+-s, +-s) with s = 0.3826 a / sqrt(2), so that each carries a quarter of the
-    box's weight and a pure spin gives the same friction torque as a uniform pressure on the
-    a x a footprint (mean distance from the centre 0.3826 a).
-    """
-    side = 0.5 * (params.box_size[0] + params.box_size[1])
-    s = 0.3826 * side / math.sqrt(2.0)
-    return np.array([[s, s], [-s, s], [-s, -s], [s, -s]])
+def box_corner_points(params: TransportParams) -> np.ndarray:
+    """The box's four bottom corners [4, 2] in the box frame [m]: where Newton's box-plane contacts act."""
+    hx, hy = 0.5 * params.box_size[0], 0.5 * params.box_size[1]
+    return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
 
 
 def friction_wrench(params: TransportParams, nu):
     """Box-ground friction [3] (Fx_b, Fy_b [N], Tz [N m]) from sqrt-regularised Coulomb.
 
-    Each patch point p with velocity w = v + omega x p gets -mu N/4 w / sqrt(|w|^2 + eps^2).
+    Each corner p with velocity w = v + omega x p carries a quarter of the box's weight and gets
+    -mu N/4 w / sqrt(|w|^2 + eps^2) (eps = params.friction_smoothing).
     """
     normal_per_point = params.box_friction * params.box_mass * GRAVITY / 4.0
     eps_sq = params.friction_smoothing**2
     total = ca.DM.zeros(3)
-    for px, py in box_patch_points(params):
+    for px, py in box_corner_points(params):
         wx = nu[0] - nu[2] * py
         wy = nu[1] + nu[2] * px
         scale = -normal_per_point / ca.sqrt(wx**2 + wy**2 + eps_sq)
@@ -241,58 +287,117 @@ def friction_wrench(params: TransportParams, nu):
     return total
 
 
-def robot_wrench(params: TransportParams, command, robot_twist, saturate: bool = True):
-    """Locomotion wrench (Fx, Fy [N], Tz [N m]) of one robot in its base frame.
+def drive_demand(params: TransportParams, command, robot_twist, load):
+    """Unsaturated locomotion effort (F_x, F_y [N], T_z [N m]) of one robot, base frame.
 
-    command, robot_twist: [3] (vx, vy, wz) in the robot's base frame. Force
-    m_r (v_cmd - v)/tau and torque I_r (wz_cmd - wz)/tau, each smoothly saturated at its limit
-    when ``saturate`` (the NMPC turns it off for robots whose commands it constrains to the
-    traction octagon: there the linear law is exact and the solver sees no saturation curvature).
+    command, robot_twist, load: [3] each (see the module docstring).
     """
-    force = params.robot_mass * (command[0:2] - robot_twist[0:2]) / params.tau
-    torque = params.robot_izz * (command[2] - robot_twist[2]) / params.tau
-    if saturate:
-        force = smooth_saturate_norm(force, params.traction_force)
-        torque = smooth_saturate_norm(torque, params.yaw_torque_limit)
+    force = params.robot_mass * (command[0:2] - robot_twist[0:2]) / params.tau - load[0:2]
+    torque = params.robot_izz * (command[2] - robot_twist[2]) / params.tau - load[2]
+    return ca.vertcat(force, torque)
+
+
+def robot_wrench(params: TransportParams, command, robot_twist, load, saturate: bool = True):
+    """Applied locomotion wrench [3] of one robot, base frame: :func:`drive_demand` saturated.
+
+    ``saturate=False`` is for robots whose demand a solver keeps inside the traction limits by
+    constraints (:func:`traction_polygon`): there the unsaturated law is exact and the solver sees
+    no saturation curvature.
+    """
+    demand = drive_demand(params, command, robot_twist, load)
+    if not saturate:
+        return demand
+    force = smooth_saturate_norm(demand[0:2], params.traction_force)
+    torque = smooth_saturate_norm(demand[2], params.yaw_torque_limit)
     return ca.vertcat(force, torque)
 
 
 TRACTION_POLYGON_ANGLES = (0.0, math.pi / 4, math.pi / 2, 3 * math.pi / 4)
 
 
-def traction_polygon(params: TransportParams, command, robot_twist):
-    """Linear form of the traction bound |F_i| <= traction_force, in velocity units.
+def traction_polygon(params: TransportParams, command, robot_twist, load):
+    """Traction limits on one robot's demand (:func:`drive_demand`): (rows [5], bounds [5]).
 
-    Returns (rows [4], bound [m/s]): the command's tracking error e = v_cmd - v (base frame)
-    projected on 4 directions; |row| <= bound for all rows keeps m_r |e| / tau inside the
-    inscribed octagon of the traction circle (at most 7.6 % conservative). Linear constraints
-    keep the SQP's QPs free of linearisation error (a quadratic version made qrqp cycle).
+    Linear in the command, the twist and the load, so SQP subproblems see them exactly.
     """
-    ex = command[0] - robot_twist[0]
-    ey = command[1] - robot_twist[1]
-    rows = ca.vertcat(*[math.cos(a) * ex + math.sin(a) * ey for a in TRACTION_POLYGON_ANGLES])
-    bound = params.traction_force * params.tau / params.robot_mass * math.cos(math.pi / 8)
-    return rows, bound
+    return wrench_bounds_rows(params, drive_demand(params, command, robot_twist, load))
 
 
-def continuous_dynamics(params: TransportParams, x, commands, p_composite, active=(True, True), saturate=(True, True)):
-    """x_dot [6] for state x [6], robot commands [6] (robot 0 then robot 1), composite params [36].
+def _cross_z(omega, vec):
+    """omega e_z x (vec_x, vec_y) for planar vectors."""
+    return ca.vertcat(-omega * vec[1], omega * vec[0])
 
-    ``active[i] == False`` drops robot i's wrench (a robot that is not attached);
+
+def continuous_dynamics(params: TransportParams, x, commands, p_composite, saturate=(True, True)):
+    """x_dot [12] for state x [12], robot commands [6] (robot 0 then robot 1), composite params [36].
+
     ``saturate[i]`` applies the traction saturation to robot i (see :func:`robot_wrench`).
     """
     mass_matrix, mass_matrix_inv, jacobians = unpack_composite(p_composite)
     nu = x[3:6]
-    wrench = friction_wrench(params, nu)
+    omega = nu[2]
+    twists, wrenches, loads = [], [], []
+    total = friction_wrench(params, nu) - coriolis(mass_matrix, nu)
     for i in range(2):
-        if active[i]:
-            twist_i = ca.mtimes(jacobians[i], nu)
-            wrench = wrench + ca.mtimes(jacobians[i].T, robot_wrench(params, commands[3 * i : 3 * i + 3], twist_i, saturate[i]))
-    nu_dot = ca.mtimes(mass_matrix_inv, wrench - coriolis(mass_matrix, nu))
-    theta = x[2]
-    c, s = ca.cos(theta), ca.sin(theta)
+        load = x[6 + 3 * i : 9 + 3 * i]
+        twist = ca.mtimes(jacobians[i], nu)
+        wrench = robot_wrench(params, commands[3 * i : 3 * i + 3], twist, load, saturate[i])
+        total = total + ca.mtimes(jacobians[i].T, wrench)
+        twists.append(twist)
+        wrenches.append(wrench)
+        loads.append(load)
+    nu_dot = ca.mtimes(mass_matrix_inv, total)
+    load_dots = []
+    for i in range(2):
+        accel = ca.mtimes(jacobians[i], nu_dot)  # robot i's twist rate in its (rotating) base frame
+        accel_lin = accel[0:2] + _cross_z(omega, twists[i][0:2])
+        external = ca.vertcat(params.robot_mass * accel_lin, params.robot_izz * accel[2]) - wrenches[i]
+        load_dot = (external - loads[i]) / params.observer_tau
+        load_dots.append(load_dot - ca.vertcat(_cross_z(omega, loads[i][0:2]), 0.0))
+    c, s = ca.cos(x[2]), ca.sin(x[2])
+    pose_dot = ca.vertcat(c * nu[0] - s * nu[1], s * nu[0] + c * nu[1], omega)
+    return ca.vertcat(pose_dot, nu_dot, *load_dots)
+
+
+PLAN_STATE_DIM = 6
+
+
+def planning_dynamics(params: TransportParams, x, twist_cmd):
+    """x_dot [6] of the planning model for x = (X, Y, theta, nu) [6] and a commanded twist [3].
+
+    The planning model is the limit of :func:`continuous_dynamics` that the locomotion layer's
+    load observer produces: a robot welded to the box keeps tracking its command with the
+    first-order response ``tau`` whatever the load, until its traction limit. If both robots get
+    commands consistent with one rigid twist (u_i = J_i nu_cmd), the composite therefore follows
+    nu_dot = (nu_cmd - nu) / tau, and the rigid-body dynamics only decide the wrenches the robots
+    must supply (:func:`required_wrench`), which the planners keep inside the traction limits.
+    Checked against the Newton simulation and the full model in the tests.
+    """
+    nu = x[3:6]
+    c, s = ca.cos(x[2]), ca.sin(x[2])
     pose_dot = ca.vertcat(c * nu[0] - s * nu[1], s * nu[0] + c * nu[1], nu[2])
-    return ca.vertcat(pose_dot, nu_dot)
+    return ca.vertcat(pose_dot, (twist_cmd - nu) / params.tau)
+
+
+def required_wrench(params: TransportParams, p_composite, nu, nu_dot):
+    """Wrench [3] (Fx_b, Fy_b [N], Tz [N m]) the robots must apply to the composite for nu_dot.
+
+    M nu_dot + b(nu) - W_friction(nu), in box-frame coordinates at the box centre; M from Pinocchio.
+    """
+    mass_matrix, _, _ = unpack_composite(p_composite)
+    return ca.mtimes(mass_matrix, nu_dot) + coriolis(mass_matrix, nu) - friction_wrench(params, nu)
+
+
+def wrench_bounds_rows(params: TransportParams, wrench):
+    """Traction limits of one robot's wrench (F_x, F_y [N], T_z [N m]) as (rows [5], bounds [5]).
+
+    Rows 0-3: the planar force on 4 directions (inscribed octagon of the traction circle, at most
+    7.6 % conservative); row 4: the yaw torque. Constraint: -bounds <= rows <= bounds.
+    """
+    rows = [math.cos(a) * wrench[0] + math.sin(a) * wrench[1] for a in TRACTION_POLYGON_ANGLES]
+    rows.append(wrench[2])
+    radius = params.traction_force * math.cos(math.pi / 8)
+    return ca.vertcat(*rows), [radius] * 4 + [params.yaw_torque_limit]
 
 
 def rk4_step(f, x, u, p, dt: float, substeps: int):
@@ -308,14 +413,14 @@ def rk4_step(f, x, u, p, dt: float, substeps: int):
 
 
 class RigidTransportModel:
-    """CasADi functions of the rigid-contact model.
+    """CasADi functions of the rigid-contact model with the locomotion layer's saturation.
 
-    ``f(x [6], u [6], p [36]) -> x_dot [6]`` continuous dynamics and
-    ``step(x, u, p) -> x_next`` over one control interval ``dt`` [s] (RK4, ``substeps``).
+    ``f(x [12], u [6], p [36]) -> x_dot [12]`` continuous dynamics and
+    ``step(x, u, p) -> x_next`` over one interval ``dt`` [s] (``substeps`` RK4 steps).
     """
 
-    def __init__(self, params: TransportParams | None = None, dt: float = 0.1, substeps: int = 2):
-        self.params = params or TransportParams()
+    def __init__(self, params: TransportParams, dt: float = 0.02, substeps: int = 4):
+        self.params = params
         _check_positive("dt", dt)
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ValueError(f"substeps must be an int >= 1, got {substeps!r}")
@@ -327,18 +432,12 @@ class RigidTransportModel:
         x_next = rk4_step(self.f, x, u, p, self.dt, self.substeps)
         self.step = ca.Function("step", [x, u, p], [x_next], ["x", "u", "p"], ["x_next"])
 
-    def simulate(self, x0, commands, composite: Composite, fine_substeps: int = 20) -> np.ndarray:
-        """Open-loop prediction: states [T+1, 6] for commands [T, 6] held for dt each.
-
-        Integrated with ``fine_substeps`` RK4 steps per interval (an accurate reference, not
-        the solver's discretisation).
-        """
-        p = composite.as_vector()
+    def simulate(self, x0, commands, composite: "Composite") -> np.ndarray:
+        """Open-loop prediction: states [T+1, 12] for commands [T, 6], each held for dt."""
+        p = ca.DM(composite.as_vector())
         states = [np.asarray(x0, dtype=float).ravel()]
         for u in np.asarray(commands, dtype=float):
-            x = ca.DM(states[-1])
-            x = rk4_step(self.f, x, ca.DM(u), ca.DM(p), self.dt, fine_substeps)
-            states.append(np.asarray(x).ravel())
+            states.append(np.asarray(self.step(states[-1], u, p)).ravel())
         return np.stack(states)
 
 

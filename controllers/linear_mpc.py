@@ -1,0 +1,173 @@
+"""Linear MPC: the NMPC's problem linearised about the current state, solved by OSQP.
+
+The QP is one Gauss-Newton step of :class:`controllers.nmpc.RigidTransportNMPC`'s NLP taken from
+the linearisation point "every node at the current state, every interval at the previous twist
+command, no slack" (``RigidTransportNMPC.linearisation_point``): dynamics, command and traction
+limits linearised there (so the dynamics are LTI over the horizon), cost Hessian 2 J_r^T J_r and
+gradient 2 J_r^T r. In the step dw:
+
+    min 1/2 dw^T P dw + q^T dw   s.t.  lbg - g(w_bar) <= J_g dw <= ubg - g(w_bar),
+                                       lbw - w_bar <= dw <= ubw - w_bar
+
+The QP's matrices come from one CasADi function ``qp_data(p)`` (the same parameter vector as the
+NMPC), with a fixed sparsity, so OSQP is set up once and then only updated (``update`` of the
+values of P and A, q, l, u) and warm-started from the previous solution shifted by one interval.
+The same split is what :mod:`controllers.export` ships: ``qp_data`` as CasADi C code and the
+OSQP problem as OSQP's generated C.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, fields
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from controllers.nmpc import RigidTransportNMPC, SolveResult
+
+OSQP_INF = 1e30
+
+
+@dataclass(frozen=True)
+class OSQPSettings:
+    """OSQP settings used by the linear MPC (see OSQP's documentation). ``adaptive_rho_interval``
+    is fixed (not time-based) so that solves are reproducible and match the generated code."""
+
+    eps_abs: float = 1e-3
+    eps_rel: float = 1e-3
+    max_iter: int = 4000
+    adaptive_rho_interval: int = 25
+    polish: bool = False
+
+    @classmethod
+    def create(cls, **kwargs) -> "OSQPSettings":
+        valid = [f.name for f in fields(cls)]
+        unknown = sorted(set(kwargs) - set(valid))
+        if unknown:
+            raise ValueError(f"unknown OSQP setting(s) {unknown}; valid: {valid}")
+        return cls(**kwargs)
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)} | {"verbose": False, "warm_starting": True}
+
+
+def _csc(sparsity: ca.Sparsity, values) -> sp.csc_matrix:
+    """scipy CSC matrix with CasADi's structural sparsity (zeros kept as explicit entries)."""
+    rows, cols = sparsity.size1(), sparsity.size2()
+    indptr = np.array(sparsity.colind(), dtype=np.int64)
+    indices = np.array(sparsity.row(), dtype=np.int64)
+    return sp.csc_matrix((np.asarray(values, dtype=float).ravel(), indices, indptr), shape=(rows, cols))
+
+
+def build_qp_data(nmpc: RigidTransportNMPC) -> ca.Function:
+    """``qp_data(p) -> (w_bar, P_nz, q, A_nz, l, u)``: the linearised QP's data (see module docstring).
+
+    P is upper triangular; A = [J_g; I]; the nonzeros are in CasADi's (column-major) order of the
+    sparsities ``qp_data.sparsity_out("P")`` and ``("A")``. Infinite bounds become -+1e30.
+    """
+    P = nmpc._P
+    w = nmpc._w
+    w_bar = nmpc.linearisation_point(P)
+    residual, g = nmpc._residual, nmpc._g
+    jr = ca.jacobian(residual, w)
+    hess = ca.triu(2.0 * ca.mtimes(jr.T, jr))
+    grad = 2.0 * ca.mtimes(jr.T, residual)
+    jg = ca.jacobian(g, w)
+    a_mat = ca.vertcat(jg, ca.DM.eye(w.shape[0]))
+    bounds = nmpc.bounds
+    lbg = np.maximum(bounds["lbg"], -OSQP_INF)
+    ubg = np.minimum(bounds["ubg"], OSQP_INF)
+    lbw = np.maximum(bounds["lbx"], -OSQP_INF)
+    ubw = np.minimum(bounds["ubx"], OSQP_INF)
+    lower = ca.vertcat(ca.DM(lbg) - g, ca.DM(lbw) - w)
+    upper = ca.vertcat(ca.DM(ubg) - g, ca.DM(ubw) - w)
+    outs = [w, hess, grad, a_mat, ca.fmax(lower, -OSQP_INF), ca.fmin(upper, OSQP_INF)]
+    outs = ca.substitute(outs, [w], [w_bar])
+    return ca.Function("qp_data", [P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u"])
+
+
+class LinearMPCSolver:
+    """The linear MPC for one problem size; one OSQP instance per environment (warm starts).
+
+    ``solve(x_init, composite_vec, follower_dir, target, twist_prev, warm_start)`` has the same
+    signature and result type as :meth:`RigidTransportNMPC.solve`; ``warm_start`` here is the
+    OSQP instance of the environment (created on first use) with its previous solution.
+    """
+
+    def __init__(self, nmpc: RigidTransportNMPC, settings: OSQPSettings | None = None):
+        self.nmpc = nmpc
+        self.mode = nmpc.mode
+        self.settings = settings or OSQPSettings()
+        self.qp_data = build_qp_data(nmpc)
+        self.p_sparsity = self.qp_data.sparsity_out("P")
+        self.a_sparsity = self.qp_data.sparsity_out("A")
+        self.n_w = nmpc._n_w
+
+    def evaluate(self, p: np.ndarray) -> dict:
+        """The QP's data (numpy) for parameter vector p [n_p]."""
+        out = self.qp_data(p=p)
+        return {k: np.asarray(ca.DM(v).nonzeros() if k in ("P", "A") else v, dtype=float).ravel() for k, v in out.items()}
+
+    def new_problem(self, data: dict):
+        """A fresh OSQP instance set up on ``data`` (also what the code generator exports)."""
+        import osqp
+
+        prob = osqp.OSQP()
+        prob.setup(
+            P=_csc(self.p_sparsity, data["P"]),
+            q=data["q"],
+            A=_csc(self.a_sparsity, data["A"]),
+            l=data["l"],
+            u=data["u"],
+            **self.settings.as_dict(),
+        )
+        return prob
+
+    def solve(self, x_init, composite_vec, follower_dir, target, twist_prev, warm_start=None) -> SolveResult:
+        """Linearise, update (or set up) OSQP, warm-start, solve, check the status."""
+        import osqp
+
+        p = self.nmpc.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev)
+        start = time.perf_counter()
+        data = self.evaluate(p)
+        state = warm_start
+        if state is None:
+            state = {"prob": self.new_problem(data), "w": None, "y": None}
+        else:
+            state["prob"].update(Px=data["P"], Ax=data["A"], q=data["q"], l=data["l"], u=data["u"])
+        prob = state["prob"]
+        if state["w"] is not None:  # previous solution, shifted, as a step from the new w_bar
+            prob.warm_start(x=state["w"] - data["w_bar"], y=state["y"])
+        qp_start = time.perf_counter()
+        res = prob.solve(raise_error=False)
+        end = time.perf_counter()
+        solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
+        dw = np.asarray(res.x, dtype=float) if res.x is not None else np.full(self.n_w, np.nan)
+        w = data["w_bar"] + dw
+        success = bool(solved) and bool(np.all(np.isfinite(w)))
+        if success:
+            state["w"] = self._shift(w)
+            state["y"] = np.asarray(res.y, dtype=float)
+        else:
+            state["w"] = state["y"] = None
+        twists = w[self.nmpc._c_index]
+        return SolveResult(
+            twist0=twists[0].copy(),
+            twists=twists,
+            states=w[self.nmpc._x_index],
+            success=success,
+            status=str(res.info.status),
+            solve_ms=1e3 * (end - start),
+            iterations=int(res.info.iter),
+            warm_start=state,
+            qp_ms=1e3 * (end - qp_start),
+        )
+
+    def _shift(self, w: np.ndarray) -> np.ndarray:
+        """The solution shifted by one interval (nodes move one step earlier, the last repeated)."""
+        stride = self.nmpc._c_index[1, 0] - self.nmpc._c_index[0, 0]
+        shifted = w.copy()
+        shifted[:-stride] = w[stride:]
+        return shifted
