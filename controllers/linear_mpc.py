@@ -25,6 +25,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from controllers.approach import ApproachConfig
+from controllers.base import PushController
 from controllers.nmpc import RigidTransportNMPC, SolveResult
 
 OSQP_INF = 1e30
@@ -99,6 +101,8 @@ class LinearMPCSolver:
     def __init__(self, nmpc: RigidTransportNMPC, settings: OSQPSettings | None = None):
         self.nmpc = nmpc
         self.mode = nmpc.mode
+        self.params = nmpc.params
+        self.follower_gains = nmpc.follower_gains
         self.settings = settings or OSQPSettings()
         self.qp_data = build_qp_data(nmpc)
         self.p_sparsity = self.qp_data.sparsity_out("P")
@@ -171,3 +175,26 @@ class LinearMPCSolver:
         shifted = w.copy()
         shifted[:-stride] = w[stride:]
         return shifted
+
+
+class LinearMPC(PushController):
+    """OSQP linear MPC as a controller. mode ``centralised`` (default: both robots planned) or
+    ``leader`` (robot 0 planned, robot 1 force-feedback follower); horizon, dt, options as for
+    the NMPC controllers (the linearised problem is the NMPC's); osqp: :class:`OSQPSettings`.
+
+    Information used: as :class:`controllers.centralised.CentralisedMPC` or
+    :class:`controllers.leader_mpc.LeaderFollowerMPC` for the chosen mode.
+    """
+
+    name = "linear_mpc"
+
+    def __init__(self, mode: str = "centralised", horizon: int = 20, dt: float = 0.1, options: dict | None = None,
+                 osqp: OSQPSettings | None = None, approach: ApproachConfig | None = None):
+        from controllers.leader_mpc import nmpc_options
+
+        self.options = nmpc_options("sqpmethod", horizon, dt, options)
+        self.osqp_settings = osqp or OSQPSettings()
+        super().__init__(mode, self.options.dt, approach)
+
+    def make_planner(self, params):
+        return LinearMPCSolver(RigidTransportNMPC(self.mode, params, self.options, self.follower.gains), self.osqp_settings)

@@ -70,7 +70,10 @@ class NMPCOptions:
     """Options of the NMPC (SI units).
 
     horizon [intervals] of dt [s]; integrator (``rk4`` with ``substeps``, or ``trapezoidal``);
-    solver (one of ``SOLVERS``); qp_solver (sqpmethod's QP solver, one of ``QP_SOLVERS``); max_iter, tol (the solver's convergence tolerance);
+    solver (one of ``SOLVERS``); qp_solver (sqpmethod's QP solver, one of ``QP_SOLVERS``); max_iter;
+    tol (convergence tolerance: IPOPT's and fatrop's overall tolerance, sqpmethod's primal one);
+    dual_tol (sqpmethod's stationarity tolerance: the Gauss-Newton iteration converges linearly, so
+    an absolute 1e-3 on a cost of order 10-100 is already converged to 5-6 digits);
     box_speed_limit [m/s] (bound on the box's speed components in its frame at nodes 1..H);
     weights of the cost (module docstring): w_pos [1/m^2], w_yaw, w_vel [s^2/m^2], w_u, w_du,
     terminal_pos, terminal_yaw, terminal_vel, and w_slack [1/N^2] on the traction limits' slack.
@@ -84,6 +87,7 @@ class NMPCOptions:
     qp_solver: str = DEFAULT_QP_SOLVER
     max_iter: int = 30
     tol: float = 1e-5
+    dual_tol: float = 1e-3
     box_speed_limit: float = 0.8
     w_pos: float = 2.0
     w_yaw: float = 1.0
@@ -112,7 +116,7 @@ class NMPCOptions:
             if f.name in ints or f.name in ("solver", "qp_solver", "integrator"):
                 continue
             value = getattr(self, f.name)
-            strictly = f.name in ("dt", "tol", "box_speed_limit")
+            strictly = f.name in ("dt", "tol", "dual_tol", "box_speed_limit")
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0 or (strictly and value == 0):
                 raise ValueError(f"{f.name} must be a finite number {'> 0' if strictly else '>= 0'}, got {value!r}")
 
@@ -185,7 +189,7 @@ def _solver_options(opts: NMPCOptions) -> tuple[str, dict]:
         "print_time": False,
         "max_iter": opts.max_iter,
         "tol_pr": opts.tol,
-        "tol_du": opts.tol,
+        "tol_du": opts.dual_tol,
         "error_on_fail": False,
     }
 

@@ -1,0 +1,49 @@
+"""Leader-follower MPC: the leader plans with a CasADi NMPC, the follower runs the force-feedback law.
+
+Robot 0 (leader) solves :class:`controllers.nmpc.RigidTransportNMPC` in ``leader`` mode: it plans
+the composite's twist over the horizon assuming the follower complies as its law says, and sends
+itself u_0 = J_0 nu_cmd. Robot 1 runs :class:`controllers.follower.ForceFeedbackFollower` every
+step (no goal, no communication).
+
+Information used by the leader: box pose and velocity, the goal landmark's position, its own and
+the follower's pose relative to the box at hand-over (the follower's is in the leader's o_rest),
+the box's mass and friction (model knowledge), and the follower's law and gains (a design-time
+assumption, not a message). The follower: see :mod:`controllers.follower`.
+"""
+
+from __future__ import annotations
+
+from controllers.approach import ApproachConfig
+from controllers.base import PushController
+from controllers.follower import ForceFeedbackFollower
+from controllers.follower_law import FollowerGains
+from controllers.nmpc import NMPCOptions, RigidTransportNMPC
+
+DEFAULT_LEADER_SOLVER = "ipopt"
+"""Picked by measurement (``colf-mb bench mpc --controller leader``, controllers/README.md): on the
+leader's problem sqpmethod needs many Gauss-Newton iterations (the leader's yaw-torque limit is
+active most of the time) and fatrop does not converge; IPOPT converges in a few iterations."""
+
+
+def nmpc_options(solver: str, horizon: int, dt: float, extra: dict | None) -> NMPCOptions:
+    """NMPCOptions from the common arguments; unknown or bad values raise listing valid ones."""
+    return NMPCOptions.create(solver=solver, horizon=horizon, dt=dt, **(extra or {}))
+
+
+class LeaderFollowerMPC(PushController):
+    """Leader NMPC + force-feedback follower, batched over environments (a solve per env at 1/dt).
+
+    solver: ``ipopt`` | ``fatrop`` | ``sqpmethod`` (``options={"qp_solver": "qrqp"}`` for qrqp);
+    horizon [intervals] of dt [s]; options: further :class:`NMPCOptions` fields;
+    follower_gains: :class:`FollowerGains` (the same object is the leader's model of the follower).
+    """
+
+    name = "lf_mpc"
+
+    def __init__(self, solver: str = DEFAULT_LEADER_SOLVER, horizon: int = 20, dt: float = 0.1, options: dict | None = None,
+                 follower_gains: FollowerGains | None = None, approach: ApproachConfig | None = None):
+        self.options = nmpc_options(solver, horizon, dt, options)
+        super().__init__("leader", self.options.dt, approach, ForceFeedbackFollower(follower_gains))
+
+    def make_planner(self, params):
+        return RigidTransportNMPC("leader", params, self.options, self.follower.gains)
