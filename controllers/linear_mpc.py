@@ -41,7 +41,7 @@ class OSQPSettings:
     eps_rel: float = 1e-3
     max_iter: int = 4000
     adaptive_rho_interval: int = 25
-    polish: bool = False
+    polishing: bool = False
 
     @classmethod
     def create(cls, **kwargs) -> "OSQPSettings":
@@ -114,8 +114,18 @@ class LinearMPCSolver:
         out = self.qp_data(p=p)
         return {k: np.asarray(ca.DM(v).nonzeros() if k in ("P", "A") else v, dtype=float).ravel() for k, v in out.items()}
 
-    def new_problem(self, data: dict):
-        """A fresh OSQP instance set up on ``data`` (also what the code generator exports)."""
+    RHO_COLD = 0.1
+    """OSQP's default ADMM step size: every cold solve restarts from it (so do exported solves)."""
+
+    def nominal_data(self) -> dict:
+        """QP data at the nominal parameters (:func:`controllers.nmpc.nominal_parameters`)."""
+        from controllers.nmpc import nominal_parameters
+
+        return self.evaluate(nominal_parameters(self.nmpc))
+
+    def new_problem(self, data: dict | None = None):
+        """An OSQP instance set up on ``data`` (default: the nominal data; what the code generator exports)."""
+        data = self.nominal_data() if data is None else data
         import osqp
 
         prob = osqp.OSQP()
@@ -130,19 +140,23 @@ class LinearMPCSolver:
         return prob
 
     def solve(self, x_init, composite_vec, follower_dir, target, twist_prev, warm_start=None) -> SolveResult:
-        """Linearise, update (or set up) OSQP, warm-start, solve, check the status."""
+        """Linearise, update OSQP, warm-start, solve, check the status.
+
+        A cold solve (``warm_start`` None, or after a failure) updates a fresh instance, resets rho
+        to ``RHO_COLD`` and starts from zero: the exact sequence of the exported ``lmpc_solve``.
+        """
         import osqp
 
         p = self.nmpc.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev)
         start = time.perf_counter()
         data = self.evaluate(p)
-        state = warm_start
-        if state is None:
-            state = {"prob": self.new_problem(data), "w": None, "y": None}
-        else:
-            state["prob"].update(Px=data["P"], Ax=data["A"], q=data["q"], l=data["l"], u=data["u"])
+        state = warm_start if warm_start is not None else {"prob": self.new_problem(), "w": None, "y": None}
         prob = state["prob"]
-        if state["w"] is not None:  # previous solution, shifted, as a step from the new w_bar
+        prob.update(Px=data["P"], Ax=data["A"], q=data["q"], l=data["l"], u=data["u"])
+        if state["w"] is None:
+            prob.update_settings(rho=self.RHO_COLD)
+            prob.warm_start(x=np.zeros(self.n_w), y=np.zeros(data["l"].size))
+        else:  # previous solution, shifted, as a step from the new w_bar
             prob.warm_start(x=state["w"] - data["w_bar"], y=state["y"])
         qp_start = time.perf_counter()
         res = prob.solve(raise_error=False)

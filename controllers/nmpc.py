@@ -425,3 +425,17 @@ class RigidTransportNMPC:
         sol = self.solver(x0=w0, p=p, **self.bounds)
         twist0 = sol["x"][self._c_index[0].tolist()]
         return ca.Function(f"{self.mode}_nmpc", [p, w0], [twist0, sol["x"]], ["p", "w0"], ["twist0", "w"])
+
+
+def nominal_parameters(nmpc: RigidTransportNMPC, x_init=None, target=(0.5, 0.0, 0.0)) -> np.ndarray:
+    """A parameter vector for the nominal slots (robots side by side behind the box's -x face).
+
+    x_init [6] defaults to a box at rest at (-1, 0.1) m with yaw 0.1 rad; target (x, y [m], yaw [rad]).
+    """
+    from controllers.model import build_composite, nominal_attach_poses
+
+    slots = nominal_attach_poses(nmpc.params, gap=0.002)
+    composite = build_composite(nmpc.params, slots)
+    to_centre = -slots[1, :2] / np.linalg.norm(slots[1, :2])
+    x_init = np.array([-1.0, 0.1, 0.1, 0.0, 0.0, 0.0]) if x_init is None else np.asarray(x_init, dtype=float)
+    return nmpc.pack_parameters(x_init, composite.as_vector(), to_centre, np.asarray(target, dtype=float), np.zeros(3))
