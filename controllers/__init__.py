@@ -1,0 +1,32 @@
+"""Model-based control under the rigid-contact assumption (CasADi NMPC, OSQP linear MPC,
+force-feedback follower; Pinocchio for the composite's parameters).
+
+Modules: :mod:`~controllers.model` (composite model), :mod:`~controllers.nmpc` (NMPC
+transcription and solvers), :mod:`~controllers.leader_mpc`, :mod:`~controllers.centralised`,
+:mod:`~controllers.linear_mpc`, :mod:`~controllers.follower` (+ :mod:`~controllers.follower_law`),
+:mod:`~controllers.reactive` (P-law leader), :mod:`~controllers.approach` (approach phase and
+hand-over), :mod:`~controllers.export`, :mod:`~controllers.bench`. See controllers/README.md.
+"""
+
+REGISTERED = {
+    "lf_mpc": ("controllers.leader_mpc", "LeaderFollowerMPC"),
+    "centralised_mpc": ("controllers.centralised", "CentralisedMPC"),
+    "linear_mpc": ("controllers.linear_mpc", "LinearMPC"),
+    "ff_leader_follower": ("controllers.reactive", "ForceFeedbackLeaderFollower"),
+}
+"""Registry names (colf_mb.registry) of the model-based controllers, with their classes."""
+
+
+def register_model_based_controllers() -> list[str]:
+    """Add the model-based controllers to :mod:`colf_mb.registry` (default parameters; CPU-side
+    solvers, so the device argument only matters for the environment). Returns the names."""
+    import importlib
+
+    from colf_mb.registry import register_controller
+
+    for name, (module, cls) in REGISTERED.items():
+        def factory(device, module=module, cls=cls):
+            return getattr(importlib.import_module(module), cls)()
+
+        register_controller(name, factory)
+    return list(REGISTERED)

@@ -32,6 +32,7 @@ import torch
 from controllers.approach import ApproachConfig, ApproachPlanner, wrap
 from controllers.follower import ForceFeedbackFollower
 from controllers.model import TransportParams, build_composite
+from controllers.nmpc import SolveResult
 from controllers.sensing import box_plan_state, robot_poses_in_box
 
 GOAL_STANDOFF = 0.6
@@ -189,7 +190,11 @@ class PushController:
 
     def _solve(self, env, e: int, plan: _EnvPlan, state: np.ndarray, goal: np.ndarray) -> None:
         planner = self.planner_for(env, e)
-        result = planner.solve(state, plan.composite, plan.follower_dir, self._target(plan, state, goal), plan.twist, plan.warm)
+        target = self._target(plan, state, goal)
+        try:
+            result = planner.solve(state, plan.composite, plan.follower_dir, target, plan.twist, plan.warm)
+        except RuntimeError as err:  # a solver that raises counts as a failed solve, like one that returns failure
+            result = SolveResult(np.full(3, np.nan), np.full((1, 3), np.nan), state[None], False, f"exception: {str(err)[:80]}", 0.0)
         st = self.stats_
         st.solves += 1
         st.solve_ms.append(result.solve_ms)
@@ -200,8 +205,7 @@ class PushController:
             return
         st.failures += 1
         st.statuses[result.status] = st.statuses.get(result.status, 0) + 1
-        self.last_failure = {"env": e, "state": state, "target": self._target(plan, state, goal), "twist_prev": plan.twist.copy(),
-                             "composite": plan.composite, "follower_dir": plan.follower_dir}
+        self.last_failure = {"env": e, "state": state, "target": target, "status": result.status}
         if plan.plan is not None and plan.plan_age + 1 < len(plan.plan):
             plan.plan_age += 1
             plan.twist = plan.plan[plan.plan_age]
