@@ -21,7 +21,8 @@ Phases per robot:
    touch the box.
 3. ``PUSH``: hand-over. The rule: the push controller takes over an environment when both robots
    touch the box (``attached``: ``env.latched``, i.e. joined; ``free``: Newton reports the contact,
-   ``env.box_contact``), or when ``handover_timeout_s`` [s] have passed since the episode start
+   ``env.box_contact``) after docking, or when both already touch it at their slots (a docked
+   start), or when ``handover_timeout_s`` [s] have passed since the episode start
    (then it pushes with the robots where they are: a failure of the approach is counted, not
    hidden: ``timeouts``).
 
@@ -201,7 +202,10 @@ class ApproachPlanner:
 
         elapsed = (env.episode_step - self.start_step).float() * env.dt
         timed_out = (elapsed > cfg.handover_timeout_s) & (self.phase < PUSH).any(-1)
-        ready = (docking & touching).all(-1) | timed_out
+        at_slot = ((pose[..., :2] - slot[..., :2]).norm(dim=-1) < cfg.stage_tolerance) & (
+            wrap(pose[..., 2] - slot[..., 2]).abs() < cfg.yaw_tolerance
+        )
+        ready = ((docking | at_slot) & touching).all(-1) | timed_out
         new_timeouts = timed_out & ~self.handover_by_timeout
         self.timeouts += int(new_timeouts.sum())
         self.handover_by_timeout |= timed_out

@@ -49,7 +49,6 @@ def bench_mpc(kind: str, horizon: int = 20, solver: str | None = None, contact: 
     qp_p95_ms: the OSQP solve alone), solves, failures, fallbacks, the episode's final distance to
     the landmark [m], and the machine.
     """
-    import torch
 
     from colf_mb.evaluation import rollout
     from physics import EnvConfig, TransportEnv

@@ -159,6 +159,7 @@ def _solver_options(opts: NMPCOptions) -> tuple[str, dict]:
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": opts.max_iter,
+            "ipopt.max_cpu_time": 1.0,  # [s] a failing solve ends (and falls back) within a second
             "ipopt.tol": opts.tol,
             "ipopt.mu_init": 1e-3,
             "ipopt.warm_start_init_point": "yes",
@@ -177,7 +178,7 @@ def _solver_options(opts: NMPCOptions) -> tuple[str, dict]:
         }
     qp_options = {
         "qrqp": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
-        "proxqp": {"error_on_fail": False},
+        "proxqp": {"error_on_fail": False, "proxqp": {"max_iter": 100}},  # bounded: infeasible QPs end fast
         "qpoases": {"printLevel": "none", "error_on_fail": False},
     }[opts.qp_solver]
     return "sqpmethod", {

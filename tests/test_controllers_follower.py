@@ -1,0 +1,61 @@
+"""The force-feedback follower: its law by hand, and its behaviour beside a box moved by the leader."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from controllers.follower import ForceFeedbackFollower
+from controllers.follower_law import FollowerGains, follower_push_unclipped
+from tests.helpers import make_env, place
+
+
+def test_push_law_by_hand():
+    g = FollowerGains(force_gain=60.0, contact_force=5.0, force_cap=60.0, torque_gain=5.0, torque_cap=8.0)
+    fx, fy, tz = follower_push_unclipped(g, 0.4, -0.1, 0.2, 0.6, 0.8)
+    assert (fx, fy, tz) == pytest.approx((60 * 0.4 + 5 * 0.6, 60 * -0.1 + 5 * 0.8, 1.0))
+
+
+def test_gain_validation_lists_valid_names():
+    with pytest.raises(ValueError, match="force_cap must be a finite number > 0"):
+        FollowerGains(force_cap=0.0)
+    with pytest.raises(ValueError, match="valid:.*force_gain"):
+        FollowerGains.create(gain=1.0)
+
+
+def _command_world(env, follower) -> np.ndarray:
+    cmd = follower.command(env)[0]
+    yaw = float(env.robot_pose[0, 1, 2])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * cmd[0] - s * cmd[1], s * cmd[0] + c * cmd[1]])
+
+
+def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    return math.degrees(math.acos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1, 1)))
+
+
+def test_follower_turns_toward_the_box_motion():
+    """The leader pushes the box along +x; the follower, on the box's +y side facing it (-y),
+    first presses into the box (-y) and then turns its command toward the box's motion (+x)."""
+    env = make_env(contact="free", scenario="one_goal")
+    env.reset()
+    follower = ForceFeedbackFollower()
+    place(env, [0.0, 0.0, 0.0], [[-0.5955, 0.0, 0.0], [0.0, 0.5955, -math.pi / 2]], goal=[[5.0, 0.0]])
+    first = _command_world(env, follower)
+    assert first[1] < 0 and abs(first[0]) < 1e-3  # at rest: only the contact push, into the box
+    angles = []
+    for _ in range(60):  # 1.2 s: the leader pushes at 0.4 m/s, the follower runs its law
+        action = torch.zeros(1, 2, 3)
+        action[0, 0, 0] = 0.4
+        action[0, 1] = follower.command(env)[0]
+        _, _, terminated, _, _ = env.step(action)
+        assert not terminated.any()
+        angles.append(_angle_deg(_command_world(env, follower), env.object_velocity[0, :2].numpy().astype(float)))
+    box_speed = float(env.object_velocity[0, :2].norm())
+    assert box_speed > 0.2  # the leader moved the box
+    final = _command_world(env, follower)
+    assert final[0] > 0.2  # the follower now moves along +x with the box
+    assert angles[-1] < 20.0 < angles[2]  # its command turned toward the box's motion

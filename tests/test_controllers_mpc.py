@@ -1,0 +1,166 @@
+"""NMPC and linear MPC: option validation, solves, forced failures and their fallback, closed loop."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from controllers.centralised import CentralisedMPC
+from controllers.leader_mpc import LeaderFollowerMPC
+from controllers.linear_mpc import LinearMPC, LinearMPCSolver, build_qp_data
+from controllers.model import TransportParams
+from controllers.nmpc import NMPCOptions, RigidTransportNMPC, nominal_parameters
+from tests.helpers import make_env
+
+PARAMS = TransportParams.from_physics()
+DATA = Path(__file__).parent / "data"
+
+
+def test_bad_options_give_clear_errors():
+    with pytest.raises(ValueError, match="horizon must be an int >= 1"):
+        NMPCOptions(horizon=-5)
+    with pytest.raises(ValueError, match=r"unknown solver 'snopt'; valid: \['sqpmethod', 'ipopt', 'fatrop'\]"):
+        NMPCOptions(solver="snopt")
+    with pytest.raises(ValueError, match="unknown qp_solver 'gurobi'.*valid"):
+        NMPCOptions(qp_solver="gurobi")
+    with pytest.raises(ValueError, match="fatrop needs explicit dynamics"):
+        NMPCOptions(solver="fatrop", integrator="trapezoidal")
+    with pytest.raises(ValueError, match="unknown NMPC option.*valid:.*horizon"):
+        NMPCOptions.create(horizn=20)
+    with pytest.raises(ValueError, match="unknown NMPC mode 'swarm'; valid"):
+        RigidTransportNMPC("swarm", PARAMS)
+    with pytest.raises(ValueError, match="box_mass must be a finite number > 0"):
+        TransportParams.from_physics(box_mass=-2.0)
+    with pytest.raises(ValueError, match="w_pos must be a finite number >= 0"):
+        LeaderFollowerMPC(options={"w_pos": -1.0})
+
+
+@pytest.fixture(scope="module")
+def centralised_nmpc():
+    return RigidTransportNMPC("centralised", PARAMS, NMPCOptions(solver="sqpmethod"))
+
+
+def _solve(planner, x0):
+    p = nominal_parameters(planner.nmpc if isinstance(planner, LinearMPCSolver) else planner, x0)
+    return planner.solve(p[:6], p[6:69], p[69:71], p[71:74], p[74:77])
+
+
+@pytest.mark.parametrize("solver", ["sqpmethod", "ipopt"])
+def test_nmpc_plans_toward_the_target(solver):
+    """Box at rest 1.5 m behind the target: the plan accelerates forward, respects the box speed
+    bound and ends near the target; both solvers agree on the first command."""
+    nmpc = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver=solver, horizon=20))
+    result = _solve(nmpc, [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert result.success, result.status
+    assert result.twist0[0] > 0.2
+    assert np.abs(result.states[1:, 3:5]).max() <= 0.8 + 1e-4
+    assert result.states[-1, 0] > -0.2  # 2 s later the box is most of the way to x* = 0.5
+
+
+def test_nmpc_solvers_agree_on_the_centralised_problem():
+    """sqpmethod (Gauss-Newton) and IPOPT (exact Hessian) reach the same optimum. (The leader's
+    problem is non-convex: from this start they find two local optima 1 % apart in cost.)"""
+    first = [_solve(RigidTransportNMPC("centralised", PARAMS, NMPCOptions(solver=s)), [-1.0, 0.1, 0.1, 0.0, 0.0, 0.0]).twist0
+             for s in ("sqpmethod", "ipopt")]
+    np.testing.assert_allclose(first[0], first[1], atol=2e-3)
+
+
+def test_linear_mpc_matches_nmpc_near_the_linearisation_point(centralised_nmpc):
+    """From rest the first QP step's translation is close to the converged NMPC's (same problem,
+    linearised: the yaw coupling is where the two differ most, same sign, smaller)."""
+    x0 = [-1.0, 0.1, 0.1, 0.0, 0.0, 0.0]
+    nonlinear = _solve(centralised_nmpc, x0)
+    linear = _solve(LinearMPCSolver(centralised_nmpc), x0)
+    assert linear.success, linear.status
+    assert np.isfinite(linear.qp_ms)
+    np.testing.assert_allclose(linear.twist0[:2], nonlinear.twist0[:2], atol=0.05)
+    assert 0 < linear.twist0[2] < nonlinear.twist0[2]
+
+
+def _push_ready_env(contact="attached", num_envs=1):
+    """Box with both robots already docked behind it (hand-over happens at the first act)."""
+    env = make_env(num_envs=num_envs, contact=contact, scenario="one_goal", episode_length_s=6.0)
+    env.reset()
+    slots = torch.tensor([[-0.597, -0.2, 0.0], [-0.597, 0.2, 0.0]])
+    env.reset_to(torch.tensor([[-1.2, 0.0, 0.0]]).expand(num_envs, 3), slots.expand(num_envs, 2, 3).clone() + torch.tensor([-1.2, 0.0, 0.0]),
+                 torch.tensor([[[0.5, 0.0]]]).expand(num_envs, 1, 2))
+    return env
+
+
+def _run(env, controller, steps):
+    obs = env.observe()
+    controller.reset(env)
+    for _ in range(steps):
+        actions = controller.act(env, obs)
+        assert torch.isfinite(actions).all()
+        obs, _, terminated, _, _ = env.step(actions)
+        assert not terminated.any()
+    return actions
+
+
+@pytest.mark.parametrize("make", [lambda: CentralisedMPC(horizon=5), lambda: LinearMPC(horizon=5)], ids=["nmpc", "linear"])
+def test_impossible_bound_triggers_counted_fallbacks(make):
+    """After 10 good solves, an impossible bound (first twist >= 5 m/s while the robots' command
+    limit is 1 m/s) makes every solve fail: the controller falls back to its last plan (5
+    intervals), shifted, then to zero, counts every failure, and sends only finite commands."""
+    env = _push_ready_env()
+    controller = make()
+    _run(env, controller, 50)  # 10 solves at 10 Hz
+    good = controller.stats()
+    assert good["solves"] == 10 and good["failures"] == 0
+    planner = next(iter(controller._planners.values()))
+    nmpc = planner.nmpc if isinstance(planner, LinearMPCSolver) else planner
+    nmpc._lbw[nmpc._c_index[0, 0]] = 5.0  # vx of the first twist command >= 5 m/s: infeasible
+    if isinstance(planner, LinearMPCSolver):
+        planner.qp_data = build_qp_data(nmpc)  # the QP's bounds are built from the NMPC's
+    actions = _run_continue(env, controller, 40)  # 8 failing solves
+    stats = controller.stats()
+    assert stats["solves"] == 18 and stats["failures"] == 8
+    assert stats["fallback_shifted"] == 4  # the last good plan has 5 intervals: 4 more after the first
+    assert stats["fallback_zero"] == 4
+    assert stats["nan_commands"] == 0
+    assert torch.all(actions == 0)  # plan exhausted: zero command
+
+
+def _run_continue(env, controller, steps):
+    obs = env.observe()
+    for _ in range(steps):
+        actions = controller.act(env, obs)
+        assert torch.isfinite(actions).all()
+        obs, *_ = env.step(actions)
+    return actions
+
+
+def test_centralised_regression_against_stored_trajectory():
+    """3 s of the centralised NMPC from the docked start: box trajectory equals the stored one."""
+    env = _push_ready_env()
+    controller = CentralisedMPC()
+    obs = env.observe()
+    controller.reset(env)
+    poses = []
+    for _ in range(150):
+        obs, *_ = env.step(controller.act(env, obs))
+        poses.append(env.object_pose[0].numpy().copy())
+    poses = np.asarray(poses)[::10]
+    stored = DATA / "centralised_mpc_docked_3s.npy"
+    if not stored.exists():  # pragma: no cover - written once, on purpose, then committed
+        stored.parent.mkdir(exist_ok=True)
+        np.save(stored, poses)
+    np.testing.assert_allclose(poses, np.load(stored), atol=5e-3)
+    assert poses[-1, 0] - poses[0, 0] > 0.6  # it is pushing toward the goal at x = 0.5
+
+
+def test_leader_follower_reaches_the_goal_from_the_scenario_start():
+    """one_goal, attached, 2 trials: approach, hand-over, push; the box ends within 0.65 m."""
+    from colf_mb.evaluation import evaluate
+
+    controller = LeaderFollowerMPC()
+    out = evaluate(controller, scenario="one_goal", trials=2, contact="attached", seed=3, episode_length_s=16.0)
+    assert out["sr_065"] == 1.0, out
+    assert out["terminated"] == 0.0
+    stats = controller.stats()
+    assert stats["approach_timeouts"] == 0 and stats["nan_commands"] == 0
+    assert stats["failures"] <= 0.05 * stats["solves"], stats
