@@ -78,7 +78,8 @@ class TransportEnv:
         self.obs_dims = dict(observations.OBS_DIMS)
 
         self.model, self.layout, role, shape_env = build_scene(
-            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device
+            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device,
+            landmark_shapes=self.scenario.landmark_shapes, props=self.scenario.props,
         )
         self.solver = self._make_solver()
         self.state_0, self.state_1 = self.model.state(), self.model.state()

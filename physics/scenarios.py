@@ -25,6 +25,8 @@ from typing import Callable
 
 import torch
 
+from physics.scene import ShapeSpec
+
 Sampler = Callable[[int, torch.Generator, str], tuple[torch.Tensor, torch.Tensor, torch.Tensor]]
 
 
@@ -35,6 +37,10 @@ class Scenario:
     landmarks_collide: bool
     sample: Sampler
     description: str = ""
+    landmark_shapes: tuple[tuple[ShapeSpec, ...], ...] = ()
+    """Per landmark, the shapes that replace its default cylinder (r 0.3 m, h 0.8 m); empty: cylinders."""
+    props: tuple[ShapeSpec, ...] = ()
+    """Static shapes (distractors, furniture) in every world, world frame."""
 
 
 _REGISTRY: dict[str, Scenario] = {}

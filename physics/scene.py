@@ -8,6 +8,7 @@ SI units, z up.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import newton
 import numpy as np
@@ -56,11 +57,60 @@ class ContactMaterial:
 
 
 @dataclass(frozen=True)
+class ShapeSpec:
+    """A primitive of a scenario's landmark appearance or of a static prop (see
+    :class:`physics.scenarios.Scenario`).
+
+    ``kind`` is ``box`` (``size`` = half extents hx, hy, hz [m]) or ``cylinder`` (``size`` = radius,
+    half height [m], axis z). ``pos`` [m] is the shape's centre: for a landmark's shape relative to
+    the landmark's ground point (z up from the ground), for a prop in the world frame. ``yaw`` [rad]
+    about z. ``label`` names the shape in ``model.shape_label`` (the perception layer colours and
+    groups shapes by label). ``collide``/``visible``: Newton collision and camera visibility.
+    """
+
+    kind: str
+    size: tuple[float, ...]
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    yaw: float = 0.0
+    label: str = "prop"
+    collide: bool = True
+    visible: bool = True
+
+    def __post_init__(self) -> None:
+        expected = {"box": 3, "cylinder": 2}
+        if self.kind not in expected:
+            raise ValueError(f"unknown shape kind {self.kind!r}; valid choices: {', '.join(expected)}")
+        if len(self.size) != expected[self.kind] or min(self.size) <= 0:
+            raise ValueError(f"{self.kind} size must be {expected[self.kind]} positive numbers [m], got {self.size!r}")
+
+
+def add_shape_spec(builder: newton.ModelBuilder, body: int, spec: ShapeSpec, cfg: newton.ModelBuilder.ShapeConfig,
+                   z_offset: float = 0.0) -> int:
+    """Add ``spec`` to ``body`` (-1: static) with a copy of ``cfg`` that carries its collision and
+    visibility flags; ``z_offset`` [m] is added to ``spec.pos`` z. Returns the shape index."""
+    cfg = cfg.copy()
+    cfg.has_shape_collision = spec.collide
+    cfg.has_particle_collision = spec.collide
+    cfg.is_visible = spec.visible
+    x, y, z = spec.pos
+    q = wp.quat_from_axis_angle(wp.vec3(0.0, 0.0, 1.0), float(spec.yaw))
+    xform = wp.transform((x, y, z + z_offset), q)
+    if spec.kind == "box":
+        hx, hy, hz = spec.size
+        return builder.add_shape_box(body, xform=xform, hx=hx, hy=hy, hz=hz, cfg=cfg, label=spec.label)
+    radius, half_height = spec.size
+    return builder.add_shape_cylinder(body, xform=xform, radius=radius, half_height=half_height, cfg=cfg, label=spec.label)
+
+
+@dataclass(frozen=True)
 class SceneLayout:
     """Where each entity sits in Newton's arrays."""
 
     num_envs: int
     num_landmarks: int
+    extra_shapes: int = 0
+    """Shapes per world beyond the default one cylinder per landmark (scenario landmark shapes and
+    props); they follow the robots' shapes, so the indices of ground, box and robots do not move."""
 
     @property
     def bodies_per_world(self) -> int:
@@ -75,7 +125,7 @@ class SceneLayout:
 
     @property
     def shapes_per_world(self) -> int:
-        return 4 + self.num_landmarks
+        return 4 + self.num_landmarks + self.extra_shapes
 
     def shape_index(self, name: str) -> np.ndarray:
         """Shape indices [num_envs] of ``ground``, ``box``, ``robot0`` or ``robot1`` (build order)."""
@@ -107,8 +157,14 @@ def build_scene(
     robot_box_friction: float,
     device: str,
     material: ContactMaterial = ContactMaterial(),
+    landmark_shapes: Sequence[Sequence[ShapeSpec]] = (),
+    props: Sequence[ShapeSpec] = (),
 ) -> tuple[newton.Model, SceneLayout, np.ndarray, np.ndarray]:
     """Build and finalize the replicated scene.
+
+    ``landmark_shapes`` (one non-empty sequence per landmark, or empty for the default cylinders)
+    replaces each landmark's cylinder by the given shapes on the landmark's kinematic body;
+    ``props`` adds static shapes in every world (see :class:`ShapeSpec`).
 
     Returns the model, its layout, and per-shape ``role`` (see :mod:`physics.kernels`) and ``env``
     arrays used to interpret Newton's contacts.
@@ -127,18 +183,27 @@ def build_scene(
     mu_robot = robot_shape_mu(box_friction, robot_box_friction)
     for i, y in enumerate((-1.5, 1.5)):
         robot.add_to_builder(world, -2.0, y, f"robot{i}", shape_cfg(mu_robot))
+    if landmark_shapes and (len(landmark_shapes) != num_landmarks or not all(landmark_shapes)):
+        raise ValueError(f"landmark_shapes must give at least one shape for each of the {num_landmarks} landmarks")
     for k in range(num_landmarks):
         mark = world.add_link(
             xform=wp.transform((3.0, 2.0 * k, PARKED_Z), wp.quat_identity()), is_kinematic=True, label=f"landmark{k}"
         )
-        world.add_shape_cylinder(
-            mark, radius=LANDMARK_RADIUS, half_height=0.5 * LANDMARK_HEIGHT, cfg=shape_cfg(box_friction), label="landmark"
-        )
+        if not landmark_shapes:
+            world.add_shape_cylinder(
+                mark, radius=LANDMARK_RADIUS, half_height=0.5 * LANDMARK_HEIGHT, cfg=shape_cfg(box_friction), label="landmark"
+            )
+        for spec in landmark_shapes[k] if landmark_shapes else ():
+            # the landmark's body origin sits LANDMARK_HEIGHT / 2 above the ground (see TransportEnv._write_state)
+            add_shape_spec(world, mark, spec, shape_cfg(box_friction), z_offset=-0.5 * LANDMARK_HEIGHT)
+    for spec in props:
+        add_shape_spec(world, -1, spec, shape_cfg(box_friction))
 
     builder = newton.ModelBuilder()
     builder.replicate(world, num_envs)
     model = builder.finalize(device=device)
-    layout = SceneLayout(num_envs, num_landmarks)
+    extra = sum(len(shapes) for shapes in landmark_shapes) - (num_landmarks if landmark_shapes else 0) + len(props)
+    layout = SceneLayout(num_envs, num_landmarks, extra)
     role, env = _shape_roles(model, layout)
     _check_layout(model, layout)
     return model, layout, role, env
