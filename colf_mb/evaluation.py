@@ -112,17 +112,48 @@ def evaluate(
     device: str = "cpu",
     record: bool = False,
     progress: bool = False,
+    perception=None,
     **env_kwargs,
 ) -> dict:
     """Evaluate ``controller`` on ``trials`` seeded episodes of ``scenario``; returns the metrics
-    (and the :class:`Rollout` under ``"rollout"`` when ``record``)."""
+    (and the :class:`Rollout` under ``"rollout"`` when ``record``).
+
+    ``perception``: None or ``"oracle"`` (ground-truth o_obj / o_goal), ``"builtin"`` / ``"clipseg"``
+    (onboard cameras and that grounder) or a :class:`colf_mb.perception.pipeline.PerceptionConfig`;
+    with perception the result holds ``"perception"`` (detection / hold / search fractions, errors).
+    Scenarios of :mod:`colf_mb.scenarios` also report ``sr_min_plus_020`` (final distance at most
+    0.20 m above the minimum achievable)."""
+    from colf_mb.scenarios import REAL_WORLD, success_rate
+
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
+    perceiving = _with_perception(controller, perception)
     env = TransportEnv(EnvConfig(num_envs=trials, device=device, scenario=scenario, contact=contact, seed=seed, **env_kwargs))
     env.reset()
-    result = rollout(env, controller, record=record, progress=progress)
+    result = rollout(env, perceiving, record=record, progress=progress)
     out = metrics(result)
     out.update(scenario=scenario, contact=contact, seed=seed, controller=getattr(controller, "name", type(controller).__name__))
+    out["perception_mode"] = perceiving.cfg.grounder if perceiving is not controller else "oracle"
+    if scenario in REAL_WORLD:
+        out["sr_min_plus_020"] = success_rate(scenario, result.final_distance.cpu())
+    if perceiving is not controller:
+        out["perception"] = perceiving.stats()
     if record:
         out["rollout"] = result
     return out
+
+
+def _with_perception(controller, perception):
+    """``controller`` wrapped so that it sees perceived targets (see :func:`evaluate`)."""
+    if perception is None or perception == "oracle":
+        return controller
+    from colf_mb.perception.pipeline import PERCEPTION_MODES, PerceptionConfig
+    from colf_mb.perception.wrapper import PerceivingController
+
+    if isinstance(perception, str):
+        if perception not in PERCEPTION_MODES:
+            raise ValueError(f"unknown perception {perception!r}; valid choices: {', '.join(PERCEPTION_MODES)}")
+        perception = PerceptionConfig(grounder=perception)
+    if not isinstance(perception, PerceptionConfig):
+        raise TypeError(f"perception must be None, a name ({', '.join(PERCEPTION_MODES)}) or a PerceptionConfig, got {perception!r}")
+    return PerceivingController(controller, perception)

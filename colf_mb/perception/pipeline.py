@@ -1,0 +1,164 @@
+"""The perception pipeline of one :class:`physics.TransportEnv`: render, ground, localise, track.
+
+Per perception step, each robot's camera image is scored against the scenario's two texts (the
+object, e.g. "Red box", and the goal landmark, e.g. "Green cylinder"), each similarity map is turned
+into a world point (:mod:`localize`) and the trackers keep the estimates (:mod:`tracker`).
+:meth:`Perception.observe` returns the observation dict with o_obj / o_goal replaced by the
+estimates; the critic groups keep the simulator's state (they exist for training only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+
+from colf_mb.perception.camera import CameraPose, CameraSpec, Frame, OnboardCameras
+from colf_mb.perception.localize import Detection, LocalizeConfig, localize
+from colf_mb.perception.tracker import TargetTracker
+from physics.observations import rotate_to_frame
+
+TARGETS = ("object", "goal")
+PERCEPTION_MODES = ("oracle", "builtin", "clipseg")
+"""``oracle``: ground truth (no perception); the others name the grounder."""
+
+
+@dataclass
+class PerceptionConfig:
+    grounder: str = "builtin"
+    """``builtin`` or ``clipseg`` (see :mod:`grounding`)."""
+    camera: CameraSpec = field(default_factory=CameraSpec)
+    localize: LocalizeConfig = field(default_factory=LocalizeConfig)
+    every: int = 1
+    """Perceive every ``every`` control steps (1: at 50 Hz); in between estimates are held."""
+    search_rate: float = 0.8
+    """Yaw rate [rad/s] of the in-place rotation before a robot's first detection."""
+    follower_searches_goal: bool = False
+    """The CoLF follower does not observe the goal, so by default it searches for the object only."""
+    object_text: str | None = None
+    """Instruction naming the object; default: the scenario's task (:mod:`tasks`)."""
+    goal_text: str | None = None
+    weights: str | None = None
+    """Built-in grounder checkpoint (default: the shipped one)."""
+    clipseg_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.every, int) or self.every < 1:
+            raise ValueError(f"every must be a positive integer, got {self.every!r}")
+        if self.search_rate <= 0:
+            raise ValueError(f"search_rate must be positive [rad/s], got {self.search_rate}")
+
+
+class Perception:
+    def __init__(self, env, cfg: PerceptionConfig | None = None, grounder=None):
+        from colf_mb.perception.grounding import make_grounder
+        from colf_mb.perception.tasks import get_task
+
+        self.env, self.cfg = env, cfg or PerceptionConfig()
+        task = get_task(env.cfg.scenario)
+        self.texts = (self.cfg.object_text or task.object_text, self.cfg.goal_text or task.goal_text)
+        self.grounder = grounder or make_grounder(self.cfg.grounder, "cpu", self.cfg.weights, self.cfg.clipseg_dir)
+        if getattr(self.grounder, "name", "") == "builtin":
+            from colf_mb.perception.vocabulary import tokenize
+
+            for text in self.texts:
+                tokenize(text)  # unknown words fail here, not at the first step
+        self.cameras = OnboardCameras(env, self.cfg.camera)
+        n = env.num_envs
+        self.trackers = {t: TargetTracker(n) for t in TARGETS}
+        self.errors: dict[str, list[torch.Tensor]] = {t: [] for t in (*TARGETS, "goal_nearest")}
+        self.steps = 0
+        self.last: dict | None = None
+
+    # ------------------------------------------------------------------ steps
+    def reset(self, mask: torch.Tensor | None = None) -> None:
+        mask = torch.ones(self.env.num_envs, dtype=torch.bool) if mask is None else mask.cpu()
+        for tracker in self.trackers.values():
+            tracker.reset(mask)
+
+    def _robot_frame_state(self) -> tuple[torch.Tensor, torch.Tensor]:
+        pose = self.env.robot_pose.cpu()
+        return pose[..., :2], pose[..., 2]
+
+    def perceive(self, active: torch.Tensor | None = None) -> dict[str, Detection]:
+        """Render all cameras, ground both texts, localise and update the trackers.
+        Returns the detections per target (views flattened to [N * 2])."""
+        frame = self.cameras.render()
+        n, s = self.env.num_envs, self.cameras.spec
+        rgb = frame.rgb.reshape(n * 2, s.height, s.width, 3)
+        maps = self.grounder.similarity_multi(rgb, [list(self.texts)] * (n * 2))
+        pose = CameraPose(frame.pose.position.reshape(-1, 3), frame.pose.rotation.reshape(-1, 3, 3))
+        depth = frame.depth.reshape(n * 2, s.height, s.width)
+        detections = {}
+        for k, target in enumerate(TARGETS):
+            det = localize(maps[:, k], depth, pose, s, self.cfg.localize)
+            detections[target] = det
+            found = det.found.view(n, 2)
+            self.trackers[target].update(found, det.point[:, :2].reshape(n, 2, 2), active)
+        self._record_errors(detections)
+        self.last = {"frame": frame, "maps": maps.view(n, 2, len(TARGETS), *maps.shape[-2:]), "detections": detections}
+        self.steps += 1
+        return detections
+
+    def _record_errors(self, detections: dict[str, Detection]) -> None:
+        """Errors [m] of this step's detections against the truth (diagnostics only)."""
+        env, n = self.env, self.env.num_envs
+        truth_obj = env.object_pose[:, None, :2].cpu().expand(n, 2, 2)
+        truth_goal = env._goal_xy().cpu()
+        landmarks = env.goal_pos.cpu()
+        for target, truth in (("object", truth_obj), ("goal", truth_goal)):
+            det = detections[target]
+            found = det.found.view(n, 2)
+            est = det.point[:, :2].view(n, 2, 2)
+            self.errors[target].append((est - truth).norm(dim=-1)[found])
+            if target == "goal":
+                nearest = (est[:, :, None] - landmarks[:, None]).norm(dim=-1).min(-1).values
+                self.errors["goal_nearest"].append(nearest[found])
+
+    def estimates(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """Current (o_obj, o_goal) estimates [N, 2, 2] [m] in each robot's base frame."""
+        xy, yaw = self._robot_frame_state()
+        return self.trackers["object"].in_robot_frame(xy, yaw), self.trackers["goal"].in_robot_frame(xy, yaw)
+
+    def searching(self) -> torch.Tensor:
+        """[N, 2] bool: robot has not yet seen every target it needs (it should rotate in place)."""
+        need = self.trackers["object"].seen.clone()
+        goal_seen = self.trackers["goal"].seen
+        need[:, 0] &= goal_seen[:, 0]
+        if self.cfg.follower_searches_goal:
+            need[:, 1] &= goal_seen[:, 1]
+        return ~need
+
+    def observe(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """``obs`` with o_obj / o_goal of every robot replaced by the estimates."""
+        o_obj, o_goal = (t.to(obs["symmetric"].device) for t in self.estimates())
+        return replace_targets(obs, o_obj, o_goal)
+
+    def stats(self) -> dict:
+        """Detection / hold / search fractions per target and median estimate errors of detections."""
+        out = {"grounder": self.grounder.name, "texts": list(self.texts), "perception_steps": self.steps}
+        for target in TARGETS:
+            out[target] = self.trackers[target].summary()
+        for name, errs in self.errors.items():
+            e = torch.cat(errs) if errs else torch.zeros(0)
+            out[f"{name}_error_median_m"] = float(e.median()) if e.numel() else float("nan")
+        return out
+
+
+def replace_targets(obs: dict[str, torch.Tensor], o_obj: torch.Tensor, o_goal: torch.Tensor) -> dict[str, torch.Tensor]:
+    """Observation dict with o_obj [N, 2, 2] and o_goal [N, 2, 2] (robot frames) swapped in:
+    ``symmetric`` [..., 0:2] and [..., 2:4], ``leader`` (robot 0's row), ``follower`` [:, 0:2]."""
+    sym = obs["symmetric"].clone()
+    sym[..., 0:2] = o_obj
+    sym[..., 2:4] = o_goal
+    follower = obs["follower"].clone()
+    follower[:, 0:2] = o_obj[:, 1]
+    return {**obs, "symmetric": sym, "leader": sym[:, 0].clone(), "follower": follower}
+
+
+def truth_in_robot_frame(env) -> tuple[torch.Tensor, torch.Tensor]:
+    """True (o_obj, o_goal) [N, 2, 2] of the environment (for checks)."""
+    pose = env.robot_pose
+    o_obj = rotate_to_frame(env.object_pose[:, None, :2] - pose[..., :2], pose[..., 2])
+    o_goal = rotate_to_frame(env._goal_xy() - pose[..., :2], pose[..., 2])
+    return o_obj, o_goal

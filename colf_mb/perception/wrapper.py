@@ -1,0 +1,52 @@
+"""A :class:`~colf_mb.controller.Controller` wrapper that runs any controller on perceived targets.
+
+Every ``every`` steps the robots perceive (:class:`~colf_mb.perception.pipeline.Perception`);
+the wrapped controller then sees o_obj / o_goal estimates instead of the truth. A robot that has not
+yet seen what it needs (leader: object and goal; follower: the object) rotates in place at
+``search_rate`` instead of following the controller. New episodes (``env.episode_step == 0``,
+including the environment's automatic resets) start with no estimates.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from colf_mb.perception.pipeline import Perception, PerceptionConfig
+
+
+class PerceivingController:
+    def __init__(self, controller, cfg: PerceptionConfig | None = None, grounder=None):
+        self.controller, self.cfg, self._grounder = controller, cfg or PerceptionConfig(), grounder
+        self.perception: Perception | None = None
+        self.name = f"{getattr(controller, 'name', type(controller).__name__)}+{self.cfg.grounder}"
+        self._tick = 0
+
+    def _bind(self, env) -> Perception:
+        if self.perception is None or self.perception.env is not env:
+            self.perception = Perception(env, self.cfg, self._grounder)
+            self._grounder = self.perception.grounder  # reuse the loaded network for the next env
+        return self.perception
+
+    def reset(self, env, env_ids=None) -> None:
+        perception = self._bind(env)
+        mask = torch.ones(env.num_envs, dtype=torch.bool)
+        if env_ids is not None:
+            mask = torch.zeros(env.num_envs, dtype=torch.bool)
+            mask[torch.as_tensor(env_ids).cpu()] = True
+        perception.reset(mask)
+        self._tick = 0
+        self.controller.reset(env, env_ids)
+
+    def act(self, env, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        perception = self._bind(env)
+        perception.reset((env.episode_step == 0).cpu())
+        if self._tick % self.cfg.every == 0:
+            perception.perceive()
+        self._tick += 1
+        actions = self.controller.act(env, perception.observe(obs))
+        search = perception.searching().to(actions.device)
+        spin = torch.tensor([0.0, 0.0, self.cfg.search_rate], device=actions.device, dtype=actions.dtype)
+        return torch.where(search[..., None], spin, actions)
+
+    def stats(self) -> dict:
+        return self.perception.stats() if self.perception is not None else {}
