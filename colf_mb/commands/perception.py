@@ -49,7 +49,7 @@ def _register_perceive(groups: dict) -> None:
         width: int = typer.Option(96, help="Camera width [px]."),
         height: int = typer.Option(56, help="Camera height [px]."),
         component: str = typer.Option("all", help="2D location: all (centroid of all pixels above 0.5, paper) or largest."),
-        depth: str = typer.Option("pixel", help="Depth: pixel (at the 2D location, paper) or median (over the mask)."),
+        depth: str = typer.Option("near", help="Depth: near (nearest surface of the mask), pixel (at the 2D location, paper) or median."),
         centre: str = typer.Option("extent", help="surface (the back-projected point) or extent (moved to the target's centre)."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
@@ -125,7 +125,7 @@ def _register_bench(groups: dict) -> None:
         scenario: str = typer.Option("one_goal"),
         seed: int = typer.Option(0),
         component: str = typer.Option("all"),
-        depth: str = typer.Option("pixel"),
+        depth: str = typer.Option("near"),
         centre: str = typer.Option("extent"),
         as_json: bool = typer.Option(False, "--json"),
     ) -> None:

@@ -26,7 +26,7 @@ def place_at_range(env, target: str, distance: float, gen: torch.Generator, yaw_
     yaw = torch.atan2(aim[..., 1], aim[..., 0]) + (torch.rand(n, 2, generator=gen) * 2 - 1) * yaw_jitter
     if target == "goal":  # box well behind the robots, out of their view
         obj[:, :2] = centre + (distance + 2.5) * torch.stack([b0.cos(), b0.sin()], -1)
-    env.reset_to(obj, torch.cat([xy, yaw[..., None]], -1), env.goal_pos.clone(), goal_index=env.goal_index[:, 0].clone())
+    env.reset_to(obj, torch.cat([xy, yaw[..., None]], -1), env.goal_pos.clone(), goal_index=env.goal_index.clone())
 
 
 def range_error(distance: float = 3.0, trials: int = 64, target: str = "object", scenario: str = "one_goal", seed: int = 0,
@@ -53,9 +53,9 @@ def range_error(distance: float = 3.0, trials: int = 64, target: str = "object",
     det = res["detection"]
     looks = res["cameras"].looks
     candidates = torch.stack([o.xy for o in named_objects(env, looks, text)], 1)  # [N, M, 2]
-    est = det.point[:, :2].view(trials, 2, 2)
+    est = det.point[:, :2].cpu().view(trials, 2, 2)
     err = (est[:, :, None] - candidates[:, None]).norm(dim=-1).min(-1).values.flatten()
-    found = det.found
+    found = det.found.cpu()
     e = err[found]
     return {
         "scenario": scenario, "target": target, "text": text, "distance_m": distance, "views": int(found.numel()),

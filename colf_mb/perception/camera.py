@@ -274,7 +274,7 @@ class OnboardCameras:
 
     def pose(self) -> CameraPose:
         """Current cv camera poses [N, 2, ...] from the robots' base poses."""
-        return mounted_camera_pose(self.env.body_q[:, 1:3].cpu(), self.spec.mount_height)
+        return mounted_camera_pose(self.env.body_q[:, 1:3], self.spec.mount_height)
 
     def render(self, shape_index: bool = False) -> Frame:
         """Render all cameras from the environment's current state."""

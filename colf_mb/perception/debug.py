@@ -31,7 +31,7 @@ def face_toward(env, what: str) -> None:
     target = env.object_pose[:, None, :2] if what == "object" else env._goal_xy()
     d = target - robots[..., :2]
     robots[..., 2] = torch.atan2(d[..., 1], d[..., 0])
-    env.reset_to(env.object_pose.clone(), robots, env.goal_pos.clone(), goal_index=env.goal_index[:, 0].clone())
+    env.reset_to(env.object_pose.clone(), robots, env.goal_pos.clone(), goal_index=env.goal_index.clone())
 
 
 def perceive_once(env, text: str, grounder, spec: CameraSpec | None = None, cfg: LocalizeConfig = LocalizeConfig(),
@@ -51,7 +51,7 @@ def report(env, text: str, result: dict, looks) -> dict:
     """JSON-ready per-robot estimate (world x, y [m]), truth (the nearest object the text names) and error [m]."""
     from colf_mb.perception.scene_objects import named_objects
 
-    det = result["detection"]
+    det = _detection_on_cpu(result["detection"])
     try:
         named = named_objects(env, looks, text)
     except ValueError:
@@ -74,6 +74,12 @@ def report(env, text: str, result: dict, looks) -> dict:
     return {"text": text, "named_objects": [o.name for o in named], "robots": robots}
 
 
+def _detection_on_cpu(det):
+    from colf_mb.perception.localize import Detection
+
+    return Detection(*(t.cpu() for t in (det.found, det.point, det.uv, det.depth, det.pixels)))
+
+
 def save_figure(env, texts: list[str], results: list[dict], path: str, looks) -> None:
     """PNG: per robot, the RGB view, and per text its similarity map over the view with the 2D
     location; plus a top-down plot of the estimated versus true positions."""
@@ -92,13 +98,13 @@ def save_figure(env, texts: list[str], results: list[dict], path: str, looks) ->
     colours = ("tab:red", "tab:green", "tab:blue", "tab:orange")
     for i in range(2):
         ax = fig.add_subplot(grid[i, 0])
-        ax.imshow(frame.rgb[0, i].numpy(), extent=(0, spec.width, spec.height, 0))
+        ax.imshow(frame.rgb[0, i].cpu().numpy(), extent=(0, spec.width, spec.height, 0))
         ax.set_title(f"robot {i} ({('leader', 'follower')[i]}) camera", fontsize=8)
         for k, (text, res) in enumerate(zip(texts, results)):
+            det = _detection_on_cpu(res["detection"])
             axm = fig.add_subplot(grid[i, 1 + k])
-            axm.imshow(frame.rgb[0, i].numpy(), extent=(0, spec.width, spec.height, 0))
-            axm.imshow(res["maps"][0, i].numpy(), extent=(0, spec.width, spec.height, 0), alpha=0.55, cmap="magma", vmin=0, vmax=1)
-            det = res["detection"]
+            axm.imshow(frame.rgb[0, i].cpu().numpy(), extent=(0, spec.width, spec.height, 0))
+            axm.imshow(res["maps"][0, i].cpu().numpy(), extent=(0, spec.width, spec.height, 0), alpha=0.55, cmap="magma", vmin=0, vmax=1)
             if det.found[i]:
                 axm.plot(*det.uv[i].numpy(), "x", color="cyan", ms=9, mew=2)
             axm.set_title(f"'{text}' similarity", fontsize=8)
@@ -116,7 +122,7 @@ def save_figure(env, texts: list[str], results: list[dict], path: str, looks) ->
             ax.plot([x, x + 4 * math.cos(yaw + s * 0.5 * spec.hfov)], [y, y + 4 * math.sin(yaw + s * 0.5 * spec.hfov)], ":", color="grey", lw=0.8)
         ax.annotate(f"robot {i}", (x, y), fontsize=8)
     for k, (text, res) in enumerate(zip(texts, results)):
-        det = res["detection"]
+        det = _detection_on_cpu(res["detection"])
         for i in range(2):
             if det.found[i]:
                 ex, ey = det.point[i, :2].tolist()

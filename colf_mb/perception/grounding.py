@@ -197,7 +197,7 @@ class ClipSegGrounder(_MultiFromSingle):
         logits = self.model(**inputs).logits
         if logits.dim() == 2:  # batch of one
             logits = logits[None]
-        return to_map(logits.float().cpu())
+        return to_map(logits.float())
 
 
 def make_grounder(name: str = "builtin", device: str = "cpu", weights: str | Path | None = None,

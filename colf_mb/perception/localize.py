@@ -3,12 +3,14 @@
 1. ``mask = similarity > threshold`` (0.5) on the 224 x 224 map;
 2. 2D location: the centroid of the mask's pixels (the paper's rule, ``component="all"``) or of its
    largest 8-connected component (``component="largest"``);
-3. depth: the depth image at the 2D location (the paper's rule, ``depth="pixel"``) or the median
-   depth over the mask (``depth="median"``), clipped to [0.1, 10] m (no hit counts as 10 m);
+3. depth: the depth image at the 2D location (the paper's rule, ``depth="pixel"``), the median
+   depth over the mask (``depth="median"``) or its 10th percentile, the target's nearest surface
+   (``depth="near"``); clipped to [0.1, 10] m (no hit counts as 10 m);
 4. back-projection through the pinhole intrinsics and the camera's extrinsics to a world point;
 5. optionally (``centre="extent"``) the point is moved away from the camera, horizontally, by half
-   the mask's visible width at that depth: the camera sees the target's front surface, while
-   o_obj / o_goal refer to its centre (for a 0.59 m box face-on the surface is 0.30 m short).
+   the mask's visible width at that depth: the camera sees the target's surface, while o_obj /
+   o_goal refer to its centre (for a 0.59 m box face-on the surface is 0.30 m short). With the
+   nearest surface this is exact for a box seen face-on or corner-on and for a cylinder.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ from colf_mb.perception.camera import CameraPose, CameraSpec, backproject
 DEPTH_RANGE = (0.1, 10.0)
 """Depth clip [m]."""
 COMPONENTS = ("all", "largest")
-DEPTHS = ("pixel", "median")
+DEPTHS = ("pixel", "median", "near")
+NEAR_QUANTILE = 0.1
 CENTRES = ("surface", "extent")
 
 
@@ -31,7 +34,9 @@ CENTRES = ("surface", "extent")
 class LocalizeConfig:
     threshold: float = 0.5
     component: str = "all"
-    depth: str = "pixel"
+    """``all``: the paper's centroid of every pixel above the threshold; ``largest``: of the largest component."""
+    depth: str = "near"
+    """Default ``near`` (chosen by measurement, see the README); ``pixel`` is the paper's rule."""
     centre: str = "extent"
     min_pixels: int = 1
     """A map with fewer pixels [224 x 224 grid] above the threshold counts as no detection."""
@@ -65,7 +70,7 @@ def largest_component(mask: torch.Tensor) -> torch.Tensor:
         labels, count = ndimage.label(m, structure=[[1, 1, 1], [1, 1, 1], [1, 1, 1]])
         if count:
             sizes = ndimage.sum_labels(m, labels, index=range(1, count + 1))
-            out[v] = torch.as_tensor(labels == 1 + int(sizes.argmax()))
+            out[v] = torch.as_tensor(labels == 1 + int(sizes.argmax()), device=mask.device)
     return out
 
 
@@ -96,10 +101,11 @@ def localize(similarity: torch.Tensor, depth: torch.Tensor, pose: CameraPose, sp
     if cfg.depth == "pixel":
         px = uv[:, 0].long().clamp(0, spec.width - 1)
         py = uv[:, 1].long().clamp(0, spec.height - 1)
-        z = d[torch.arange(v), py, px]
+        z = d[torch.arange(v, device=d.device), py, px]
     else:
         d_map = F.interpolate(d[:, None], size=(s, s), mode="nearest")[:, 0]
-        z = torch.stack([d_map[i][mask[i]].median() if found[i] else d.new_tensor(DEPTH_RANGE[1]) for i in range(v)])
+        q = 0.5 if cfg.depth == "median" else NEAR_QUANTILE
+        z = torch.stack([d_map[i][mask[i]].quantile(q) if found[i] else d.new_tensor(DEPTH_RANGE[1]) for i in range(v)])
     point = backproject(uv, z, pose, spec)
     if cfg.centre == "extent":
         point = _push_to_centre(point, mask, z, pose, spec)

@@ -57,7 +57,8 @@ class Perception:
         self.env, self.cfg = env, cfg or PerceptionConfig()
         task = get_task(env.cfg.scenario)
         self.texts = (self.cfg.object_text or task.object_text, self.cfg.goal_text or task.goal_text)
-        self.grounder = grounder or make_grounder(self.cfg.grounder, "cpu", self.cfg.weights, self.cfg.clipseg_dir)
+        self.device = env.device
+        self.grounder = grounder or make_grounder(self.cfg.grounder, env.device, self.cfg.weights, self.cfg.clipseg_dir)
         if getattr(self.grounder, "name", "") == "builtin":
             from colf_mb.perception.vocabulary import tokenize
 
@@ -65,19 +66,19 @@ class Perception:
                 tokenize(text)  # unknown words fail here, not at the first step
         self.cameras = OnboardCameras(env, self.cfg.camera)
         n = env.num_envs
-        self.trackers = {t: TargetTracker(n) for t in TARGETS}
+        self.trackers = {t: TargetTracker(n, env.device) for t in TARGETS}
         self.errors: dict[str, list[torch.Tensor]] = {t: [] for t in (*TARGETS, "goal_nearest")}
         self.steps = 0
         self.last: dict | None = None
 
     # ------------------------------------------------------------------ steps
     def reset(self, mask: torch.Tensor | None = None) -> None:
-        mask = torch.ones(self.env.num_envs, dtype=torch.bool) if mask is None else mask.cpu()
+        mask = torch.ones(self.env.num_envs, dtype=torch.bool, device=self.device) if mask is None else mask.to(self.device)
         for tracker in self.trackers.values():
             tracker.reset(mask)
 
     def _robot_frame_state(self) -> tuple[torch.Tensor, torch.Tensor]:
-        pose = self.env.robot_pose.cpu()
+        pose = self.env.robot_pose
         return pose[..., :2], pose[..., 2]
 
     def perceive(self, active: torch.Tensor | None = None) -> dict[str, Detection]:
@@ -103,17 +104,17 @@ class Perception:
     def _record_errors(self, detections: dict[str, Detection]) -> None:
         """Errors [m] of this step's detections against the truth (diagnostics only)."""
         env, n = self.env, self.env.num_envs
-        truth_obj = env.object_pose[:, None, :2].cpu().expand(n, 2, 2)
-        truth_goal = env._goal_xy().cpu()
-        landmarks = env.goal_pos.cpu()
+        truth_obj = env.object_pose[:, None, :2].expand(n, 2, 2)
+        truth_goal = env._goal_xy()
+        landmarks = env.goal_pos
         for target, truth in (("object", truth_obj), ("goal", truth_goal)):
             det = detections[target]
             found = det.found.view(n, 2)
             est = det.point[:, :2].view(n, 2, 2)
-            self.errors[target].append((est - truth).norm(dim=-1)[found])
+            self.errors[target].append((est - truth).norm(dim=-1)[found].cpu())
             if target == "goal":
                 nearest = (est[:, :, None] - landmarks[:, None]).norm(dim=-1).min(-1).values
-                self.errors["goal_nearest"].append(nearest[found])
+                self.errors["goal_nearest"].append(nearest[found].cpu())
 
     def estimates(self) -> tuple[torch.Tensor, torch.Tensor]:
         """Current (o_obj, o_goal) estimates [N, 2, 2] [m] in each robot's base frame."""

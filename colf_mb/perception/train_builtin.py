@@ -1,6 +1,9 @@
 """Train the built-in grounder on the simulator's own renders and measure its mask IoU.
 
-    python -m colf_mb.perception.train_builtin [--images 4000] [--steps 400] [--out colf_mb/assets/grounder_builtin.pt]
+    python -m colf_mb.perception.train_builtin [--images 4000] [--steps 1500] [--out colf_mb/assets/grounder_builtin.pt]
+
+About 7 minutes on one shared CPU core (2026-12-12); the shipped weights are its output with the
+defaults (seed 0).
 
 Data: :class:`~colf_mb.perception.studio.Studio` renders (96 x 56 px, the onboard camera's
 intrinsics and height). Training is dense: per pixel, the category, colour and height class of the
@@ -117,12 +120,21 @@ def attribute_labels(data: dict, images: torch.Tensor) -> dict[str, torch.Tensor
     return {"category": category, "colour": colour, "height": height}
 
 
-def attribute_loss(logits: dict[str, torch.Tensor], labels: dict[str, torch.Tensor]) -> torch.Tensor:
-    """Cross-entropy of the three heads; the floor and sky weigh half (they cover most pixels)."""
+def category_weights(data: dict, power: float = 0.5) -> torch.Tensor:
+    """Median-frequency balancing of the category head, (median f / f_c) ** power: a chair's thin
+    parts cover 4x fewer pixels than a box, the floor and sky 40x more."""
     from colf_mb.perception.builtin_net import HEADS
 
-    weight = torch.ones(HEADS["category"])
-    weight[0] = 0.5
+    counts = torch.zeros(HEADS["category"])
+    for start in range(0, data["rgb"].shape[0], 256):
+        cat = attribute_labels(data, torch.arange(start, min(start + 256, data["rgb"].shape[0])))["category"]
+        counts += torch.bincount(cat.flatten(), minlength=HEADS["category"]).float()
+    freq = counts / counts.sum()
+    return ((freq.median() / freq.clamp(min=1e-6)) ** power).clamp(0.1, 10.0)
+
+
+def attribute_loss(logits: dict[str, torch.Tensor], labels: dict[str, torch.Tensor], weight: torch.Tensor) -> torch.Tensor:
+    """Cross-entropy of the three heads (category weighted by ``weight``)."""
     loss = F.cross_entropy(logits["category"], labels["category"], weight=weight)
     for head in ("colour", "height"):
         if (labels[head] >= 0).any():
@@ -130,7 +142,7 @@ def attribute_loss(logits: dict[str, torch.Tensor], labels: dict[str, torch.Tens
     return loss
 
 
-def train(data: dict, steps: int, batch_images: int = 32, lr: float = 3e-3, seed: int = 0,
+def train(data: dict, steps: int, batch_images: int = 16, lr: float = 6e-3, seed: int = 0,
           progress: bool = True) -> torch.nn.Module:
     """Dense per-pixel training of the attribute heads (random horizontal flips)."""
     from colf_mb.perception.builtin_net import GroundingNet
@@ -141,6 +153,7 @@ def train(data: dict, steps: int, batch_images: int = 32, lr: float = 3e-3, seed
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=steps, pct_start=0.15)
     m = data["rgb"].shape[0]
     gen = torch.Generator().manual_seed(seed)
+    weight = category_weights(data)
     bar = tqdm(range(steps), desc="train", disable=not progress)
     net.train()
     for _ in bar:
@@ -150,7 +163,7 @@ def train(data: dict, steps: int, batch_images: int = 32, lr: float = 3e-3, seed
         if torch.rand(1, generator=gen) < 0.5:
             x = x.flip(-1)
             labels = {k: v.flip(-1) for k, v in labels.items()}
-        loss = attribute_loss(net(x), labels)
+        loss = attribute_loss(net(x), labels, weight)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -195,9 +208,9 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--images", type=int, default=4000, help="training renders")
     ap.add_argument("--heldout", type=int, default=512, help="held-out renders (another seed)")
-    ap.add_argument("--steps", type=int, default=400)
-    ap.add_argument("--batch-images", type=int, default=32)
-    ap.add_argument("--lr", type=float, default=3e-3)
+    ap.add_argument("--steps", type=int, default=1500)
+    ap.add_argument("--batch-images", type=int, default=16)
+    ap.add_argument("--lr", type=float, default=6e-3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", type=Path, default=BUILTIN_WEIGHTS)

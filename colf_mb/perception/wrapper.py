@@ -29,17 +29,17 @@ class PerceivingController:
 
     def reset(self, env, env_ids=None) -> None:
         perception = self._bind(env)
-        mask = torch.ones(env.num_envs, dtype=torch.bool)
+        mask = torch.ones(env.num_envs, dtype=torch.bool, device=env.device)
         if env_ids is not None:
-            mask = torch.zeros(env.num_envs, dtype=torch.bool)
-            mask[torch.as_tensor(env_ids).cpu()] = True
+            mask = torch.zeros(env.num_envs, dtype=torch.bool, device=env.device)
+            mask[torch.as_tensor(env_ids, device=env.device)] = True
         perception.reset(mask)
         self._tick = 0
         self.controller.reset(env, env_ids)
 
     def act(self, env, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         perception = self._bind(env)
-        perception.reset((env.episode_step == 0).cpu())
+        perception.reset(env.episode_step == 0)
         if self._tick % self.cfg.every == 0:
             perception.perceive()
         self._tick += 1

@@ -1,0 +1,112 @@
+"""Similarity map -> 3D point, the trackers' odometry hold, and the observation swap (no rendering)."""
+
+import math
+
+import pytest
+import torch
+
+from colf_mb.perception.camera import CameraPose, CameraSpec, backproject, mounted_camera_pose
+from colf_mb.perception.localize import LocalizeConfig, localize
+from colf_mb.perception.pipeline import replace_targets
+from colf_mb.perception.tracker import TargetTracker
+
+SPEC = CameraSpec(width=96, height=56)
+
+
+def _pose() -> CameraPose:
+    body = torch.tensor([[0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 1.0]])
+    return mounted_camera_pose(body)
+
+
+def _blob(rows: slice, cols: slice) -> torch.Tensor:
+    sim = torch.zeros(1, 224, 224)
+    sim[0, rows, cols] = 0.9
+    return sim
+
+
+def test_centroid_and_pixel_depth_back_project_exactly():
+    sim = _blob(slice(100, 120), slice(40, 60))  # centroid (109.5, 49.5) on the 224 grid
+    depth = torch.full((1, 56, 96), 4.0)
+    det = localize(sim, depth, _pose(), SPEC, LocalizeConfig(centre="surface"))
+    u, v = (49.5 + 0.5) * 96 / 224, (109.5 + 0.5) * 56 / 224
+    assert det.found.item() and det.pixels.item() == 400
+    assert det.uv[0].tolist() == pytest.approx([u, v], abs=1e-4)
+    expected = backproject(torch.tensor([[u, v]]), torch.tensor([4.0]), _pose(), SPEC)
+    assert torch.allclose(det.point, expected, atol=1e-5)
+    # camera at (0, 0, 0.7) looking along +x: the point is 4 m ahead
+    assert det.point[0, 0].item() == pytest.approx(4.0, abs=1e-5)
+
+
+def test_depth_is_clipped_and_no_hit_counts_as_10_m():
+    sim = _blob(slice(100, 110), slice(100, 110))
+    near = localize(sim, torch.full((1, 56, 96), 0.02), _pose(), SPEC, LocalizeConfig(centre="surface"))
+    sky = localize(sim, torch.full((1, 56, 96), math.inf), _pose(), SPEC, LocalizeConfig(centre="surface"))
+    assert near.depth.item() == pytest.approx(0.1) and sky.depth.item() == pytest.approx(10.0)
+
+
+def test_extent_centre_moves_the_point_half_the_visible_width_away():
+    sim = _blob(slice(100, 120), slice(100, 124))  # 24 map columns wide
+    depth = torch.full((1, 56, 96), 3.0)
+    surface = localize(sim, depth, _pose(), SPEC, LocalizeConfig(centre="surface"))
+    centre = localize(sim, depth, _pose(), SPEC, LocalizeConfig(centre="extent"))
+    half_width = 0.5 * (24 * 96 / 224) / SPEC.fx * 3.0
+    ray = surface.point[0, :2] / surface.point[0, :2].norm()
+    assert torch.allclose(centre.point[0, :2], surface.point[0, :2] + half_width * ray, atol=1e-5)
+
+
+def test_largest_component_ignores_the_smaller_blob():
+    sim = _blob(slice(100, 130), slice(20, 50))
+    sim[0, 100:105, 180:185] = 0.95
+    depth = torch.full((1, 56, 96), 2.0)
+    everything = localize(sim, depth, _pose(), SPEC, LocalizeConfig(centre="surface"))
+    largest = localize(sim, depth, _pose(), SPEC, LocalizeConfig(component="largest", centre="surface"))
+    assert largest.pixels.item() == 900 and everything.pixels.item() == 925
+    assert largest.uv[0, 0].item() == pytest.approx((34.5 + 0.5) * 96 / 224, abs=1e-4)
+    assert everything.uv[0, 0].item() > largest.uv[0, 0].item()
+
+
+def test_nothing_above_the_threshold_is_no_detection():
+    sim = torch.full((2, 224, 224), 0.49)
+    det = localize(sim, torch.full((2, 56, 96), 2.0), CameraPose(*(t.expand(2, *t.shape[1:]) for t in (_pose().position, _pose().rotation))), SPEC)
+    assert not det.found.any()
+
+
+def test_bad_localize_options_list_the_choices():
+    with pytest.raises(ValueError, match="valid choices: all, largest"):
+        LocalizeConfig(component="biggest")
+    with pytest.raises(ValueError, match="threshold"):
+        LocalizeConfig(threshold=1.5)
+
+
+def test_tracker_holds_the_last_estimate_through_the_robots_odometry():
+    tracker = TargetTracker(num_envs=1)
+    robot_xy = torch.zeros(1, 2, 2)
+    robot_yaw = torch.zeros(1, 2)
+    tracker.update(torch.tensor([[False, False]]), torch.zeros(1, 2, 2))
+    assert tracker.counts["searching"].sum() == 2
+    tracker.update(torch.tensor([[True, False]]), torch.tensor([[[2.0, 1.0], [9.0, 9.0]]]))
+    # robot 0 then turns +90 deg and walks 1 m along +x: the point (2, 1) is at (1, -1) in its frame
+    robot_xy[0, 0] = torch.tensor([1.0, 0.0])
+    robot_yaw[0, 0] = math.pi / 2
+    tracker.update(torch.tensor([[False, False]]), torch.zeros(1, 2, 2))
+    est = tracker.in_robot_frame(robot_xy, robot_yaw)
+    assert est[0, 0].tolist() == pytest.approx([1.0, -1.0], abs=1e-6)
+    assert est[0, 1].tolist() == [0.0, 0.0]  # robot 1 has seen nothing
+    assert tracker.counts["detected"].tolist() == [[1, 0]]
+    assert tracker.counts["held"].tolist() == [[1, 0]]
+    assert tracker.counts["searching"].tolist() == [[1, 3]]
+    tracker.reset(torch.tensor([True]))
+    assert not tracker.seen.any()
+
+
+def test_replace_targets_swaps_o_obj_and_o_goal_in_every_group():
+    obs = {"symmetric": torch.arange(2 * 2 * 13, dtype=torch.float32).view(2, 2, 13), "critic": torch.zeros(2, 20)}
+    obs["leader"] = obs["symmetric"][:, 0].clone()
+    obs["follower"] = torch.cat([obs["symmetric"][:, 1, :2], obs["symmetric"][:, 1, 4:]], -1)
+    o_obj, o_goal = torch.full((2, 2, 2), -1.0), torch.full((2, 2, 2), -2.0)
+    out = replace_targets(obs, o_obj, o_goal)
+    assert (out["leader"][:, :2] == -1).all() and (out["leader"][:, 2:4] == -2).all()
+    assert torch.equal(out["leader"][:, 4:], obs["leader"][:, 4:])
+    assert (out["follower"][:, :2] == -1).all() and torch.equal(out["follower"][:, 2:], obs["follower"][:, 2:])
+    assert torch.equal(out["critic"], obs["critic"])
+    assert obs["leader"][0, 0] == 0.0  # the input is not modified
