@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from colf_mb.perception.grounding import BUILTIN_WEIGHTS, MAP_SIZE, BuiltinGrounder
 from colf_mb.perception.objects import CATEGORIES
-from colf_mb.perception.vocabulary import COLORS, VOCABULARY, encode
+from colf_mb.perception.vocabulary import COLORS, VOCABULARY
 
 FORMS = (("color", "category"), ("category",), ("color",), ("height", "category"), ("color", "height", "category"))
 FORM_WEIGHTS = (0.45, 0.15, 0.1, 0.15, 0.15)

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import re
 
-import torch
-
 from colf_mb.perception.objects import CATEGORIES, HEIGHT_CLASSES, PALETTE
 
 COLORS = tuple(PALETTE)
@@ -35,12 +33,3 @@ def tokenize(text: str) -> list[str]:
     if not known:
         raise ValueError(f"no attribute word in {text!r}; the built-in grounder knows: {', '.join(VOCABULARY)}")
     return known
-
-
-def encode(texts: list[str]) -> torch.Tensor:
-    """Multi-hot encodings [B, len(VOCABULARY)] of the texts."""
-    out = torch.zeros(len(texts), len(VOCABULARY))
-    for row, text in enumerate(texts):
-        for word in tokenize(text):
-            out[row, VOCABULARY.index(word)] = 1.0
-    return out
