@@ -100,6 +100,8 @@ class TrainConfig:
     """Iterations between checkpoints (the final one is always written)."""
     progress: bool = True
     """Show a tqdm progress bar."""
+    max_wall_s: float = 0.0
+    """Stop after this much wall-clock time [s], writing the final checkpoint as at the end of the budget; 0: no limit."""
     resume: str = ""
     """Checkpoint (or run folder, meaning its latest checkpoint) to continue; the run keeps its folder and config."""
 

@@ -256,8 +256,9 @@ class Runner:
                    unit_scale=True, disable=not cfg.progress, desc=f"{cfg.method} seed {cfg.seed}")
         logged: dict[str, float] = {}
         last_time, last_steps = time.perf_counter(), self.env_steps
+        deadline = time.perf_counter() + cfg.max_wall_s if cfg.max_wall_s > 0 else float("inf")
         try:
-            while self.iteration < target_iterations:
+            while self.iteration < target_iterations and time.perf_counter() < deadline:
                 start = time.perf_counter()
                 obs = self.collect(obs)
                 self.monitor.raise_if_bad(self.iteration)
@@ -301,4 +302,7 @@ class Runner:
         scalars["train/iteration"] = self.iteration
         for name, value in scalars.items():
             self.writer.add_scalar(name, value, self.env_steps)
+        # the same scalars as JSON lines: learning curves without a TensorBoard reader
+        with open(self.run_dir / "scalars.jsonl", "a") as f:
+            f.write(json.dumps({"env_steps": self.env_steps, **scalars}) + "\n")
         return scalars

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Trains every method and seed in parallel on one GPU for a fixed wall-clock budget, then evaluates
+# each final checkpoint with ground-truth positions and packs weights-only checkpoints and learning
+# curves into OUT/trained.tgz. Run on the GPU host after installing the wheels:
+#   PYTHONPATH=/tmp/site:$PWD WALL=480 bash studies/gpu_train.sh OUT_DIR
+set -euo pipefail
+out=${1:-results/gpu_train}
+wall=${WALL:-480}
+envs=${NUM_ENVS:-4096}
+seeds=${SEEDS:-"0 1 2"}
+methods=${METHODS:-"mappo mappo_aac colf_no_aac colf_no_ce colf"}
+mkdir -p "$out/runs"
+for m in $methods; do
+  for s in $seeds; do
+    python3 -m colf_mb train --method "$m" --seed "$s" --device "${DEVICE:-cuda:0}" --num-envs "$envs" \
+      --total-steps 4000000000 --max-wall-s "$wall" --out "$out/runs" --run-name "${m}_seed${s}" \
+      --no-progress --torch-threads 1 --log-interval 5 > "$out/runs/${m}_seed${s}.log" 2>&1 &
+  done
+done
+wait
+python3 studies/pack_runs.py "$out/runs" --device "${DEVICE:-cuda:0}" --trials "${TRIALS:-100}" --out "$out"

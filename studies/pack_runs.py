@@ -1,0 +1,67 @@
+"""Evaluate trained runs with ground-truth positions and pack them for shipping.
+
+For each run folder in RUNS: evaluate its latest checkpoint on ``one_goal`` and ``two_goal``
+(``--trials`` episodes each) and write ``eval.json``; then write ``trained_<method>.tgz`` with, per run,
+a weights-only checkpoint (``<run>.pt``: no optimiser or RNG state), ``config.json``,
+``scalars.jsonl`` (learning curves) and the evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tarfile
+import tempfile
+from pathlib import Path
+
+import torch
+
+
+def weights_only(checkpoint: Path, dest: Path) -> None:
+    payload = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    for key in ("optimizer", "rng"):
+        payload.pop(key, None)
+    torch.save(payload, dest)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("runs")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--trials", type=int, default=100)
+    parser.add_argument("--out", default=".")
+    args = parser.parse_args()
+
+    from colf_mb.evaluation import evaluate
+    from rl import checkpoint as ckpt
+    from rl.policy import LearnedPolicy
+
+    runs = sorted(p for p in Path(args.runs).iterdir() if (p / "checkpoints").is_dir())
+    results = {}
+    for run in runs:
+        policy = LearnedPolicy(run, device=args.device)
+        results[run.name] = {
+            "env_steps": torch.load(ckpt.latest_checkpoint(run), map_location="cpu", weights_only=False)["env_steps"],
+            **{s: {k: v for k, v in evaluate(policy, scenario=s, trials=args.trials, device=args.device).items()}
+               for s in ("one_goal", "two_goal")},
+        }
+        print(run.name, json.dumps({s: {k: results[run.name][s][k] for k in ("sr_065", "sr_075", "ogd_mean")} for s in ("one_goal", "two_goal")}), flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "eval.json").write_text(json.dumps(results, indent=2))
+    methods = sorted({json.loads((run / "config.json").read_text())["method"] for run in runs})
+    with tempfile.TemporaryDirectory() as tmp:
+        for method in methods:  # one archive per method keeps each file small enough to ship back
+            with tarfile.open(out / f"trained_{method}.tgz", "w:gz") as tar:
+                for run in runs:
+                    if json.loads((run / "config.json").read_text())["method"] != method:
+                        continue
+                    dest = Path(tmp) / f"{run.name}.pt"
+                    weights_only(ckpt.latest_checkpoint(run), dest)
+                    tar.add(dest, arcname=f"{run.name}/{run.name}.pt")
+                    for name in ("config.json", "scalars.jsonl"):
+                        if (run / name).exists():
+                            tar.add(run / name, arcname=f"{run.name}/{name}")
+
+if __name__ == "__main__":
+    main()
