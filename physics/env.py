@@ -22,6 +22,7 @@ the solver step.
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import newton
@@ -113,7 +114,7 @@ class TransportEnv:
         self.episode_step = torch.zeros(n, dtype=torch.long, device=self.device)
         self.goal_pos = torch.zeros(n, self.scenario.num_landmarks, 2, device=self.device)
         self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
-        self._stream = wp.stream_from_torch(self.device) if self.device.startswith("cuda") else None
+        self._stream = wp.Stream(self.device) if self.device.startswith("cuda") else None
         self._graph = None  # CUDA graph of one control period of physics (see simulate)
         self._warm = False
 
@@ -282,24 +283,36 @@ class TransportEnv:
     def simulate(self) -> None:
         """Advance the physics by one control period with the current commands (no rewards, no resets).
 
-        On CUDA with ``cuda_graph`` the substeps are captured in a CUDA graph at the second call
-        (the first loads the kernels) and replayed from then on; Warp runs on torch's current
-        stream, so torch reads of the state views are ordered after the physics.
+        On CUDA the physics runs on its own Warp stream, ordered after torch's current stream and
+        before torch's next work by stream waits (no host synchronisation). With ``cuda_graph`` the
+        substeps are captured in a CUDA graph at the second call (the first loads the kernels) and
+        replayed from then on.
         """
-        if self._stream is None:
-            self._simulate()
-            return
-        with wp.ScopedStream(self._stream):
-            if self._graph is not None:
-                wp.capture_launch(self._graph)
-            elif self.cfg.cuda_graph and self._warm:
-                with wp.ScopedCapture(stream=self._stream) as capture:
-                    self._simulate()
-                self._graph = capture.graph
-                wp.capture_launch(self._graph)
-            else:
+        with self._physics_stream():
+            if self._stream is None or not self.cfg.cuda_graph or not self._warm:
                 self._simulate()
                 self._warm = True
+            else:
+                if self._graph is None:
+                    with wp.ScopedCapture(stream=self._stream) as capture:
+                        self._simulate()
+                    self._graph = capture.graph
+                wp.capture_launch(self._graph, stream=self._stream)
+
+    @contextlib.contextmanager
+    def _physics_stream(self):
+        """Run Warp work on the physics stream, ordered with torch's current stream (CUDA only).
+
+        CUDA graphs cannot be captured on torch's legacy default stream, hence a stream of our own.
+        """
+        if self._stream is None:
+            yield
+            return
+        torch_stream = wp.stream_from_torch(torch.cuda.current_stream(self.device))
+        self._stream.wait_stream(torch_stream)
+        with wp.ScopedStream(self._stream):
+            yield
+        torch_stream.wait_stream(self._stream)
 
     # ------------------------------------------------------------------ resets
     def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos) -> None:
@@ -366,8 +379,9 @@ class TransportEnv:
         self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos))
         if goal_index is not None:
             self.goal_index[ids] = torch.as_tensor(goal_index, device=self.device, dtype=torch.long).expand(m, 2)
-        self._flags.zero_()
-        self._detect_contacts(self.state_0)
+        with self._physics_stream():
+            self._flags.zero_()
+            self._detect_contacts(self.state_0)
         return self.observe()
 
     def _checked(self, name: str, value, shape: tuple[int, ...]) -> torch.Tensor:

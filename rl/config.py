@@ -52,6 +52,8 @@ class TrainConfig:
     """Episode time-out [s]; time-outs bootstrap from the critic (they are not terminal)."""
     randomize_episode_start: bool = True
     """Start training with each environment's episode step counter drawn uniformly from [0, max_episode_steps), so time-outs are spread over iterations instead of hitting every environment at once (rsl_rl does the same)."""
+    cuda_graph: bool = True
+    """On CUDA, replay the environment's physics substeps from a captured CUDA graph."""
     env_check_nan: str = "auto"
     """Environment's own per-step NaN check (a host sync each step): on, off, or auto (on for cpu, off on a GPU; the learner still checks observations once per rollout)."""
 

@@ -31,7 +31,8 @@ def make_env(cfg: TrainConfig, seed: int):
     return TransportEnv(EnvConfig(num_envs=cfg.num_envs, device=cfg.device, scenario=cfg.scenario,
                                   contact=cfg.contact, robot=cfg.robot, box_mass=cfg.box_mass,
                                   box_friction=cfg.box_friction, seed=seed,
-                                  episode_length_s=cfg.episode_length_s, check_nan=cfg.env_nan_check_enabled))
+                                  episode_length_s=cfg.episode_length_s, check_nan=cfg.env_nan_check_enabled,
+                                  cuda_graph=cfg.cuda_graph))
 
 
 def default_run_name(cfg: TrainConfig) -> str:

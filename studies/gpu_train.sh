@@ -14,7 +14,7 @@ for m in $methods; do
   for s in $seeds; do
     python3 -m colf_mb train --method "$m" --seed "$s" --device "${DEVICE:-cuda:0}" --num-envs "$envs" \
       --total-steps 4000000000 --max-wall-s "$wall" --out "$out/runs" --run-name "${m}_seed${s}" \
-      --no-progress --torch-threads 1 --log-interval 5 > "$out/runs/${m}_seed${s}.log" 2>&1 &
+      --no-progress --torch-threads 1 --log-interval 5 ${TRAIN_FLAGS:-} > "$out/runs/${m}_seed${s}.log" 2>&1 &
   done
 done
 wait
