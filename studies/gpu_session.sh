@@ -29,6 +29,6 @@ echo "bench done at $(( $(date +%s) - t0 )) s"
 TRAIN_FLAGS="$graph_flag" bash studies/gpu_train.sh "$out" 2>&1 | tail -20
 echo "train done at $(( $(date +%s) - t0 )) s"
 tail -2 "$out"/runs/*_seed0.log
-tar czf "$out/logs.tgz" "$out"/runs/*.log "$out"/*.txt 2>/dev/null
-rm -rf "$out/runs"
+# what comes back is limited to 8 files: the evaluation, one archive per method, and the logs
+(cd "$out" && tar czf logs.tgz runs/*.log *.txt env_gpu*.json 2>/dev/null; rm -rf runs ./*.txt env_gpu*.json)
 ls -la "$out"
