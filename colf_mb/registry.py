@@ -20,3 +20,13 @@ def make_controller(name: str, device: str = "cpu"):
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; valid choices: {', '.join(CONTROLLERS) or '(none registered)'}")
     return CONTROLLERS[name](device)
+
+
+def _register_defaults() -> None:
+    """The shipped learned policies (one per method, seed 0)."""
+    from rl.policy import register_shipped_policies
+
+    register_shipped_policies()
+
+
+_register_defaults()

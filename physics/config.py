@@ -62,6 +62,9 @@ class EnvConfig:
     """A robot whose up axis tilts beyond this angle [rad] from vertical has fallen (terminates)."""
     cuda_graph: bool = True
     """On CUDA, capture the physics substeps of a step in a CUDA graph and replay it."""
+    deterministic: bool = False
+    """Run-to-run deterministic contact and solver atomics on the GPU (Warp's deterministic mode; slower).
+    The CPU is deterministic either way."""
     check_nan: bool = True
     """Check actions and the physics state for NaN/inf every step (one host sync per step)."""
     seed: int = 0

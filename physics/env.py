@@ -84,7 +84,7 @@ class TransportEnv:
         self.solver = self._make_solver()
         self.state_0, self.state_1 = self.model.state(), self.model.state()
         self.control = self.model.control()
-        self.collision = newton.CollisionPipeline(self.model)
+        self.collision = newton.CollisionPipeline(self.model, deterministic=cfg.deterministic)
         self.contacts = self.collision.contacts()
 
         def ints(values):
@@ -122,7 +122,8 @@ class TransportEnv:
     def _make_solver(self):
         if self.cfg.solver == "semi_implicit":
             # No artificial angular damping: the closed-form tests compare against undamped physics.
-            return newton.solvers.SolverSemiImplicit(self.model, angular_damping=0.0)
+            mode = wp.config.DeterministicMode.RUN_TO_RUN if self.cfg.deterministic else None
+            return newton.solvers.SolverSemiImplicit(self.model, angular_damping=0.0, deterministic=mode)
         return newton.solvers.SolverXPBD(self.model, iterations=2, angular_damping=0.0)
 
     # ------------------------------------------------------------------ state views

@@ -1,4 +1,7 @@
-"""CPU/GPU agreement and CUDA-graph equivalence (run on a GPU host; skipped without CUDA)."""
+"""CPU/GPU agreement and CUDA-graph equivalence (run on a GPU host; skipped without CUDA).
+
+Both use Warp's run-to-run deterministic mode: without it the GPU's atomic contact-force sums
+change order between runs, and the comparison would measure that noise instead."""
 
 import pytest
 import torch
@@ -10,7 +13,7 @@ pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a C
 
 def pushing_rollout(device: str, steps: int = 50, **cfg) -> torch.Tensor:
     """1 s of two robots pushing the box from fixed poses with a fixed command sequence."""
-    env = TransportEnv(EnvConfig(num_envs=4, device=device, scenario="one_goal", episode_length_s=10.0, **cfg))
+    env = TransportEnv(EnvConfig(num_envs=4, device=device, scenario="one_goal", episode_length_s=10.0, deterministic=True, **cfg))
     obj = torch.tensor([[0.0, 0.0, 0.0]]).expand(4, 3)
     robots = torch.tensor([[[-0.6, 0.15, 0.0], [-0.6, -0.2, 0.1]]]).expand(4, 2, 3)
     goals = torch.tensor([[[3.0, 0.0]]]).expand(4, 1, 2)
