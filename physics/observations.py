@@ -18,11 +18,19 @@ critic plus object vx, vy [m/s] and wz [rad/s].
 
 from __future__ import annotations
 
+import functools
 import math
 
 import torch
 
 OBS_DIMS = {"leader": 13, "follower": 11, "symmetric": 13, "critic": 20, "critic_aac": 23}
+
+
+@functools.lru_cache(maxsize=64)
+def device_constant(values: tuple, device: str) -> torch.Tensor:
+    """A float32 constant on ``device``, made once: a fresh ``torch.tensor(..., device="cuda")`` in
+    the step would be a blocking host-to-device copy every step."""
+    return torch.tensor(values, dtype=torch.float32, device=device)
 
 
 def wrap_angle(a: torch.Tensor) -> torch.Tensor:
@@ -42,6 +50,12 @@ def quat_rotate_inverse(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     xyz, w = q[..., :3], q[..., 3:4]
     t = 2.0 * torch.cross(xyz, v, dim=-1)
     return v - w * t + torch.cross(xyz, t, dim=-1)
+
+
+def body_up_in_base(q: torch.Tensor) -> torch.Tensor:
+    """World z axis expressed in body frames of quaternions q [..., 4] (x, y, z, w): R^T e_z."""
+    x, y, z, w = q.unbind(-1)
+    return torch.stack([2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)], -1)
 
 
 def yaw_from_quat(q: torch.Tensor) -> torch.Tensor:
@@ -66,8 +80,7 @@ def robot_observations(
     o_obj = rotate_to_frame(obj_xy[:, None, :] - robot_xy, robot_yaw)
     o_goal = rotate_to_frame(goal_xy - robot_xy, robot_yaw)
     v_base = quat_rotate_inverse(robot_quat, robot_lin_vel)
-    down = torch.tensor([0.0, 0.0, -1.0], device=robot_quat.device).expand_as(robot_lin_vel)
-    g_base = quat_rotate_inverse(robot_quat, down)
+    g_base = -body_up_in_base(robot_quat)
     other_xy = robot_xy.flip(1)
     other_rel = rotate_to_frame(other_xy - robot_xy, robot_yaw)
     other_yaw = wrap_angle(robot_yaw.flip(1) - robot_yaw)[..., None]

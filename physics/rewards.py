@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import torch
 
+from physics.observations import device_constant
+
 ROBOT_WEIGHTS = (2.5, 3.0)
 OBJECT_WEIGHT = 6.0
 TERMINATION_PENALTY = -2.0
@@ -22,7 +24,7 @@ def robot_object_reward(robot_xy: torch.Tensor, robot_yaw: torch.Tensor, obj_xy:
     dist = to_obj.norm(dim=-1)
     heading = torch.stack([robot_yaw.cos(), robot_yaw.sin()], -1)
     cos_theta = (heading * to_obj).sum(-1) / dist.clamp_min(1e-6)
-    weights = torch.tensor(ROBOT_WEIGHTS, device=robot_xy.device)
+    weights = device_constant(ROBOT_WEIGHTS, str(robot_xy.device))
     return weights * torch.exp(-dist) * (cos_theta + HEADING_OFFSET)
 
 

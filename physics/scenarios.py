@@ -27,6 +27,8 @@ from typing import Callable
 
 import torch
 
+from physics.observations import device_constant
+
 Sampler = Callable[[int, torch.Generator, str], tuple[torch.Tensor, torch.Tensor, torch.Tensor]]
 
 
@@ -93,7 +95,7 @@ def _sample_paper_start(n, gen, device):
 def _fixed_goals(points: list[tuple[float, float]]) -> Sampler:
     def sample(n, gen, device):
         obj, robots = _sample_paper_start(n, gen, device)
-        goals = torch.tensor(points, dtype=torch.float32, device=device).expand(n, -1, -1).clone()
+        goals = device_constant(tuple(map(tuple, points)), str(device)).expand(n, -1, -1).clone()
         return obj, robots, goals
 
     return sample
