@@ -3,8 +3,9 @@
 1. Rigid versus free contact in miniature: one robot pushes the box for 1 s, then backs away for
    1 s, in ``free`` and in ``attached`` contact; the box stays behind in the first and follows in
    the second.
-2. Every controller in :mod:`colf_mb.registry` evaluated on the one-goal and two-goal scenarios in
-   both contact modes (SR and OGD table), with a trajectory figure.
+2. The shipped CoLF and MAPPO (AAC) policies and the leader-follower MPC (:data:`DEMO_CONTROLLERS`,
+   from :mod:`colf_mb.registry`) evaluated on the one-goal and two-goal scenarios in both contact
+   modes (SR and OGD table), with a trajectory figure.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from colf_mb.evaluation import evaluate
 from colf_mb.plots import save_trajectory_figure
 from physics import EnvConfig, TransportEnv
 
+DEMO_CONTROLLERS = ("colf", "mappo_aac", "lf_mpc")
+"""The shipped CoLF and MAPPO (AAC) policies and the leader-follower MPC."""
 PUSH_S = 1.0
 RETREAT_S = 1.0
 
@@ -88,7 +91,7 @@ def run_demo(out_dir: str | Path = "results/demo", trials: int = 10, controllers
         [{"title": f"push {PUSH_S:.0f} s, back away {RETREAT_S:.0f} s: {s['contact']}", **s} for s in showcase],
         out_dir / "push_and_retreat.png",
     )
-    names = list(CONTROLLERS) if controllers is None else controllers
+    names = [c for c in DEMO_CONTROLLERS if c in CONTROLLERS] if controllers is None else controllers
     rows, panels = controller_table(names, trials, device=device) if names else ([], [])
     if panels:
         save_trajectory_figure(panels, out_dir / "trajectories.png")

@@ -41,19 +41,22 @@ TOUCH_DISTANCE = 0.01
 
 
 class AttachmentGains:
-    """Gains of the 6-DoF attachment constraint (``attached`` mode).
+    """Gains of the planar attachment constraint (``attached`` mode, see ``kernels.hold_attachment``),
+    per kg of box mass.
 
     The constraint acts at the robot's centre of mass, 0.6 m from the box's: there the box's
-    effective mass (translation plus rotation, 1 / (1/m + r^2/I)) is only about 1.1 kg at 11 kg,
-    0.7 kg at 5 kg, so the explicit integrator bounds the gains: k_lin = 2e4 N/m gives
-    omega*dt = 0.68 (0.85 at 5 kg) and d_lin = 100 N s/m keeps d*dt/m_eff < 0.75 at dt = 5 ms.
-    Under a robot's full traction (94 N) the joint stretches 4.7 mm.
+    effective mass for sideways motion (translation plus yaw, 1 / (1/m + r^2/I_zz)) is only about
+    m / 7 (1.5 kg at 11 kg), and about half of that per robot when both robots hold the box. The
+    explicit integrator bounds the gains by that mass, so they scale with it: at 11 kg k_lin =
+    1.5e4 N/m gives omega*dt = 0.7 and d_lin = 60 N s/m keeps d*dt/m_eff below 0.4 at dt = 5 ms with
+    both robots latched, for every box mass. Under a robot's full traction (94 N) the joint stretches
+    6.3 mm at 11 kg (14 mm at 5 kg, 3.5 mm at 20 kg).
     """
 
-    k_lin = 2.0e4
-    d_lin = 100.0
-    k_rot = 2.0e3
-    d_rot = 20.0
+    k_lin_per_kg = 1.5e4 / 11.0
+    d_lin_per_kg = 60.0 / 11.0
+    k_rot_per_kg = 2.0e3 / 11.0
+    d_rot_per_kg = 20.0 / 11.0
 
 
 def _yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
@@ -263,7 +266,8 @@ class TransportEnv:
                 kernels.hold_attachment,
                 dim=self.num_envs * 2,
                 inputs=[state.body_q, state.body_qd, self._latched, self._rel_pose, self._robot_box_body,
-                        self._robot_body, g.k_lin, g.d_lin, g.k_rot, g.d_rot],
+                        self._robot_body, self.model.body_mass, g.k_lin_per_kg, g.d_lin_per_kg, g.k_rot_per_kg,
+                        g.d_rot_per_kg],
                 outputs=[state.body_f],
                 device=self.device,
             )

@@ -180,23 +180,32 @@ def hold_attachment(
     rel_pose: wp.array[wp.transform],
     box_body: wp.array[wp.int32],
     robot_body: wp.array[wp.int32],
-    k_lin: float,
-    d_lin: float,
-    k_rot: float,
-    d_rot: float,
+    body_mass: wp.array[float],
+    k_lin_per_kg: float,
+    d_lin_per_kg: float,
+    k_rot_per_kg: float,
+    d_rot_per_kg: float,
     body_f: wp.array[wp.spatial_vector],
 ):
-    """Stiff 6-DoF spring-damper that holds a latched robot at its relative pose on the box.
+    """Stiff planar spring-damper that holds a latched robot at its relative pose on the box.
 
-    Equal and opposite wrenches: force k_lin e + d_lin (v_box_at_robot - v_robot) [N] at the robot's
-    centre of mass, torque k_rot theta + d_rot (w_box - w_robot) [N m] with theta the small-angle
-    rotation vector of the orientation error.
+    It constrains the planar degrees of freedom (x, y, yaw) of the robot relative to the box, the
+    rigid-contact assumption of planar transport models; height, roll and pitch stay with each
+    body's own support (the robot's stance, the box's ground contact). Equal and opposite wrenches:
+    horizontal force k_lin e + d_lin (v_box_at_robot - v_robot) [N] at the robot's centre of mass
+    (so the box also feels its pitch/roll moment), yaw torque k_rot theta_z + d_rot (wz_box - wz_robot) [N m].
+    The gains are per kg of box mass: the box's effective mass at the attachment sets the stable range.
     """
     tid = wp.tid()
     if latched[tid] == 0:
         return
     bb = box_body[tid]
     rb = robot_body[tid]
+    m = body_mass[bb]
+    k_lin = k_lin_per_kg * m
+    d_lin = d_lin_per_kg * m
+    k_rot = k_rot_per_kg * m
+    d_rot = d_rot_per_kg * m
     xb = body_q[bb]
     xr = body_q[rb]
     target = wp.transform_multiply(xb, rel_pose[tid])
@@ -207,12 +216,13 @@ def hold_attachment(
     wb = wp.spatial_bottom(body_qd[bb])
     vr = wp.spatial_top(body_qd[rb])
     wr = wp.spatial_bottom(body_qd[rb])
-    force = k_lin * (wp.transform_get_translation(target) - pr) + d_lin * (vb + wp.cross(wb, r) - vr)
+    e = wp.transform_get_translation(target) - pr
+    dv = vb + wp.cross(wb, r) - vr
+    force = wp.vec3(k_lin * e[0] + d_lin * dv[0], k_lin * e[1] + d_lin * dv[1], 0.0)
     q_err = wp.mul(wp.transform_get_rotation(target), wp.quat_inverse(wp.transform_get_rotation(xr)))
     sign = 1.0
     if q_err[3] < 0.0:
         sign = -1.0
-    theta = 2.0 * sign * wp.vec3(q_err[0], q_err[1], q_err[2])
-    torque = k_rot * theta + d_rot * (wb - wr)
+    torque = wp.vec3(0.0, 0.0, k_rot * 2.0 * sign * q_err[2] + d_rot * (wb[2] - wr[2]))
     wp.atomic_add(body_f, rb, wp.spatial_vector(force, torque))
     wp.atomic_add(body_f, bb, wp.spatial_vector(-force, -torque - wp.cross(r, force)))

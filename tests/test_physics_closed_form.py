@@ -104,3 +104,27 @@ def test_attachment_holds_under_full_traction():
     run(env, [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]], 50)
     rel2 = env.robot_pose[0] - env.object_pose[0]
     assert torch.allclose(rel0[:, :2], rel2[:, :2], atol=0.02)
+
+
+@pytest.mark.parametrize("mass", [5.0, 11.0, 20.0])
+def test_two_latched_robots_push_and_turn_the_box_stably(mass):
+    """Both robots joined side by side behind the box drive it forward and turn it: the coupled
+    system stays stable for every box mass of the studies and the joints hold."""
+    env = long_episode(contact="attached")
+    env.set_box_params(mass=mass)
+    x = HALF_BOX + ROBOT_HALF_LENGTH + 0.005
+    place(env, [0.0, 0.0, 0.0], [[-x, 0.2, 0.0], [-x, -0.2, 0.0]])
+    assert env.latched.all()
+    rel0 = env.robot_pose[0] - env.object_pose[0]
+    for k in range(100):
+        cmd = [[0.5, 0.0, 0.2], [0.5, 0.0, 0.2]] if k < 50 else [[0.3, 0.2, 0.5], [0.3, 0.2, 0.5]]
+        _, _, terminated, _, _ = env.step(torch.tensor(cmd).expand(1, 2, 3))
+        assert not terminated.any(), f"terminated at step {k}"
+    assert env.object_pose[0, 0].item() > 0.5  # the box went forward
+    # the robots keep their places on the box: planar offsets in the box frame are unchanged
+    yaw = env.object_pose[0, 2]
+    c, s = torch.cos(yaw), torch.sin(yaw)
+    d = env.robot_pose[0, :, :2] - env.object_pose[0, :2]
+    local = torch.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], -1)
+    assert torch.allclose(local, rel0[:, :2], atol=0.02)
+    assert env.body_qd.abs().max().item() < 5.0
