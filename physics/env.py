@@ -179,8 +179,8 @@ class TransportEnv:
 
     @property
     def box_contact(self) -> torch.Tensor:
-        """Robot i touched the box during the last step, bool [N, 2]."""
-        return self._flags_t[:, :2].bool()
+        """Robot i touched the box during the last step or is joined to it, bool [N, 2]."""
+        return self._flags_t[:, :2].bool() | self._latched_t.bool()
 
     # ------------------------------------------------------------------ parameters
     def set_box_params(self, mass=None, friction=None, robot_box_friction=None) -> None:
