@@ -22,6 +22,7 @@ the solver step.
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import newton
@@ -40,19 +41,22 @@ TOUCH_DISTANCE = 0.01
 
 
 class AttachmentGains:
-    """Gains of the 6-DoF attachment constraint (``attached`` mode).
+    """Gains of the planar attachment constraint (``attached`` mode, see ``kernels.hold_attachment``),
+    per kg of box mass.
 
     The constraint acts at the robot's centre of mass, 0.6 m from the box's: there the box's
-    effective mass (translation plus rotation, 1 / (1/m + r^2/I)) is only about 1.1 kg at 11 kg,
-    0.7 kg at 5 kg, so the explicit integrator bounds the gains: k_lin = 2e4 N/m gives
-    omega*dt = 0.68 (0.85 at 5 kg) and d_lin = 100 N s/m keeps d*dt/m_eff < 0.75 at dt = 5 ms.
-    Under a robot's full traction (94 N) the joint stretches 4.7 mm.
+    effective mass for sideways motion (translation plus yaw, 1 / (1/m + r^2/I_zz)) is only about
+    m / 7 (1.5 kg at 11 kg), and about half of that per robot when both robots hold the box. The
+    explicit integrator bounds the gains by that mass, so they scale with it: at 11 kg k_lin =
+    1.5e4 N/m gives omega*dt = 0.7 and d_lin = 60 N s/m keeps d*dt/m_eff below 0.4 at dt = 5 ms with
+    both robots latched, for every box mass. Under a robot's full traction (94 N) the joint stretches
+    6.3 mm at 11 kg (14 mm at 5 kg, 3.5 mm at 20 kg).
     """
 
-    k_lin = 2.0e4
-    d_lin = 100.0
-    k_rot = 2.0e3
-    d_rot = 20.0
+    k_lin_per_kg = 1.5e4 / 11.0
+    d_lin_per_kg = 60.0 / 11.0
+    k_rot_per_kg = 2.0e3 / 11.0
+    d_rot_per_kg = 20.0 / 11.0
 
 
 def _yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
@@ -84,7 +88,7 @@ class TransportEnv:
         self.solver = self._make_solver()
         self.state_0, self.state_1 = self.model.state(), self.model.state()
         self.control = self.model.control()
-        self.collision = newton.CollisionPipeline(self.model)
+        self.collision = newton.CollisionPipeline(self.model, deterministic=cfg.deterministic)
         self.contacts = self.collision.contacts()
 
         def ints(values):
@@ -114,7 +118,7 @@ class TransportEnv:
         self.episode_step = torch.zeros(n, dtype=torch.long, device=self.device)
         self.goal_pos = torch.zeros(n, self.scenario.num_landmarks, 2, device=self.device)
         self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
-        self._stream = wp.stream_from_torch(self.device) if self.device.startswith("cuda") else None
+        self._stream = wp.Stream(self.device) if self.device.startswith("cuda") else None
         self._graph = None  # CUDA graph of one control period of physics (see simulate)
         self._warm = False
 
@@ -122,7 +126,8 @@ class TransportEnv:
     def _make_solver(self):
         if self.cfg.solver == "semi_implicit":
             # No artificial angular damping: the closed-form tests compare against undamped physics.
-            return newton.solvers.SolverSemiImplicit(self.model, angular_damping=0.0)
+            mode = wp.config.DeterministicMode.RUN_TO_RUN if self.cfg.deterministic else None
+            return newton.solvers.SolverSemiImplicit(self.model, angular_damping=0.0, deterministic=mode)
         return newton.solvers.SolverXPBD(self.model, iterations=2, angular_damping=0.0)
 
     # ------------------------------------------------------------------ state views
@@ -175,8 +180,8 @@ class TransportEnv:
 
     @property
     def box_contact(self) -> torch.Tensor:
-        """Robot i touched the box during the last step, bool [N, 2]."""
-        return self._flags_t[:, :2].bool()
+        """Robot i touched the box during the last step or is joined to it, bool [N, 2]."""
+        return self._flags_t[:, :2].bool() | self._latched_t.bool()
 
     # ------------------------------------------------------------------ parameters
     def set_box_params(self, mass=None, friction=None, robot_box_friction=None) -> None:
@@ -262,7 +267,8 @@ class TransportEnv:
                 kernels.hold_attachment,
                 dim=self.num_envs * 2,
                 inputs=[state.body_q, state.body_qd, self._latched, self._rel_pose, self._robot_box_body,
-                        self._robot_body, g.k_lin, g.d_lin, g.k_rot, g.d_rot],
+                        self._robot_body, self.model.body_mass, g.k_lin_per_kg, g.d_lin_per_kg, g.k_rot_per_kg,
+                        g.d_rot_per_kg],
                 outputs=[state.body_f],
                 device=self.device,
             )
@@ -283,24 +289,36 @@ class TransportEnv:
     def simulate(self) -> None:
         """Advance the physics by one control period with the current commands (no rewards, no resets).
 
-        On CUDA with ``cuda_graph`` the substeps are captured in a CUDA graph at the second call
-        (the first loads the kernels) and replayed from then on; Warp runs on torch's current
-        stream, so torch reads of the state views are ordered after the physics.
+        On CUDA the physics runs on its own Warp stream, ordered after torch's current stream and
+        before torch's next work by stream waits (no host synchronisation). With ``cuda_graph`` the
+        substeps are captured in a CUDA graph at the second call (the first loads the kernels) and
+        replayed from then on.
         """
-        if self._stream is None:
-            self._simulate()
-            return
-        with wp.ScopedStream(self._stream):
-            if self._graph is not None:
-                wp.capture_launch(self._graph)
-            elif self.cfg.cuda_graph and self._warm:
-                with wp.ScopedCapture(stream=self._stream) as capture:
-                    self._simulate()
-                self._graph = capture.graph
-                wp.capture_launch(self._graph)
-            else:
+        with self._physics_stream():
+            if self._stream is None or not self.cfg.cuda_graph or not self._warm:
                 self._simulate()
                 self._warm = True
+            else:
+                if self._graph is None:
+                    with wp.ScopedCapture(stream=self._stream) as capture:
+                        self._simulate()
+                    self._graph = capture.graph
+                wp.capture_launch(self._graph, stream=self._stream)
+
+    @contextlib.contextmanager
+    def _physics_stream(self):
+        """Run Warp work on the physics stream, ordered with torch's current stream (CUDA only).
+
+        CUDA graphs cannot be captured on torch's legacy default stream, hence a stream of our own.
+        """
+        if self._stream is None:
+            yield
+            return
+        torch_stream = wp.stream_from_torch(torch.cuda.current_stream(self.device))
+        self._stream.wait_stream(torch_stream)
+        with wp.ScopedStream(self._stream):
+            yield
+        torch_stream.wait_stream(self._stream)
 
     # ------------------------------------------------------------------ resets
     def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos) -> None:
@@ -367,8 +385,9 @@ class TransportEnv:
         self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos))
         if goal_index is not None:
             self.goal_index[ids] = torch.as_tensor(goal_index, device=self.device, dtype=torch.long).expand(m, 2)
-        self._flags.zero_()
-        self._detect_contacts(self.state_0)
+        with self._physics_stream():
+            self._flags.zero_()
+            self._detect_contacts(self.state_0)
         return self.observe()
 
     def _checked(self, name: str, value, shape: tuple[int, ...]) -> torch.Tensor:
