@@ -25,12 +25,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import torch
+
 from colf_mb.perception import objects as ob
 from colf_mb.perception.tasks import Task, register_task
 from physics.scenarios import Scenario, get_scenario, register_scenario, scenario_names
 from physics.scene import BOX_SIZE
-
-import torch
 
 SUCCESS_MARGIN = 0.20
 """[m] success: final object-landmark distance <= min_distance + SUCCESS_MARGIN."""

@@ -107,9 +107,11 @@ def evaluate_checkpoint(
     contact: Annotated[str, typer.Option(help="Contact mode: free or attached.")] = "free",
     seed: Annotated[int, typer.Option(help="Seed of the initial states.")] = 0,
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
+    perception: Annotated[str, typer.Option(help="oracle (ground-truth positions), builtin or clipseg (onboard cameras and that grounder).")] = "oracle",
+    perception_every: Annotated[int, typer.Option(help="With perception: perceive every N control steps.")] = 1,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Run a checkpoint's deterministic (mean) actions with ground-truth object and goal positions."""
+    """Run a checkpoint's deterministic (mean) actions with ground-truth or perceived object and goal positions."""
     try:
         from colf_mb.evaluation import evaluate
     except ImportError as error:
@@ -117,7 +119,11 @@ def evaluate_checkpoint(
     from rl.policy import LearnedPolicy
 
     policy = LearnedPolicy(checkpoint, device=device)
-    result = evaluate(policy, scenario, trials, contact=contact, seed=seed, device=device)
+    if perception != "oracle":
+        from colf_mb.perception.pipeline import PerceptionConfig
+
+        perception = PerceptionConfig(grounder=perception, every=perception_every)
+    result = evaluate(policy, scenario, trials, contact=contact, seed=seed, device=device, perception=perception)
     result = {"checkpoint": policy.checkpoint_path, "method": policy.name, **result}
     if as_json:
         typer.echo(json.dumps(result))

@@ -6,7 +6,7 @@ import math
 
 import torch
 
-from colf_mb.perception.camera import CameraPose, CameraSpec, OnboardCameras, project
+from colf_mb.perception.camera import CameraPose, CameraSpec, OnboardCameras
 from colf_mb.perception.localize import LocalizeConfig, localize
 
 
@@ -140,9 +140,3 @@ def save_figure(env, texts: list[str], results: list[dict], path: str, looks) ->
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def project_points(cameras: OnboardCameras, frame, points: torch.Tensor):
-    """Project world points [N, 2, M, 3] into each robot's image: (u, v) [N, 2, M, 2], depth [N, 2, M]."""
-    pose = CameraPose(frame.pose.position[:, :, None], frame.pose.rotation[:, :, None])
-    return project(points, pose, cameras.spec)

@@ -12,7 +12,8 @@ the object's ground point (z up from the ground) [m].
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 from physics.scene import BOX_SIZE, LANDMARK_HEIGHT, LANDMARK_RADIUS, ShapeSpec
 
@@ -158,9 +159,6 @@ SHORT_BOX_SIZE = (0.60, 0.60, 0.50)
 
 def placed(shapes: tuple[ShapeSpec, ...], x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> tuple[ShapeSpec, ...]:
     """The object ``shapes`` turned by ``yaw`` [rad] about its ground point and moved to (x, y) [m]."""
-    import math
-    from dataclasses import replace
-
     c, s = math.cos(yaw), math.sin(yaw)
     return tuple(
         replace(sh, pos=(x + c * sh.pos[0] - s * sh.pos[1], y + s * sh.pos[0] + c * sh.pos[1], sh.pos[2]), yaw=sh.yaw + yaw)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import torch
 
-from colf_mb.perception.camera import CameraPose, CameraSpec, Frame, OnboardCameras
+from colf_mb.perception.camera import CameraPose, CameraSpec, OnboardCameras
 from colf_mb.perception.localize import Detection, LocalizeConfig, localize
 from colf_mb.perception.tracker import TargetTracker
 from physics.observations import rotate_to_frame

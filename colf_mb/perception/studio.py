@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from colf_mb.perception import objects as ob
-from colf_mb.perception.camera import MOUNT_HEIGHT, CameraPose, CameraSpec, NewtonRenderer
+from colf_mb.perception.camera import MOUNT_HEIGHT, R_BASE_FROM_CV, CameraPose, CameraSpec, NewtonRenderer
 from colf_mb.perception.vocabulary import COLORS
 from physics.robots import BaseRobotParams
 from physics.scene import ShapeSpec, add_shape_spec
@@ -68,6 +68,7 @@ class Studio:
     def __init__(self, views: int = 32, spec: CameraSpec | None = None, pool: tuple[PoolObject, ...] | None = None,
                  seed: int = 0, device: str = "cpu"):
         import newton
+        import warp as wp
 
         self.views, self.spec, self.pool = views, spec or CameraSpec(), pool or default_pool()
         self.rng = np.random.default_rng(seed)
@@ -82,7 +83,7 @@ class Studio:
         builder.replicate(world, views)
         self.model = builder.finalize(device=device)
         self.state = self.model.state()
-        self._body_q = _torch_view(self.state.body_q).view(views, len(self.pool), 7)
+        self._body_q = wp.to_torch(self.state.body_q).view(views, len(self.pool), 7)
         names = [o.name for o in self.pool]
         labels = self.model.shape_label
         self.shape_object = np.array([names.index(ob.object_name(lab)) if ob.object_name(lab) in names else -1 for lab in labels])
@@ -175,8 +176,6 @@ class Studio:
         v = self.views
         z = CAMERA_Z + self.rng.uniform(-0.02, 0.02, v)
         pitch, roll = self.rng.uniform(-0.045, 0.045, (2, v))
-        from colf_mb.perception.camera import R_BASE_FROM_CV
-
         rot = torch.as_tensor(np.stack([_rot_z(a) @ _rot_y(b) @ _rot_x(c) for a, b, c in zip(yaw, pitch, roll)]), dtype=torch.float32)
         position = torch.zeros(v, 3)
         position[:, 2] = torch.as_tensor(z, dtype=torch.float32)
@@ -187,12 +186,6 @@ def _xform(pos, yaw):
     import warp as wp
 
     return wp.transform(pos, wp.quat_from_axis_angle(wp.vec3(0.0, 0.0, 1.0), float(yaw)))
-
-
-def _torch_view(array):
-    import warp as wp
-
-    return wp.to_torch(array)
 
 
 def _polar(r: float, a: float) -> np.ndarray:
