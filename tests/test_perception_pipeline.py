@@ -72,6 +72,7 @@ def test_wrapper_feeds_estimates_and_rotates_robots_that_have_not_seen_their_tar
     assert seen["follower"][0, 0:2].tolist() == [0.0, 0.0]  # nothing seen yet
     stats = wrapped.stats()
     assert stats["object"]["detected"] == 0.5 and stats["object"]["searching"] == 0.5
+    assert stats["object"]["leader"]["detected"] == 1.0 and stats["object"]["follower"]["searching"] == 1.0
 
 
 def test_held_estimates_follow_the_robot_and_new_episodes_forget_them(grounder):

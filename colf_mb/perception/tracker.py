@@ -42,6 +42,13 @@ class TargetTracker:
         return torch.where(self.seen[..., None], rel, torch.zeros_like(rel))
 
     def summary(self) -> dict:
-        """Fractions of perception steps per case, over all robots and environments."""
-        total = sum(c.sum() for c in self.counts.values()).clamp(min=1)
-        return {k: float(c.sum() / total) for k, c in self.counts.items()} | {"steps": int(total)}
+        """Fractions of perception steps per case, over all environments, for both robots together
+        and per robot (``leader``, ``follower``)."""
+        def fractions(counts: dict[str, torch.Tensor]) -> dict:
+            total = sum(c.sum() for c in counts.values()).clamp(min=1)
+            return {k: float(c.sum() / total) for k, c in counts.items()} | {"steps": int(total)}
+
+        out = fractions(self.counts)
+        for i, role in enumerate(("leader", "follower")):
+            out[role] = fractions({k: c[:, i] for k, c in self.counts.items()})
+        return out
