@@ -64,7 +64,9 @@ def _yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
 class TransportEnv:
     """Two quadrupeds push a loose box to a goal landmark; ``num_envs`` copies stepped together."""
 
-    def __init__(self, cfg: EnvConfig | None = None):
+    def __init__(self, cfg: EnvConfig | None = None, requires_grad: bool = False):
+        """``requires_grad``: build the model with gradient buffers, for :mod:`physics.diff` (which
+        unrolls :meth:`substep` under a ``wp.Tape``); the environment's own stepping ignores them."""
         self.cfg = cfg = cfg or EnvConfig()
         self.device = cfg.device
         self.num_envs = n = cfg.num_envs
@@ -78,12 +80,15 @@ class TransportEnv:
         self.obs_dims = dict(observations.OBS_DIMS)
 
         self.model, self.layout, role, shape_env = build_scene(
-            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device
+            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device,
+            requires_grad=requires_grad,
         )
         self.solver = self._make_solver()
         self.state_0, self.state_1 = self.model.state(), self.model.state()
         self.control = self.model.control()
-        self.collision = newton.CollisionPipeline(self.model)
+        # Contact geometry is not differentiated: gradients flow through body_q in the solver's
+        # contact forces (local contact points held fixed within a substep).
+        self.collision = newton.CollisionPipeline(self.model, requires_grad=False)
         self.contacts = self.collision.contacts()
 
         def ints(values):
@@ -93,6 +98,10 @@ class TransportEnv:
         self._shape_env = ints(shape_env)
         self._robot_body = ints(self.layout.robot_bodies())
         self._robot_box_body = ints(np.repeat(self.layout.box_bodies(), 2))
+        self._box_body = ints(self.layout.box_bodies())
+        self._param_shapes = [ints(self.layout.shape_index(name)) for name in ("ground", "box", "robot0", "robot1")]
+        box0 = int(self.layout.box_bodies()[0])
+        self._box_inertia_per_kg = wp.mat33(self.model.body_inertia.numpy()[box0] / self.model.body_mass.numpy()[box0])
         self._commands = wp.zeros(n * 2, dtype=wp.vec3, device=self.device)
         self._flags = wp.zeros(n * 3, dtype=wp.int32, device=self.device)
         self._latched = wp.zeros(n * 2, dtype=wp.int32, device=self.device)
@@ -184,36 +193,26 @@ class TransportEnv:
         Each argument is a scalar or a tensor [N]; None keeps the current value. The box's inertia
         scales with its mass (uniform density). Takes effect at the next step.
         """
-        box = self.layout.box_bodies()
-        if mass is not None:
-            mass = self._per_env("mass", mass, positive=True)
-            scale = mass / self.box_mass
-            body_mass = wp.to_torch(self.model.body_mass)
-            body_inertia = wp.to_torch(self.model.body_inertia)
-            body_mass[box] = mass
-            wp.to_torch(self.model.body_inv_mass)[box] = 1.0 / mass
-            body_inertia[box] = body_inertia[box] * scale[:, None, None]
-            wp.to_torch(self.model.body_inv_inertia)[box] = torch.linalg.inv(body_inertia[box])
-            kf = wp.to_torch(self.model.shape_material_kf)
-            for name in ("ground", "box"):
-                kf[self.layout.shape_index(name)] = FRICTION_GAIN_PER_KG * mass
-            self.solver.notify_model_changed(
-                newton.ModelFlags.BODY_INERTIAL_PROPERTIES | newton.ModelFlags.SHAPE_PROPERTIES
-            )
-        if friction is not None or robot_box_friction is not None:
-            self.box_friction = self._per_env("friction", self.box_friction if friction is None else friction)
-            if robot_box_friction is not None:
-                self.robot_box_friction = self._per_env("robot_box_friction", robot_box_friction)
-            robot_mu = 2.0 * self.robot_box_friction - self.box_friction
-            if (robot_mu < 0).any():
-                raise ValueError("robot_box_friction must be at least box_friction / 2 (Newton averages the pair's friction)")
-            mu = wp.to_torch(self.model.shape_material_mu)
-            shapes = self.layout.shape_index
-            mu[shapes("ground")] = self.box_friction
-            mu[shapes("box")] = self.box_friction
-            mu[shapes("robot0")] = robot_mu
-            mu[shapes("robot1")] = robot_mu
-            self.solver.notify_model_changed(newton.ModelFlags.SHAPE_PROPERTIES)
+        mass = self.box_mass if mass is None else self._per_env("mass", mass, positive=True)
+        friction = self.box_friction if friction is None else self._per_env("friction", friction)
+        robot_mu = self.robot_box_friction if robot_box_friction is None else self._per_env("robot_box_friction", robot_box_friction)
+        if (2.0 * robot_mu - friction < 0).any():
+            raise ValueError("robot_box_friction must be at least box_friction / 2 (Newton averages the pair's friction)")
+        self.box_friction, self.robot_box_friction = friction, robot_mu
+        self.write_box_params(*(wp.from_torch(t.contiguous()) for t in (mass, friction, robot_mu)))
+        self.solver.notify_model_changed(newton.ModelFlags.BODY_INERTIAL_PROPERTIES | newton.ModelFlags.SHAPE_PROPERTIES)
+
+    def write_box_params(self, mass: wp.array, friction: wp.array, robot_box_friction: wp.array) -> None:
+        """Launch :func:`physics.kernels.write_box_params` with per-environment mass [kg] and friction
+        [-], float arrays [N] (unchecked; :meth:`set_box_params` validates)."""
+        m = self.model
+        wp.launch(
+            kernels.write_box_params,
+            dim=self.num_envs,
+            inputs=[mass, friction, robot_box_friction, self._box_body, *self._param_shapes, self._box_inertia_per_kg, FRICTION_GAIN_PER_KG],
+            outputs=[m.body_mass, m.body_inv_mass, m.body_inertia, m.body_inv_inertia, m.shape_material_kf, m.shape_material_mu],
+            device=self.device,
+        )
 
     @property
     def box_mass(self) -> torch.Tensor:
@@ -228,9 +227,9 @@ class TransportEnv:
         return t
 
     # ------------------------------------------------------------------ physics
-    def _detect_contacts(self, state) -> None:
-        self.collision.collide(state, self.contacts)
-        c = self.contacts
+    def _detect_contacts(self, state, contacts, latched) -> None:
+        self.collision.collide(state, contacts)
+        c = contacts
         wp.launch(
             kernels.contact_flags,
             dim=c.rigid_contact_max,
@@ -241,40 +240,56 @@ class TransportEnv:
             ],
             outputs=[self._flags],
             device=self.device,
+            record_tape=False,  # integer flags: nothing to differentiate
         )
         if self.cfg.contact == "attached":
             wp.launch(
                 kernels.latch_on_contact,
                 dim=self.num_envs * 2,
                 inputs=[self._flags, state.body_q, self._robot_box_body, self._robot_body],
-                outputs=[self._latched, self._rel_pose],
+                outputs=[latched, self._rel_pose],
                 device=self.device,
+                record_tape=False,  # the latched relative pose is a switching event, held constant
             )
 
-    def _apply_forces(self, state) -> None:
+    def _apply_forces(self, state, commands, drive_in, drive_out, latched) -> None:
         self.robot_model.apply_commands(
-            self.model, state, self._commands, self._robot_body, self.cfg.fall_tilt_rad, self.sim_dt
+            self.model, state, commands, self._robot_body, self.cfg.fall_tilt_rad, self.sim_dt, drive_in, drive_out
         )
         if self.cfg.contact == "attached":
             g = AttachmentGains
             wp.launch(
                 kernels.hold_attachment,
                 dim=self.num_envs * 2,
-                inputs=[state.body_q, state.body_qd, self._latched, self._rel_pose, self._robot_box_body,
+                inputs=[state.body_q, state.body_qd, latched, self._rel_pose, self._robot_box_body,
                         self._robot_body, g.k_lin, g.d_lin, g.k_rot, g.d_rot],
                 outputs=[state.body_f],
                 device=self.device,
             )
+
+    def substep(self, state_in, state_out, commands=None, contacts=None, drive_in=None, drive_out=None, latched=None) -> None:
+        """One physics substep (``sim_dt``) from ``state_in`` to ``state_out``: clear forces, Newton
+        collision detection, contact flags (and latching), locomotion and attachment forces, solver step.
+
+        The other arguments default to the environment's own buffers: ``commands`` [N*2] (vec3),
+        ``contacts``, the locomotion layer's state ``drive_in`` / ``drive_out`` (updated in place) and
+        ``latched`` [N*2] (int32). :mod:`physics.diff` passes one set per substep so that a
+        ``wp.Tape`` can replay the rollout. Contact flags accumulate until ``_flags`` is zeroed
+        (once per control period).
+        """
+        contacts = self.contacts if contacts is None else contacts
+        latched = self._latched if latched is None else latched
+        state_in.clear_forces()
+        self._detect_contacts(state_in, contacts, latched)
+        self._apply_forces(state_in, self._commands if commands is None else commands, drive_in, drive_out, latched)
+        self.solver.step(state_in, state_out, self.control, contacts, self.sim_dt)
 
     def _simulate(self) -> None:
         """One control step of physics: ``substeps`` Newton steps; the result is in ``state_0``."""
         self._flags.zero_()
         s0, s1 = self.state_0, self.state_1
         for _ in range(self.cfg.substeps):
-            s0.clear_forces()
-            self._detect_contacts(s0)
-            self._apply_forces(s0)
-            self.solver.step(s0, s1, self.control, self.contacts, self.sim_dt)
+            self.substep(s0, s1)
             s0, s1 = s1, s0
         if s0 is not self.state_0:  # odd substep count: bring the result into the viewed buffers
             self.state_0.assign(s0)
@@ -367,7 +382,7 @@ class TransportEnv:
         if goal_index is not None:
             self.goal_index[ids] = torch.as_tensor(goal_index, device=self.device, dtype=torch.long).expand(m, 2)
         self._flags.zero_()
-        self._detect_contacts(self.state_0)
+        self._detect_contacts(self.state_0, self.contacts, self._latched)
         return self.observe()
 
     def _checked(self, name: str, value, shape: tuple[int, ...]) -> torch.Tensor:

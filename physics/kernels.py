@@ -41,6 +41,9 @@ def base_robot_drive(
     drive_prev_f: wp.array[wp.vec3],
     drive_load: wp.array[wp.vec3],
     body_f: wp.array[wp.spatial_vector],
+    drive_prev_v_out: wp.array[wp.vec3],
+    drive_prev_f_out: wp.array[wp.vec3],
+    drive_load_out: wp.array[wp.vec3],
 ):
     """Locomotion layer of the single-body robot.
 
@@ -55,7 +58,10 @@ def base_robot_drive(
     change and applied effort, low-passed with time constant observer_tau [s], and compensated, so
     the free response is first order with time constant tau and a pushing robot keeps its commanded
     speed until the traction limit. drive_prev_v / drive_prev_f / drive_load [N*2] hold the
-    observer's state (planar velocity, applied effort, load estimate).
+    observer's state (planar velocity, applied effort, load estimate) before the substep, the
+    ``_out`` arrays receive it after. The environment passes the same arrays for both (each thread
+    reads its entry before writing it); a differentiable rollout passes one set per substep, since
+    a ``wp.Tape`` cannot replay a kernel whose inputs were overwritten.
     """
     tid = wp.tid()
     b = robot_body[tid]
@@ -66,9 +72,9 @@ def base_robot_drive(
     w = wp.spatial_bottom(body_qd[b])
     up = wp.quat_rotate(q, wp.vec3(0.0, 0.0, 1.0))
     if up[2] < wp.cos(fall_tilt) or p[2] > stance_height + 0.15:
-        drive_prev_v[tid] = wp.vec3(v[0], v[1], w[2])
-        drive_prev_f[tid] = wp.vec3(0.0)
-        drive_load[tid] = wp.vec3(0.0)
+        drive_prev_v_out[tid] = wp.vec3(v[0], v[1], w[2])
+        drive_prev_f_out[tid] = wp.vec3(0.0)
+        drive_load_out[tid] = wp.vec3(0.0)
         return
 
     # disturbance observer: load = M dv/dt - applied effort, low-passed
@@ -90,9 +96,9 @@ def base_robot_drive(
         fx = fx * scale
         fy = fy * scale
     tz = wp.clamp(inertia[2] * (c[2] - w[2]) / tau - load[2], -yaw_torque_limit, yaw_torque_limit)
-    drive_prev_v[tid] = v_planar
-    drive_prev_f[tid] = wp.vec3(fx, fy, tz)
-    drive_load[tid] = load
+    drive_prev_v_out[tid] = v_planar
+    drive_prev_f_out[tid] = wp.vec3(fx, fy, tz)
+    drive_load_out[tid] = load
 
     fz = wp.clamp(
         mass * gravity + height_stiffness * (stance_height - p[2]) - height_damping * v[2],
@@ -216,3 +222,49 @@ def hold_attachment(
     torque = k_rot * theta + d_rot * (wb - wr)
     wp.atomic_add(body_f, rb, wp.spatial_vector(force, torque))
     wp.atomic_add(body_f, bb, wp.spatial_vector(-force, -torque - wp.cross(r, force)))
+
+
+@wp.kernel
+def write_box_params(
+    mass: wp.array[float],
+    friction: wp.array[float],
+    robot_box_friction: wp.array[float],
+    box_body: wp.array[wp.int32],
+    ground_shape: wp.array[wp.int32],
+    box_shape: wp.array[wp.int32],
+    robot0_shape: wp.array[wp.int32],
+    robot1_shape: wp.array[wp.int32],
+    inertia_per_kg: wp.mat33,
+    friction_gain_per_kg: float,
+    body_mass: wp.array[float],
+    body_inv_mass: wp.array[float],
+    body_inertia: wp.array[wp.mat33],
+    body_inv_inertia: wp.array[wp.mat33],
+    shape_kf: wp.array[float],
+    shape_mu: wp.array[float],
+):
+    """Write each environment's box mass [kg] and box-ground / robot-box friction [-] into the model.
+
+    One thread per environment. The inertia is inertia_per_kg [m^2] times the mass (uniform
+    density); the ground's and box's friction gain kf is friction_gain_per_kg times the mass (see
+    ``physics.scene.FRICTION_GAIN_PER_KG``). Newton averages a pair's per-shape values, so the
+    ground and the box get ``friction`` and the robots 2 robot_box_friction - friction. Written as
+    a kernel so that a ``wp.Tape`` carries gradients from the model arrays back to mass and friction.
+    """
+    e = wp.tid()
+    m = mass[e]
+    b = box_body[e]
+    inertia = inertia_per_kg * m
+    body_mass[b] = m
+    body_inv_mass[b] = 1.0 / m
+    body_inertia[b] = inertia
+    body_inv_inertia[b] = wp.inverse(inertia)
+    kf = friction_gain_per_kg * m
+    shape_kf[ground_shape[e]] = kf
+    shape_kf[box_shape[e]] = kf
+    mu = friction[e]
+    mu_robot = 2.0 * robot_box_friction[e] - mu
+    shape_mu[ground_shape[e]] = mu
+    shape_mu[box_shape[e]] = mu
+    shape_mu[robot0_shape[e]] = mu_robot
+    shape_mu[robot1_shape[e]] = mu_robot

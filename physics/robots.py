@@ -107,15 +107,26 @@ class RobotModel:
         raise NotImplementedError
 
     def allocate(self, num_robots: int, device: str) -> None:
-        """Allocate the locomotion layer's internal state for ``num_robots`` robots."""
+        """Allocate the locomotion layer's internal state for ``num_robots`` robots (``self.drive``)."""
+        self.drive = self.new_drive_state(num_robots, device)
+        self._drive_views = [wp.to_torch(a) for a in self.drive]
+
+    def new_drive_state(self, num_robots: int, device: str, requires_grad: bool = False) -> tuple[wp.array, ...]:
+        """A zeroed set of the locomotion layer's internal state arrays, [num_robots] each."""
         raise NotImplementedError
 
     def reset(self, robot_mask) -> None:
         """Clear the internal state of the robots in ``robot_mask`` (torch bool [N*2])."""
-        raise NotImplementedError
+        for view in self._drive_views:
+            view.masked_fill_(robot_mask.view(-1, *[1] * (view.dim() - 1)), 0.0)
 
-    def apply_commands(self, model, state, commands: wp.array, robot_body: wp.array, fall_tilt: float, dt: float) -> None:
-        """Accumulate the locomotion forces for ``commands`` [N*2] (vec3) into ``state.body_f``."""
+    def apply_commands(
+        self, model, state, commands: wp.array, robot_body: wp.array, fall_tilt: float, dt: float, drive_in=None, drive_out=None
+    ) -> None:
+        """Accumulate the locomotion forces for ``commands`` [N*2] (vec3) into ``state.body_f``.
+
+        ``drive_in`` / ``drive_out``: the internal state before / after the substep (both default to
+        ``self.drive``, updated in place; a differentiable rollout passes one set per substep)."""
         raise NotImplementedError
 
 
@@ -150,18 +161,14 @@ class BaseRobot(RobotModel):
         )
         return body
 
-    def allocate(self, num_robots, device):
-        self.prev_v = wp.zeros(num_robots, dtype=wp.vec3, device=device)
-        self.prev_f = wp.zeros(num_robots, dtype=wp.vec3, device=device)
-        self.load = wp.zeros(num_robots, dtype=wp.vec3, device=device)
-        self._views = [wp.to_torch(a) for a in (self.prev_v, self.prev_f, self.load)]
+    def new_drive_state(self, num_robots, device, requires_grad=False):
+        """Load observer state (previous planar velocity, previous effort, load estimate), vec3 [num_robots] each."""
+        return tuple(wp.zeros(num_robots, dtype=wp.vec3, device=device, requires_grad=requires_grad) for _ in range(3))
 
-    def reset(self, robot_mask):
-        for view in self._views:
-            view.masked_fill_(robot_mask[:, None], 0.0)
-
-    def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt):
+    def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt, drive_in=None, drive_out=None):
         p = self.params
+        drive_in = self.drive if drive_in is None else drive_in
+        drive_out = drive_in if drive_out is None else drive_out
         wp.launch(
             kernels.base_robot_drive,
             dim=commands.shape[0],
@@ -185,11 +192,9 @@ class BaseRobot(RobotModel):
                 GRAVITY,
                 dt,
                 p.observer_tau,
-                self.prev_v,
-                self.prev_f,
-                self.load,
+                *drive_in,
             ],
-            outputs=[state.body_f],
+            outputs=[state.body_f, *drive_out],
             device=model.device,
         )
 

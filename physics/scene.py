@@ -107,11 +107,13 @@ def build_scene(
     robot_box_friction: float,
     device: str,
     material: ContactMaterial = ContactMaterial(),
+    requires_grad: bool = False,
 ) -> tuple[newton.Model, SceneLayout, np.ndarray, np.ndarray]:
     """Build and finalize the replicated scene.
 
     Returns the model, its layout, and per-shape ``role`` (see :mod:`physics.kernels`) and ``env``
-    arrays used to interpret Newton's contacts.
+    arrays used to interpret Newton's contacts. ``requires_grad`` gives the model's and its states'
+    float arrays gradient buffers (differentiable rollouts, :mod:`physics.diff`).
     """
     def shape_cfg(mu: float, density: float = 0.0, kf: float = material.kf) -> newton.ModelBuilder.ShapeConfig:
         return newton.ModelBuilder.ShapeConfig(ke=material.ke, kd=material.kd, kf=kf, mu=mu, density=density)
@@ -137,7 +139,7 @@ def build_scene(
 
     builder = newton.ModelBuilder()
     builder.replicate(world, num_envs)
-    model = builder.finalize(device=device)
+    model = builder.finalize(device=device, requires_grad=requires_grad)
     layout = SceneLayout(num_envs, num_landmarks)
     role, env = _shape_roles(model, layout)
     _check_layout(model, layout)
