@@ -18,8 +18,9 @@ What is differentiated and what is not (SemiImplicit, penalty contacts):
   gradient is that of the branch taken, so finite differences across a switch disagree with it;
 - in ``attached`` mode the latched relative pose is held constant (latching is an event).
 
-Only :data:`DIFFERENTIABLE_SOLVERS` give gradients; XPBD's position iterations overwrite the
-state in place and are not differentiated here (forward rollouts with XPBD work).
+Only :data:`DIFFERENTIABLE_SOLVERS` give gradients: Newton's XPBD uses its input state as scratch
+(ping-pong buffers) during its position iterations, so a tape cannot replay it; forward rollouts
+with XPBD work (the states at the control steps are copied as they are produced).
 """
 
 from __future__ import annotations
@@ -36,6 +37,11 @@ from physics.env import TransportEnv
 
 DIFFERENTIABLE_SOLVERS = ("semi_implicit",)
 """Newton solvers whose rollouts this module can differentiate."""
+
+
+def _view(array: wp.array) -> torch.Tensor:
+    """Zero-copy torch view of a Warp array (or of its gradient), outside torch's autograd."""
+    return wp.to_torch(array, requires_grad=False)
 
 
 class NonDifferentiableSolverError(ValueError):
@@ -65,9 +71,9 @@ class SimState:
         return cls(
             body_q=env.body_q.clone(),
             body_qd=env.body_qd.clone(),
-            drive=tuple(wp.to_torch(a).view(n, 2, -1).clone() for a in env.robot_model.drive),
+            drive=tuple(_view(a).view(n, 2, -1).clone() for a in env.robot_model.drive),
             latched=env._latched_t.clone(),
-            rel_pose=wp.to_torch(env._rel_pose).view(n, 2, 7).clone(),
+            rel_pose=_view(env._rel_pose).view(n, 2, 7).clone(),
         )
 
 
@@ -157,6 +163,7 @@ class DiffSim:
         self._tapes: list[tuple[int, int, wp.Tape]] = []
         self._steps = 0
         self._window = 0
+        self._snapshots: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.generation = 0  # counts rollouts; a backward for an older one is refused
 
     # ------------------------------------------------------------------ forward
@@ -164,7 +171,7 @@ class DiffSim:
              robot_box_friction: float | torch.Tensor = 0.5) -> None:
         """Copy a rollout's inputs into the Warp buffers (commands [N, T, 2, 3] already clipped)."""
         n, steps = commands.shape[:2]
-        to = wp.to_torch
+        to = _view
         to(self.commands)[:steps].copy_(commands.detach().transpose(0, 1).reshape(steps, n * 2, 3))
         to(self.box_mass).copy_(box_mass.detach())
         to(self.box_friction).copy_(box_friction.detach())
@@ -190,6 +197,7 @@ class DiffSim:
             raise ValueError(f"window must be a positive integer number of control steps or None, got {window!r}")
         self.generation += 1
         self._tapes = []
+        self._snapshots = {}
         self._window = window or self._steps
         for first in range(0, self._steps, self._window):
             last = min(first + self._window, self._steps)
@@ -206,6 +214,8 @@ class DiffSim:
         tape carries their gradient."""
         env, s = self.env, self.substeps
         env.write_box_params(self.box_mass, self.box_friction, self.robot_box_friction)
+        if not self.differentiable and first == 0:
+            self._snapshots[0] = self._control_state(0)
         for t in range(first, last):
             env._flags.zero_()  # contact flags accumulate over one control period, as in env.simulate
             for k in range(s):
@@ -216,14 +226,16 @@ class DiffSim:
                     latched = self.latched[i + 1]
                 env.substep(self.states[i], self.states[i + 1], self.commands[t], self.contacts[i],
                             self.drive[i], self.drive[i + 1], latched)
+            if not self.differentiable:  # the next substep may overwrite its input state (XPBD)
+                self._snapshots[t + 1] = self._control_state(t + 1)
+    def _control_state(self, t: int) -> tuple[torch.Tensor, torch.Tensor]:
+        st, n = self.states[t * self.substeps], self.num_envs
+        return _view(st.body_q).view(n, -1, 7).clone(), _view(st.body_qd).view(n, -1, 6).clone()
 
     def trajectory(self) -> Trajectory:
         """States at the control steps of the last rollout (copies)."""
-        n, s = self.num_envs, self.substeps
-        states = self.states[: self._steps * s + 1 : s]
-        q = torch.stack([wp.to_torch(st.body_q).view(n, -1, 7) for st in states], 1).clone()
-        qd = torch.stack([wp.to_torch(st.body_qd).view(n, -1, 6) for st in states], 1).clone()
-        return Trajectory(q, qd)
+        states = [self._snapshots[t] if t in self._snapshots else self._control_state(t) for t in range(self._steps + 1)]
+        return Trajectory(torch.stack([q for q, _ in states], 1), torch.stack([qd for _, qd in states], 1))
 
     # ------------------------------------------------------------------ backward
     def backward(self, grad_q: torch.Tensor, grad_qd: torch.Tensor, generation: int) -> dict[str, torch.Tensor]:
@@ -239,7 +251,7 @@ class DiffSim:
         if not self._tapes or generation != self.generation:
             raise RuntimeError("this rollout's tape is gone: a DiffSim keeps only its latest rollout, run with requires_grad")
         n, s, steps = self.num_envs, self.substeps, self._steps
-        to = wp.to_torch
+        to = _view
         commands = torch.zeros(steps, n, 2, 3)
         mass, friction = torch.zeros(n), torch.zeros(n)
         s0 = self.states[0]

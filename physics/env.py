@@ -109,8 +109,8 @@ class TransportEnv:
         self.robot_model.allocate(n * 2, self.device)
 
         b = self.layout.bodies_per_world
-        self._body_q = wp.to_torch(self.state_0.body_q).view(n, b, 7)
-        self._body_qd = wp.to_torch(self.state_0.body_qd).view(n, b, 6)
+        self._body_q = wp.to_torch(self.state_0.body_q, requires_grad=False).view(n, b, 7)
+        self._body_qd = wp.to_torch(self.state_0.body_qd, requires_grad=False).view(n, b, 6)
         self._commands_t = wp.to_torch(self._commands).view(n, 2, 3)
         self._flags_t = wp.to_torch(self._flags).view(n, 3)
         self._latched_t = wp.to_torch(self._latched).view(n, 2)
@@ -217,7 +217,7 @@ class TransportEnv:
     @property
     def box_mass(self) -> torch.Tensor:
         """Box mass per environment [kg], shape [N]."""
-        return wp.to_torch(self.model.body_mass)[self.layout.box_bodies()].clone()
+        return wp.to_torch(self.model.body_mass, requires_grad=False)[self.layout.box_bodies()].clone()
 
     def _per_env(self, name: str, value, positive: bool = False) -> torch.Tensor:
         t = torch.as_tensor(value, dtype=torch.float32, device=self.device).expand(self.num_envs).clone()

@@ -109,7 +109,7 @@ class RobotModel:
     def allocate(self, num_robots: int, device: str) -> None:
         """Allocate the locomotion layer's internal state for ``num_robots`` robots (``self.drive``)."""
         self.drive = self.new_drive_state(num_robots, device)
-        self._drive_views = [wp.to_torch(a) for a in self.drive]
+        self._drive_views = [wp.to_torch(a, requires_grad=False) for a in self.drive]
 
     def new_drive_state(self, num_robots: int, device: str, requires_grad: bool = False) -> tuple[wp.array, ...]:
         """A zeroed set of the locomotion layer's internal state arrays, [num_robots] each."""
