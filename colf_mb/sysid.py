@@ -128,18 +128,24 @@ class SysIdResult:
 
 
 # ---------------------------------------------------------------------------- logs
+PUSH_S, STAND_S, APPROACH_S = 0.6, 0.36, 0.3
+"""[s] phases of one excitation cycle (whole control periods at 50 Hz)."""
+APPROACH_SPEED = 0.3
+"""[m/s] robot 0's speed when it walks back to the box after a release (a gentle re-contact)."""
+
+
 def excitation_commands(duration_s: float = 5.0, dt: float = 0.02, speeds=(1.0, 0.8, 1.0, 0.9)) -> torch.Tensor:
-    """Commands [T, 2, 3] of the push-and-release excitation: per 1.25 s cycle, robot 0 (placed
-    touching the box, facing it) commands ``speed`` forward for 0.6 s (traction-limited start,
-    then pushing), stands for 0.35 s (the box slides away and stops), then approaches at
-    0.3 m/s; robot 1 stands. Cycles use ``speeds`` in turn."""
+    """Commands [T, 2, 3] of the push-and-release excitation: per cycle, robot 0 (placed touching
+    the box, facing it) commands ``speed`` forward for PUSH_S (a traction-limited start, then
+    pushing), stands for STAND_S (the box slides away and stops), then walks back at
+    APPROACH_SPEED for APPROACH_S; robot 1 stands. Cycles use ``speeds`` in turn."""
     steps = int(round(duration_s / dt))
-    t = torch.arange(steps) * dt
+    push, stand, approach = (int(round(x / dt)) for x in (PUSH_S, STAND_S, APPROACH_S))
+    k = torch.arange(steps)
+    phase, cycle = k % (push + stand + approach), k // (push + stand + approach)
+    speed = torch.tensor(speeds, dtype=torch.float32)[cycle % len(speeds)]
     commands = torch.zeros(steps, 2, 3)
-    cycle = 1.25
-    phase = torch.remainder(t + 1e-9, cycle)
-    speed = torch.tensor(speeds, dtype=torch.float32)[(torch.div(t + 1e-9, cycle, rounding_mode="floor").long()) % len(speeds)]
-    commands[:, 0, 0] = torch.where(phase < 0.6, speed, torch.where(phase >= 0.95, torch.full_like(speed, 0.3), torch.zeros_like(speed)))
+    commands[:, 0, 0] = torch.where(phase < push, speed, torch.where(phase >= push + stand, APPROACH_SPEED, 0.0))
     return commands
 
 
