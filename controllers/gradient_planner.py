@@ -15,6 +15,7 @@ Planning cost per environment (mean over the horizon's steps):
   the box centre on the line from the goal through the box, ``lateral_offset`` to the robot's side
   (sides assigned at reset from where the robots stand), plus ``w_heading`` x (1 - cos) of the
   robot's heading error to the pushing direction;
+  (in ``attached`` mode only for a robot not yet joined to the box);
 - ``w_spacing`` x squared shortfall of the robots' distance below ``min_spacing`` [m] (touching
   robots terminate an episode);
 - ``w_effort`` x squared commands (mean over the horizon).
@@ -141,8 +142,9 @@ class GradientPlanner:
         heading_err = 1.0 - torch.cos(robots[..., 2] - heading)
         spacing = (robots[:, :, 0, :2] - robots[:, :, 1, :2]).square().sum(-1).add(1e-6).sqrt()
         crowding = torch.relu(c.min_spacing - spacing).square()
-        per_step = (c.w_goal * goal_dist + c.w_push * push_err.sum(-1) + c.w_heading * heading_err.sum(-1)
-                    + c.w_spacing * crowding)
+        free = 1.0 - self.latched  # a robot joined to the box (attached mode) has no pushing pose to reach
+        per_step = (c.w_goal * goal_dist + c.w_push * (free[:, None] * push_err).sum(-1)
+                    + c.w_heading * (free[:, None] * heading_err).sum(-1) + c.w_spacing * crowding)
         return per_step.mean(1)
 
     def _replan(self, env) -> None:
@@ -153,6 +155,7 @@ class GradientPlanner:
         start = SimState(start.body_q.cpu(), start.body_qd.cpu(), tuple(t.cpu() for t in start.drive),
                          start.latched.cpu(), start.rel_pose.cpu())
         goal = self._goal(env)
+        self.latched = env.latched.float().cpu()
         limit = env.action_limit.cpu()
         shift = c.replan_every if self._step > 0 else 0
         plan = torch.cat([self.plan[:, shift:], self.plan[:, -1:].expand(-1, shift, -1, -1)], 1)
@@ -179,6 +182,7 @@ class GradientPlanner:
         if self.sim is None:
             self.reset(env)
         goal = self._goal(env)
+        self.latched = env.latched.float().cpu()
         result = rollout(self.sim, plan, c.box_mass, c.box_friction, SimState.from_env(env),
                          cost=lambda traj: self.state_cost(traj, goal), requires_grad=False, robot_box_friction=c.robot_box_friction)
         return result.cost + self._effort(plan)

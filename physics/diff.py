@@ -358,3 +358,64 @@ def _per_env(value, n: int, name: str) -> torch.Tensor:
     if not bool(torch.isfinite(t.detach()).all()):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return t.expand(n)
+
+
+def bench_gradient(num_envs: int = 4, steps: int = 50, repeats: int = 3, device: str = "cpu", window: int | None = None) -> dict:
+    """Cost of a gradient (taped forward + backward) relative to a plain forward rollout.
+
+    ``num_envs`` environments, robot 0 pushing the box, ``steps`` control steps; each timing is
+    the median of ``repeats`` rollouts after one warm-up. Also times the environment's own
+    ``simulate`` (double-buffered, no tape) over the same steps. Returns a JSON-ready dict.
+    """
+    import statistics
+    import time
+    from datetime import datetime, timezone
+
+    from physics.bench import _sync, device_name
+
+    env = TransportEnv(EnvConfig(num_envs=num_envs, device=device, scenario="train", cuda_graph=False))
+    env.reset_to(torch.zeros(num_envs, 3, device=device), torch.tensor([[[-0.6, 0.0, 0.0], [0.0, 3.0, 0.0]]], device=device).expand(num_envs, 2, 3),
+                 torch.full((num_envs, 1, 2), 5.0, device=device))
+    start = SimState.from_env(env)
+    sim = DiffSim(num_envs, steps, device=device)
+    commands = torch.zeros(num_envs, steps, 2, 3, device=device)
+    commands[:, :, 0, 0] = 0.5
+
+    def cost(traj):
+        return traj.object_pose[:, -1, 0]
+
+    def timed(fn) -> float:
+        fn()
+        walls = []
+        for _ in range(repeats):
+            _sync(device)
+            t0 = time.perf_counter()
+            fn()
+            _sync(device)
+            walls.append(time.perf_counter() - t0)
+        return statistics.median(walls)
+
+    def env_forward():
+        env._commands_t.copy_(commands[:, 0])
+        for _ in range(steps):
+            env.simulate()
+
+    forward = timed(lambda: rollout(sim, commands, 11.0, 0.5, start, requires_grad=False))
+    taped = timed(lambda: rollout(sim, commands, 11.0, 0.5, start, requires_grad=True))
+    gradient = timed(lambda: rollout(sim, commands, 11.0, 0.5, start, cost=cost, window=window))
+    env_wall = timed(env_forward)
+    return {
+        "forward_s": forward,
+        "taped_forward_s": taped,
+        "forward_backward_s": gradient,
+        "env_simulate_s": env_wall,
+        "gradient_over_forward": gradient / forward,
+        "gradient_over_env_simulate": gradient / env_wall,
+        "num_envs": num_envs,
+        "steps": steps,
+        "substeps": sim.substeps,
+        "window": window,
+        "device": device,
+        "device_name": device_name(device),
+        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
+    }
