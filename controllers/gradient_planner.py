@@ -75,28 +75,31 @@ class GradientPlanner:
     name = "gradient_planner"
 
     def __init__(self, cfg: GradientPlannerConfig | None = None, device: str = "cpu"):
+        """``device``: where the environment runs (the registry's factory signature); the planner's
+        own model always runs on the CPU."""
         self.cfg = cfg or GradientPlannerConfig()
         if self.cfg.horizon < 1 or self.cfg.replan_every < 1 or self.cfg.replan_every > self.cfg.horizon:
             raise ValueError("need horizon >= replan_every >= 1")
-        self.device = device
         self.sim = None
         self.plan: torch.Tensor | None = None  # [N, horizon, 2, 3]
         self.side: torch.Tensor | None = None  # [N, 2]: -1 / +1, side of the pushing line per robot
+        self.latched: torch.Tensor | None = None  # [N, 2]: 1 where a robot is joined to the box (attached mode)
         self._step = 0
-        self.last_costs: list[torch.Tensor] = []  # planning cost [N] after each Adam step of the last replanning
+        self.last_costs: list[torch.Tensor] = []  # planning cost [N] before each gradient step of the last replanning
 
     # ------------------------------------------------------------------ protocol
     def reset(self, env, env_ids: torch.Tensor | None = None) -> None:
         from physics.diff import DiffSim
 
         n = env.num_envs
-        key = (n, env.cfg.scenario, env.cfg.contact, env.cfg.robot, env.cfg.solver)
+        key = (n, env.cfg.scenario, env.cfg.contact, env.cfg.robot)
         if self.sim is None or self._key != key:
-            self.sim = DiffSim(n, self.cfg.horizon, scenario=env.cfg.scenario, contact=env.cfg.contact,
-                               solver=env.cfg.solver, device=env.device, robot=env.cfg.robot)
+            # the planner's model: the environment's scene with SemiImplicit (differentiable), on the CPU
+            self.sim = DiffSim(n, self.cfg.horizon, scenario=env.cfg.scenario, contact=env.cfg.contact, robot=env.cfg.robot)
             self._key = key
             self.plan = torch.zeros(n, self.cfg.horizon, 2, 3)
             self.side = torch.zeros(n, 2)
+            self.latched = torch.zeros(n, 2)
         ids = torch.arange(n) if env_ids is None else torch.as_tensor(env_ids, dtype=torch.long).cpu()
         self.plan[ids] = 0.0
         self.side[ids] = self._sides(env)[ids]
@@ -151,9 +154,7 @@ class GradientPlanner:
         from physics.diff import SimState, clip_commands, rollout
 
         c = self.cfg
-        start = SimState.from_env(env)
-        start = SimState(start.body_q.cpu(), start.body_qd.cpu(), tuple(t.cpu() for t in start.drive),
-                         start.latched.cpu(), start.rel_pose.cpu())
+        start = SimState.from_env(env).to("cpu")
         goal = self._goal(env)
         self.latched = env.latched.float().cpu()
         limit = env.action_limit.cpu()
@@ -183,7 +184,8 @@ class GradientPlanner:
             self.reset(env)
         goal = self._goal(env)
         self.latched = env.latched.float().cpu()
-        result = rollout(self.sim, plan, c.box_mass, c.box_friction, SimState.from_env(env),
+        start = SimState.from_env(env).to("cpu")
+        result = rollout(self.sim, plan, c.box_mass, c.box_friction, start,
                          cost=lambda traj: self.state_cost(traj, goal), requires_grad=False, robot_box_friction=c.robot_box_friction)
         return result.cost + self._effort(plan)
 

@@ -76,6 +76,11 @@ class SimState:
             rel_pose=_view(env._rel_pose).view(n, 2, 7).clone(),
         )
 
+    def to(self, device) -> "SimState":
+        """This state's tensors on ``device``."""
+        return SimState(self.body_q.to(device), self.body_qd.to(device), tuple(t.to(device) for t in self.drive),
+                        self.latched.to(device), self.rel_pose.to(device))
+
 
 @dataclass
 class Trajectory:
@@ -162,7 +167,6 @@ class DiffSim:
         self.robot_box_friction = wp.zeros(num_envs, dtype=float, device=device)
         self._tapes: list[tuple[int, int, wp.Tape]] = []
         self._steps = 0
-        self._window = 0
         self._snapshots: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
         self.generation = 0  # counts rollouts; a backward for an older one is refused
 
@@ -171,7 +175,7 @@ class DiffSim:
              robot_box_friction: float | torch.Tensor = 0.5) -> None:
         """Copy a rollout's inputs into the Warp buffers (commands [N, T, 2, 3] already clipped)."""
         n, steps = commands.shape[:2]
-        to = _view
+        to = _view  # short alias: every line below copies into a Warp buffer
         to(self.commands)[:steps].copy_(commands.detach().transpose(0, 1).reshape(steps, n * 2, 3))
         to(self.box_mass).copy_(box_mass.detach())
         to(self.box_friction).copy_(box_friction.detach())
@@ -198,9 +202,9 @@ class DiffSim:
         self.generation += 1
         self._tapes = []
         self._snapshots = {}
-        self._window = window or self._steps
-        for first in range(0, self._steps, self._window):
-            last = min(first + self._window, self._steps)
+        window = window or self._steps
+        for first in range(0, self._steps, window):
+            last = min(first + window, self._steps)
             if not requires_grad:
                 self._run(first, last)
                 continue
