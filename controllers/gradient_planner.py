@@ -27,6 +27,7 @@ within the horizon; before that the pushing-pose term brings the robots there.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import torch
@@ -85,6 +86,7 @@ class GradientPlanner:
         self.side: torch.Tensor | None = None  # [N, 2]: -1 / +1, side of the pushing line per robot
         self.latched: torch.Tensor | None = None  # [N, 2]: 1 where a robot is joined to the box (attached mode)
         self._step = 0
+        self.diverged_updates = 0  # gradient steps skipped because the model rollout diverged
         self.last_costs: list[torch.Tensor] = []  # planning cost [N] before each gradient step of the last replanning
 
     # ------------------------------------------------------------------ protocol
@@ -166,11 +168,21 @@ class GradientPlanner:
                              window=c.window, robot_box_friction=c.robot_box_friction)
             self.last_costs.append(result.cost + self._effort(plan))
             grad = result.grads["commands"] + 2.0 * c.w_effort * plan / c.horizon
-            if not torch.isfinite(grad).all():
-                raise FloatingPointError("the planning gradient is not finite (diverging rollout in the planner's model)")
+            finite = torch.isfinite(grad).flatten(1).all(1) & torch.isfinite(result.cost)
+            if not finite.all():
+                self._count_diverged(int((~finite).sum()))
+            grad = torch.where(finite[:, None, None, None], grad, torch.zeros_like(grad))
             scale = grad.abs().flatten(1).max(1).values.clamp_min(1e-12)
             plan = clip_commands(plan - c.step_size * grad / scale[:, None, None, None], limit)
         self.plan = plan
+
+    def _count_diverged(self, count: int) -> None:
+        """A rollout of the planner's model diverged (NaN): that environment keeps its plan for this
+        step. Counted in ``diverged_updates`` and reported once as a warning."""
+        if self.diverged_updates == 0:
+            warnings.warn("gradient_planner: the planner's model rollout diverged; keeping the previous plan "
+                          "for that environment (see GradientPlanner.diverged_updates)", RuntimeWarning, stacklevel=3)
+        self.diverged_updates += count
 
     def _effort(self, plan: torch.Tensor) -> torch.Tensor:
         return self.cfg.w_effort * plan.square().sum((-1, -2)).mean(1)
