@@ -26,6 +26,13 @@ PARKED_Z = -20.0
 """z [m] of a landmark that is only a point goal: parked below the ground, far from every shape."""
 
 
+CONTACT_STIFFNESS_PER_KG = 5.0e4 / 11.0
+"""[N/(m kg)] normal stiffness ke of the box's and ground's shapes per kg of box mass: the box's
+contact and rocking frequencies, and so omega*dt of the explicit update, stay those of the 11 kg box
+(ke = 5e4) for every mass; a fixed ke made a 5 kg box chatter on its corners when pushed."""
+CONTACT_DAMPING_PER_KG = 150.0 / 11.0
+"""[N s/(m kg)] normal damping kd of the box's and ground's shapes per kg of box mass (same reason)."""
+
 FRICTION_GAIN_PER_KG = 20.0
 """[N s/(m kg)] viscous friction gain kf of the box's and ground's shapes per kg of box mass.
 
@@ -107,22 +114,26 @@ def build_scene(
     robot_box_friction: float,
     device: str,
     material: ContactMaterial = ContactMaterial(),
+    requires_grad: bool = False,
 ) -> tuple[newton.Model, SceneLayout, np.ndarray, np.ndarray]:
     """Build and finalize the replicated scene.
 
     Returns the model, its layout, and per-shape ``role`` (see :mod:`physics.kernels`) and ``env``
-    arrays used to interpret Newton's contacts.
+    arrays used to interpret Newton's contacts. ``requires_grad`` gives the model's and its states'
+    float arrays gradient buffers (differentiable rollouts, :mod:`physics.diff`).
     """
-    def shape_cfg(mu: float, density: float = 0.0, kf: float = material.kf) -> newton.ModelBuilder.ShapeConfig:
-        return newton.ModelBuilder.ShapeConfig(ke=material.ke, kd=material.kd, kf=kf, mu=mu, density=density)
+    def shape_cfg(mu: float, density: float = 0.0, kf: float = material.kf, ke: float = material.ke,
+                  kd: float = material.kd) -> newton.ModelBuilder.ShapeConfig:
+        return newton.ModelBuilder.ShapeConfig(ke=ke, kd=kd, kf=kf, mu=mu, density=density)
 
-    box_kf = FRICTION_GAIN_PER_KG * box_mass
+    box_contact = {"kf": FRICTION_GAIN_PER_KG * box_mass, "ke": CONTACT_STIFFNESS_PER_KG * box_mass,
+                   "kd": CONTACT_DAMPING_PER_KG * box_mass}
     world = newton.ModelBuilder()
-    world.add_ground_plane(cfg=shape_cfg(box_friction, kf=box_kf), label="ground")
+    world.add_ground_plane(cfg=shape_cfg(box_friction, **box_contact), label="ground")
     hx, hy, hz = (0.5 * s for s in BOX_SIZE)
     box = world.add_link(xform=wp.transform((0.0, 0.0, hz), wp.quat_identity()), label="box")
     world.add_shape_box(
-        box, hx=hx, hy=hy, hz=hz, cfg=shape_cfg(box_friction, density=float(box_mass / np.prod(BOX_SIZE)), kf=box_kf), label="box"
+        box, hx=hx, hy=hy, hz=hz, cfg=shape_cfg(box_friction, density=float(box_mass / np.prod(BOX_SIZE)), **box_contact), label="box"
     )
     mu_robot = robot_shape_mu(box_friction, robot_box_friction)
     for i, y in enumerate((-1.5, 1.5)):
@@ -137,7 +148,7 @@ def build_scene(
 
     builder = newton.ModelBuilder()
     builder.replicate(world, num_envs)
-    model = builder.finalize(device=device)
+    model = builder.finalize(device=device, requires_grad=requires_grad)
     layout = SceneLayout(num_envs, num_landmarks)
     role, env = _shape_roles(model, layout)
     _check_layout(model, layout)
