@@ -40,3 +40,20 @@ def test_quick_scaling_study_writes_its_table_figure_and_provenance(tmp_path):
         assert math.isfinite(rate) and 10 < rate < 1e9
     prov = json.loads((folder / "provenance.json").read_text())
     assert prov["device"] == "cpu" and prov["code_version"]
+
+
+def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):
+    from studies import paper
+
+    summary = paper.run(str(tmp_path), quick=True, runs=str(tmp_path / "no_runs"))
+    folder = tmp_path / "paper"
+    assert summary.startswith("paper: CoLF one_goal")
+    for name in ("paper_table.csv", "paper_table.md", "learning_curves.png", "trajectories.png", "provenance.json"):
+        assert (folder / name).stat().st_size > 100, name
+    rows = list(csv.DictReader(open(folder / "paper_table.csv")))
+    assert len(rows) == 2 * len(paper.METHODS)
+    for r in rows:
+        for key in ("sr_065_mean", "sr_075_mean"):
+            assert 0.0 <= float(r[key]) <= 1.0
+        assert float(r["sr_065_mean"]) <= float(r["sr_075_mean"])
+        assert 0.55 < float(r["ogd_mean_mean"]) < 10.0  # the box centre cannot come nearer than ~0.6 m

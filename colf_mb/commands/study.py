@@ -17,6 +17,7 @@ def register(groups: dict) -> None:
         out: str = typer.Option("results", help="Parent folder of the study's results folder."),
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
+        runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
     ) -> None:
         """Run a study; writes CSV, Markdown tables, PNG figures and provenance, prints a one-line summary."""
         if name not in STUDIES:
@@ -27,5 +28,5 @@ def register(groups: dict) -> None:
             if err.name != f"studies.{name}":
                 raise
             raise typer.BadParameter(f"study {name!r} is not implemented yet") from err
-        kwargs = {"gpu_results": gpu_results} if name == "scaling" else {}
+        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": {"runs": runs}}.get(name, {})
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))

@@ -1,0 +1,148 @@
+"""``paper``: the CoLF paper's simulation results with the same protocol.
+
+Five methods (MAPPO, MAPPO (AAC), CoLF w/o AAC, CoLF w/o CE, CoLF), several training seeds each,
+``trials`` episodes per seed on the one-goal and two-goal scenarios, executed with ground-truth
+positions and (where the perception layer is installed) with perceived positions. Table columns
+as in the paper: SR (delta < 0.65 m), SR (delta < 0.75 m), OGD [m], mean and std over seeds.
+Learning curves of r_obj per method (mean and band over seeds) and trajectory figures from
+identical initial states, one panel per method.
+
+Checkpoints: a run folder ``<runs>/<method>_seed<k>`` that exists is reused, never retrained; a
+missing one is trained with ``train_steps`` (the full protocol trains 3 seeds x 5 methods:
+about 5 h on the 2-core CPU at 4,200 env-steps/s for 15 M steps each, about 15 min on one H200
+with the runs side by side; ``--quick`` trains nothing and uses the shipped seed-0 checkpoints).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from studies.common import ResultsFolder
+
+METHODS = ("mappo", "mappo_aac", "colf_no_aac", "colf_no_ce", "colf")
+LABELS = {"mappo": "MAPPO", "mappo_aac": "MAPPO (AAC)", "colf_no_aac": "CoLF w/o AAC", "colf_no_ce": "CoLF w/o CE", "colf": "CoLF"}
+PAPER_SR075_ONE_GOAL_COLF = 0.76
+"""The paper's CoLF figure on the one-goal scenario, SR(delta < 0.75 m) (quoted, not measured here)."""
+FULL = {"seeds": [0, 1, 2], "trials": 100, "train_steps": 15_000_000, "num_envs": 1024, "executions": ["ground_truth", "perception"]}
+QUICK = {"seeds": [0], "trials": 4, "train_steps": 0, "num_envs": 0, "executions": ["ground_truth"], "episode_length_s": 8.0}
+SHIPPED_CURVES = Path(__file__).resolve().parent.parent / "colf_mb" / "assets" / "curves"
+
+
+def checkpoint_for(method: str, seed: int, runs: Path, train_steps: int, num_envs: int, device: str):
+    """A run folder or shipped checkpoint for (method, seed); trains it when allowed and missing."""
+    from rl.policy import SHIPPED_DIR
+
+    run = runs / f"{method}_seed{seed}"
+    if (run / "checkpoints").is_dir():
+        return run
+    if train_steps <= 0:
+        shipped = SHIPPED_DIR / f"{method}.pt"
+        if seed == 0 and shipped.is_file():
+            return shipped
+        raise FileNotFoundError(f"no checkpoint for {method} seed {seed} in {runs} and training is off (--quick)")
+    from rl.config import TrainConfig
+    from rl.runner import Runner
+
+    Runner(TrainConfig(method=method, seed=seed, device=device, total_steps=train_steps, num_envs=num_envs,
+                       out=str(runs), run_name=run.name)).learn()
+    return run
+
+
+def curve(method: str, seed: int, runs: Path):
+    """(env_steps, r_obj per step) of a run's scalars.jsonl (run folder, else the shipped seed-0 curve)."""
+    path = runs / f"{method}_seed{seed}" / "scalars.jsonl"
+    if not path.exists():
+        path = SHIPPED_CURVES / f"{method}_seed{seed}.jsonl"
+    if not path.exists():
+        return None
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return np.array([r["env_steps"] for r in rows]), np.array([r.get("step/r_obj", np.nan) for r in rows])
+
+
+def evaluate_method(method, seeds, runs, cfg, device, execution, scenario):
+    from colf_mb.evaluation import evaluate
+    from rl.policy import LearnedPolicy
+
+    per_seed = []
+    for seed in seeds:
+        policy = LearnedPolicy(checkpoint_for(method, seed, runs, cfg["train_steps"], cfg["num_envs"], device), device)
+        kwargs = {} if execution == "ground_truth" else {"perception": "builtin"}
+        extra = {"episode_length_s": cfg["episode_length_s"]} if "episode_length_s" in cfg else {}
+        per_seed.append(evaluate(policy, scenario=scenario, trials=cfg["trials"], seed=100 + seed, device=device, **kwargs, **extra))
+    row = {"method": LABELS[method], "scenario": scenario, "execution": execution, "seeds": len(seeds)}
+    for key in ("sr_065", "sr_075", "ogd_mean"):
+        values = np.array([r[key] for r in per_seed])
+        row[f"{key}_mean"], row[f"{key}_std"] = float(values.mean()), float(values.std())
+    return row
+
+
+def perception_available() -> bool:
+    try:
+        import colf_mb.perception  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def plot_curves(runs: Path, seeds, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for method in METHODS:
+        curves = [c for c in (curve(method, s, runs) for s in seeds) if c is not None]
+        if not curves:
+            continue
+        n = min(len(c[0]) for c in curves)
+        x = curves[0][0][:n]
+        y = np.stack([c[1][:n] for c in curves])
+        ax.plot(x, y.mean(0), label=LABELS[method])
+        if len(curves) > 1:
+            ax.fill_between(x, y.min(0), y.max(0), alpha=0.2)
+    ax.set_xlabel("env-steps")
+    ax.set_ylabel("r_obj per step")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def trajectory_figure(seeds, runs, cfg, device, path: Path) -> None:
+    from colf_mb.evaluation import rollout
+    from colf_mb.plots import save_trajectory_figure
+    from physics import EnvConfig, TransportEnv
+    from rl.policy import LearnedPolicy
+
+    panels = []
+    for method in METHODS:
+        policy = LearnedPolicy(checkpoint_for(method, seeds[0], runs, cfg["train_steps"], cfg["num_envs"], device), device)
+        env = TransportEnv(EnvConfig(num_envs=1, scenario="one_goal", seed=7, device=device, episode_length_s=cfg.get("episode_length_s", 20.0)))
+        env.reset()  # the same seed gives every method the same initial state
+        r = rollout(env, policy, record=True)
+        panels.append({"title": LABELS[method], "object_traj": r.object_traj, "robot_traj": r.robot_traj, "goal_pos": r.goal_pos})
+    save_trajectory_figure(panels, path)
+
+
+def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/paper") -> str:
+    cfg = dict(QUICK if quick else FULL)
+    executions = [e for e in cfg["executions"] if e == "ground_truth" or perception_available()]
+    folder = ResultsFolder.create(out, "paper", {"quick": quick, **cfg, "executions": executions, "runs": runs}, device)
+    runs_path = Path(runs)
+    rows = [
+        evaluate_method(m, cfg["seeds"], runs_path, cfg, device, execution, scenario)
+        for execution in executions for scenario in ("one_goal", "two_goal") for m in METHODS
+    ]
+    folder.write_rows("paper_table", rows)
+    plot_curves(runs_path, cfg["seeds"], folder.path / "learning_curves.png")
+    trajectory_figure(cfg["seeds"], runs_path, cfg, device, folder.path / "trajectories.png")
+    colf = next(r for r in rows if r["method"] == "CoLF" and r["scenario"] == "one_goal" and r["execution"] == "ground_truth")
+    return folder.write_summary(
+        f"paper: CoLF one_goal SR<0.75 {colf['sr_075_mean']:.2f}+-{colf['sr_075_std']:.2f} over {colf['seeds']} seed(s) "
+        f"(paper: {PAPER_SR075_ONE_GOAL_COLF}); {len(rows)} rows"
+    )
