@@ -23,10 +23,12 @@ def make_controller(name: str, device: str = "cpu"):
 
 
 def _register_defaults() -> None:
-    """The shipped learned policies (one per method, seed 0)."""
+    """The shipped learned policies (one per method, seed 0) and the model-based controllers."""
+    from controllers.gradient_planner import register as register_gradient_planner
     from rl.policy import register_shipped_policies
 
     register_shipped_policies()
+    register_gradient_planner()
 
 
 _register_defaults()
