@@ -57,3 +57,31 @@ def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):
             assert 0.0 <= float(r[key]) <= 1.0
         assert float(r["sr_065_mean"]) <= float(r["sr_075_mean"])
         assert 0.55 < float(r["ogd_mean_mean"]) < 10.0  # the box centre cannot come nearer than ~0.6 m
+
+
+def test_quick_misalignment_study_finds_the_two_goal_ambiguity(tmp_path):
+    """Leader and follower start on opposite sides of the two green cylinders: each grounds the
+    nearer one, so their goal estimates disagree by about the landmarks' 3 m spacing."""
+    from studies import misalignment
+
+    misalignment.run(str(tmp_path), quick=True)
+    folder = tmp_path / "misalignment"
+    assert (folder / "misalignment.png").stat().st_size > 1000
+    rows = list(csv.DictReader(open(folder / "misalignment.csv")))
+    assert [r["method"] for r in rows] == list(misalignment.METHODS)
+    for r in rows:
+        assert 0.0 <= float(r["disagreement_rate"]) <= 1.0 and 0.0 <= float(r["sr_065"]) <= 1.0
+        assert float(r["both_estimated"]) > 0.5
+        assert 1.0 < float(r["first_estimate_distance_mean_m"]) < 4.0
+
+
+def test_quick_real_scenarios_study_covers_the_five_scenarios(tmp_path):
+    from colf_mb.scenarios import REAL_WORLD
+    from studies import real_scenarios
+
+    real_scenarios.run(str(tmp_path), quick=True)
+    rows = list(csv.DictReader(open(tmp_path / "real_scenarios" / "real_scenarios.csv")))
+    assert len(rows) == len(REAL_WORLD) * len(real_scenarios.METHODS) == 10
+    for r in rows:
+        assert 0 <= int(r["fixed_successes"]) <= int(r["fixed_trials"]) == real_scenarios.QUICK["fixed"]
+    assert (tmp_path / "real_scenarios" / "real_scenarios.png").stat().st_size > 1000
