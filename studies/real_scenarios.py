@@ -2,7 +2,7 @@
 
 MAPPO (AAC) versus CoLF with onboard perception (built-in grounder), success = final
 object-landmark distance at most 0.20 m above the minimum achievable, over the paper's five fixed
-initial configurations per scenario (seeds 0-4, one episode each) and over ``random_trials``
+initial configurations per scenario (the first five starts of seed 0) and over ``random_trials``
 random ones.
 """
 
@@ -12,7 +12,7 @@ from studies.common import ResultsFolder
 
 METHODS = ("mappo_aac", "colf")
 FULL = {"fixed": 5, "random_trials": 100, "every": 5, "episode_length_s": 20.0}
-QUICK = {"fixed": 2, "random_trials": 0, "every": 10, "episode_length_s": 6.0}
+QUICK = {"fixed": 2, "random_trials": 0, "every": 10, "episode_length_s": 4.0}
 
 
 def run(out: str, quick: bool = False, device: str = "cpu") -> str:
@@ -28,12 +28,10 @@ def run(out: str, quick: bool = False, device: str = "cpu") -> str:
     for scenario, sc in REAL_WORLD.items():
         for method in METHODS:
             controller = make_controller(method, device)
-            fixed = [
-                evaluate(controller, scenario=scenario, trials=1, seed=k, device=device, perception=perception,
-                         episode_length_s=cfg["episode_length_s"])["sr_min_plus_020"]
-                for k in range(cfg["fixed"])
-            ]
-            row = {"scenario": sc.title, "method": method, "fixed_successes": int(round(sum(fixed))), "fixed_trials": len(fixed)}
+            # the fixed configurations: the first ``fixed`` starts of seed 0, run side by side
+            fixed = evaluate(controller, scenario=scenario, trials=cfg["fixed"], seed=0, device=device, perception=perception,
+                             episode_length_s=cfg["episode_length_s"])["sr_min_plus_020"]
+            row = {"scenario": sc.title, "method": method, "fixed_successes": int(round(fixed * cfg["fixed"])), "fixed_trials": cfg["fixed"]}
             if cfg["random_trials"]:
                 out_random = evaluate(controller, scenario=scenario, trials=cfg["random_trials"], seed=1000, device=device,
                                       perception=perception, episode_length_s=cfg["episode_length_s"])
