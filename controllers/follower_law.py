@@ -1,0 +1,75 @@
+"""The force-feedback follower law, written once for torch (the controller) and CasADi (the
+leader's model of its partner).
+
+After Wang and Schwager, "Kinematic multi-robot manipulation with no communication using force
+feedback" (ICRA 2016): a follower knows neither the goal nor the leader's intent; it senses how
+the object moves at its own contact and pushes along that motion, so that its effort adds to the
+leader's (their force-amplification law f_i = k v_i, v_i the object's velocity at follower i's
+contact).
+
+Our robots are velocity-commanded through a locomotion layer with a load observer (see
+``physics.kernels.base_robot_drive``): the applied planar force is
+``F = m_r (u - v) / tau - l`` (base frame), with ``l`` the observer's load estimate, which is the
+force the box exerts on the robot. The observer is integral action: any persistent velocity
+error winds the force up to the traction limit, so a follower that only biases its *velocity*
+command ends up pushing at full traction whatever the gain. The follower therefore closes the
+loop on force, using its own locomotion state (v, l: proprioception, not communication):
+
+    F_des = clip_Fcap(k_f v_c + f_c n),           T_des = clip_Tcap(k_t w_obj)
+    u_xy  = v_xy + tau / m_r (F_des + l_xy),     u_w   = w + tau / I_r (T_des + l_z)
+
+which makes the applied drive force equal F_des. v_c [m/s] (2): the object's velocity at the
+follower's contact point in the follower's base frame; w_obj [rad/s]: the object's yaw rate;
+n (2): unit vector from the follower to the object centre (its o_obj direction); v, w: the
+follower's own base-frame velocity; l (3): its load estimate; clip_c: norm clip at c.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+
+@dataclass(frozen=True)
+class FollowerGains:
+    """Gains of the force-feedback follower (SI units).
+
+    force_gain k_f [N s/m]: push force per unit of sensed contact velocity (Wang & Schwager's k);
+    contact_force f_c [N]: constant push toward the object centre that keeps a free contact closed;
+    force_cap [N]: largest push (below the traction limit, so the leader keeps authority);
+    torque_gain k_t [N m s/rad]: yaw torque per unit of sensed object yaw rate; torque_cap [N m].
+    """
+
+    force_gain: float = 60.0
+    contact_force: float = 5.0
+    force_cap: float = 60.0
+    torque_gain: float = 5.0
+    torque_cap: float = 8.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            strictly = f.name.endswith("cap")
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0 or (strictly and value == 0):
+                raise ValueError(f"{f.name} must be a finite number {'> 0' if strictly else '>= 0'}, got {value!r}")
+
+    @classmethod
+    def create(cls, **kwargs) -> "FollowerGains":
+        """Like the constructor, but unknown gain names raise and list the valid ones."""
+        valid = [f.name for f in fields(cls)]
+        unknown = sorted(set(kwargs) - set(valid))
+        if unknown:
+            raise ValueError(f"unknown follower gain(s) {unknown}; valid: {valid}")
+        return cls(**kwargs)
+
+
+def follower_push_unclipped(gains: FollowerGains, vcx, vcy, w_obj, nx, ny):
+    """Desired push (F_x, F_y [N], T_z [N m]) before the caps: (k_f v_c + f_c n, k_t w_obj).
+
+    Elementwise arithmetic only, so torch tensors and CasADi symbols both work (the leader's
+    NMPC uses this linear form: with the box speed bound of the NMPC, k_f v + f_c stays below the
+    force cap, where the follower's law is exactly this).
+    """
+    return (gains.force_gain * vcx + gains.contact_force * nx,
+            gains.force_gain * vcy + gains.contact_force * ny,
+            gains.torque_gain * w_obj)

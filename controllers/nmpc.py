@@ -1,0 +1,441 @@
+"""Nonlinear MPC on the rigid-contact model, shared by the leader and the centralised planner.
+
+The planner decides the composite's commanded twist nu_cmd (box frame, at the box centre; 3 per
+interval) over the horizon, on the planning model of :mod:`controllers.model` (6 states: box pose
+and twist; nu follows nu_cmd with the locomotion time constant). Robot i's command is then
+u_i = J_i nu_cmd (Pinocchio contact Jacobian), consistent with the rigid attachment. The
+rigid-body dynamics of the composite (Pinocchio mass matrix, smoothed Coulomb friction at the
+box's corners) give the wrench the robots must apply; the traction limits bound it:
+
+- ``centralised``: both robots commanded; their wrenches are the least-squares split of the
+  required wrench (``Composite.wrench_split``), each inside its traction octagon and yaw limit;
+  both robots' commands inside the command limits.
+- ``leader``: only the leader is commanded (u_0 = J_0 nu_cmd). It assumes the follower complies
+  as the force-feedback law of :mod:`controllers.follower_law` says: the follower applies the
+  push F_1(nu) (along the box's motion at its contact), so the leader must supply
+  J_0^-T (W_req - J_1^T F_1), which must be inside the leader's limits. The leader does not
+  command the follower and receives nothing from it.
+
+Problem (horizon H intervals of dt, direct multiple shooting, stage-interleaved variables):
+    min  sum_k  w_pos |p_k - p*|^2 + w_yaw (1 - cos(theta_k - theta*)) + w_vel |nu_k|^2
+              + w_u |c_k|^2 + w_du |c_k - c_{k-1}|^2       (c_k = nu_cmd at interval k)
+              + w_slack s_k^2
+         + terminal (W_pos |p_H - p*|^2 + W_yaw (1 - cos) + W_vel |nu_H|^2)
+    s.t. x_0 = x_init, x_{k+1} = F(x_k, c_k) (RK4 or trapezoidal), command limits (hard),
+         traction limits softened by one slack s_k >= 0 per interval (|row| <= bound + s_k: the
+         plan stays defined when the box's state asks for more than the robots can give),
+         |vx_b|, |vy_b| <= v_max at nodes 1..H (box speed in its own frame).
+Every cost term is a squared residual (1 - cos e = 2 sin^2(e/2)); sqpmethod uses the
+Gauss-Newton Hessian.
+
+Parameters (one vector, so one solver serves any state, geometry and goal): x_init [6],
+composite [63] (:meth:`Composite.as_vector`), follower push direction [2] (unit vector follower ->
+box centre in the follower frame), target (x*, y* [m], theta* [rad]) [3], previous twist command [3].
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, fields
+
+import casadi as ca
+import numpy as np
+
+from controllers.follower_law import FollowerGains, follower_push_unclipped
+from controllers.model import (
+    COMMAND_DIM,
+    COMPOSITE_PARAM_DIM,
+    PLAN_STATE_DIM,
+    TransportParams,
+    planning_dynamics,
+    required_wrench,
+    rk4_step,
+    unpack_composite,
+    unpack_wrench_maps,
+    wrench_bounds_rows,
+)
+
+MODES = ("leader", "centralised")
+SOLVERS = ("sqpmethod", "ipopt", "fatrop")
+QP_SOLVERS = ("qrqp", "proxqp", "qpoases")  # QP solvers of sqpmethod (qrqp: CasADi's own, active set)
+INTEGRATORS = ("rk4", "trapezoidal")
+DEFAULT_SOLVER = "sqpmethod"  # picked by measurement: see controllers/README.md (bench mpc)
+DEFAULT_QP_SOLVER = "proxqp"
+TWIST_DIM = 3
+
+
+@dataclass(frozen=True)
+class NMPCOptions:
+    """Options of the NMPC (SI units).
+
+    horizon [intervals] of dt [s]; integrator (``rk4`` with ``substeps``, or ``trapezoidal``);
+    solver (one of ``SOLVERS``); qp_solver (sqpmethod's QP solver, one of ``QP_SOLVERS``); max_iter;
+    tol (convergence tolerance: IPOPT's and fatrop's overall tolerance, sqpmethod's primal one);
+    dual_tol (sqpmethod's stationarity tolerance: the Gauss-Newton iteration converges linearly, so
+    an absolute 1e-3 on a cost of order 10-100 is already converged to 5-6 digits);
+    box_speed_limit [m/s] (bound on the box's speed components in its frame at nodes 1..H);
+    weights of the cost (module docstring): w_pos [1/m^2], w_yaw, w_vel [s^2/m^2], w_u, w_du,
+    terminal_pos, terminal_yaw, terminal_vel, and w_slack [1/N^2] on the traction limits' slack.
+    """
+
+    horizon: int = 20
+    dt: float = 0.1
+    integrator: str = "rk4"
+    substeps: int = 1
+    solver: str = DEFAULT_SOLVER
+    qp_solver: str = DEFAULT_QP_SOLVER
+    max_iter: int = 30
+    tol: float = 1e-5
+    dual_tol: float = 1e-3
+    box_speed_limit: float = 0.8
+    w_pos: float = 2.0
+    w_yaw: float = 1.0
+    w_vel: float = 0.1
+    w_u: float = 0.05
+    w_du: float = 0.5
+    terminal_pos: float = 20.0
+    terminal_yaw: float = 5.0
+    terminal_vel: float = 2.0
+    w_slack: float = 0.1
+
+    def __post_init__(self) -> None:
+        ints = {"horizon": self.horizon, "substeps": self.substeps, "max_iter": self.max_iter}
+        for name, value in ints.items():
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise ValueError(f"{name} must be an int >= 1, got {value!r}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"unknown solver {self.solver!r}; valid: {list(SOLVERS)}")
+        if self.qp_solver not in QP_SOLVERS:
+            raise ValueError(f"unknown qp_solver {self.qp_solver!r} (used by sqpmethod); valid: {list(QP_SOLVERS)}")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"unknown integrator {self.integrator!r}; valid: {list(INTEGRATORS)}")
+        if self.solver == "fatrop" and self.integrator != "rk4":
+            raise ValueError("fatrop needs explicit dynamics: use integrator 'rk4' with solver 'fatrop'")
+        for f in fields(self):
+            if f.name in ints or f.name in ("solver", "qp_solver", "integrator"):
+                continue
+            value = getattr(self, f.name)
+            strictly = f.name in ("dt", "tol", "dual_tol", "box_speed_limit")
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0 or (strictly and value == 0):
+                raise ValueError(f"{f.name} must be a finite number {'> 0' if strictly else '>= 0'}, got {value!r}")
+
+    @classmethod
+    def create(cls, **kwargs) -> "NMPCOptions":
+        """Like the constructor, but unknown option names raise and list the valid ones."""
+        valid = [f.name for f in fields(cls)]
+        unknown = sorted(set(kwargs) - set(valid))
+        if unknown:
+            raise ValueError(f"unknown NMPC option(s) {unknown}; valid: {valid}")
+        return cls(**kwargs)
+
+
+@dataclass
+class SolveResult:
+    """One solve: the first interval's twist command, the plan, and the solver's verdict.
+
+    twist0 [3] (vx, vy [m/s], wz [rad/s] in the box frame), twists [H, 3], states [H+1, 6],
+    success (converged and finite), status (the solver's return status), solve_ms [ms] wall time,
+    iterations, warm_start (for the next solve of this environment), qp_ms [ms] (linear MPC: the
+    OSQP solve alone).
+    """
+
+    twist0: np.ndarray
+    twists: np.ndarray
+    states: np.ndarray
+    success: bool
+    status: str
+    solve_ms: float
+    iterations: int = -1
+    warm_start: dict | None = field(default=None, repr=False)
+    qp_ms: float = float("nan")
+
+
+def _solver_options(opts: NMPCOptions) -> tuple[str, dict]:
+    """Plugin name and (quiet) options for ``ca.nlpsol``."""
+    if opts.solver == "ipopt":
+        return "ipopt", {
+            "print_time": False,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": opts.max_iter,
+            "ipopt.tol": opts.tol,
+            "ipopt.mu_init": 1e-3,
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.warm_start_bound_push": 1e-6,
+            "ipopt.warm_start_mult_bound_push": 1e-6,
+            "ipopt.mu_strategy": "adaptive",
+        }
+    if opts.solver == "fatrop":
+        return "fatrop", {
+            "structure_detection": "auto",
+            "print_time": False,
+            "fatrop.print_level": 0,
+            "fatrop.max_iter": opts.max_iter,
+            "fatrop.tol": opts.tol,
+            "fatrop.mu_init": 1e-2,
+        }
+    qp_options = {
+        "qrqp": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
+        "proxqp": {"error_on_fail": False},
+        "qpoases": {"printLevel": "none", "error_on_fail": False},
+    }[opts.qp_solver]
+    return "sqpmethod", {
+        "qpsol": opts.qp_solver,
+        "qpsol_options": qp_options,
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "print_time": False,
+        "max_iter": opts.max_iter,
+        "tol_pr": opts.tol,
+        "tol_du": opts.dual_tol,
+        "error_on_fail": False,
+    }
+
+
+class RigidTransportNMPC:
+    """NMPC on the rigid-contact planning model for one environment (one NLP per call).
+
+    ``solve(x_init [6], composite [63], follower_dir [2], target [3], twist_prev [3], warm_start)``
+    returns a :class:`SolveResult`. The NLP is built once and shared by all environments; each
+    environment keeps its own warm start (the previous solution shifted by one interval).
+    """
+
+    def __init__(
+        self,
+        mode: str = "leader",
+        params: TransportParams | None = None,
+        options: NMPCOptions | None = None,
+        follower_gains: FollowerGains | None = None,
+    ):
+        if mode not in MODES:
+            raise ValueError(f"unknown NMPC mode {mode!r}; valid: {list(MODES)}")
+        self.mode = mode
+        self.params = params or TransportParams.from_physics()
+        self.options = options or NMPCOptions()
+        self.follower_gains = follower_gains or FollowerGains()
+        self.n_p = PLAN_STATE_DIM + COMPOSITE_PARAM_DIM + 2 + 3 + TWIST_DIM
+        self._build()
+
+    # ----- transcription -------------------------------------------------------------------
+    def _robot_limits(self, p_comp, twist_cmd, slack, x, follower_dir):
+        """(rows, lower, upper) of the command limits (hard) and the traction limits (softened by
+        ``slack`` [N or N m] >= 0: |row| <= bound + slack, as two one-sided rows) of one interval."""
+        prm = self.params
+        _, _, jacobians = unpack_composite(p_comp)
+        split, leader_map = unpack_wrench_maps(p_comp)
+        nu = x[3:6]
+        wrench = required_wrench(prm, p_comp, nu, (twist_cmd - nu) / prm.tau)
+        rows, lower, upper = [], [], []
+
+        def add_hard(expr, bounds):
+            rows.append(expr)
+            lower.extend(-b for b in bounds)
+            upper.extend(bounds)
+
+        def add_soft(expr, bounds):
+            rows.extend([expr - slack, expr + slack])
+            upper.extend(list(bounds) + [np.inf] * len(bounds))
+            lower.extend([-np.inf] * len(bounds) + [-b for b in bounds])
+
+        commanded = (0, 1) if self.mode == "centralised" else (0,)
+        for i in commanded:
+            add_hard(ca.mtimes(jacobians[i], twist_cmd), list(prm.command_limit))
+        if self.mode == "centralised":
+            robot_wrenches = ca.mtimes(split, wrench)
+            for i in (0, 1):
+                add_soft(*wrench_bounds_rows(prm, robot_wrenches[3 * i : 3 * i + 3]))
+        else:
+            follower_wrench = self._follower_push(p_comp, nu, follower_dir)
+            leader_wrench = ca.mtimes(leader_map, wrench - ca.mtimes(jacobians[1].T, follower_wrench))
+            add_soft(*wrench_bounds_rows(prm, leader_wrench))
+        return ca.vertcat(*rows), lower, upper
+
+    def _follower_push(self, p_comp, nu, follower_dir):
+        """The follower's push wrench [3] in its frame, from its law and the box motion at its contact."""
+        _, _, jacobians = unpack_composite(p_comp)
+        twist_f = ca.mtimes(jacobians[1], nu)
+        return ca.vertcat(*follower_push_unclipped(self.follower_gains, twist_f[0], twist_f[1], twist_f[2], follower_dir[0], follower_dir[1]))
+
+    def _build(self) -> None:
+        opts, prm = self.options, self.params
+        H, nx, nc = opts.horizon, PLAN_STATE_DIM, TWIST_DIM + 1  # per interval: twist command, slack
+        P = ca.SX.sym("P", self.n_p)
+        x_init = P[0:nx]
+        p_comp = P[nx : nx + COMPOSITE_PARAM_DIM]
+        offset = nx + COMPOSITE_PARAM_DIM
+        follower_dir = P[offset : offset + 2]
+        target = P[offset + 2 : offset + 5]
+        twist_prev = P[offset + 5 : offset + 8]
+
+        xs = ca.SX.sym("x", nx, H + 1)
+        cs = ca.SX.sym("c", nc, H)
+        xk, ck = ca.SX.sym("xk", nx), ca.SX.sym("ck", nc)
+        dummy_p = ca.SX.sym("unused", 1)
+        f = ca.Function("f", [xk, ck, dummy_p], [planning_dynamics(prm, xk, ck[0:TWIST_DIM])])
+
+        def state_residual(x, w_pos, w_yaw, w_vel):
+            return ca.vertcat(
+                math.sqrt(w_pos) * (x[0:2] - target[0:2]),
+                math.sqrt(2.0 * w_yaw) * ca.sin(0.5 * (x[2] - target[2])),
+                math.sqrt(w_vel) * x[3:6],
+            )
+
+        speed_bound = np.full(nx, np.inf)
+        speed_bound[3:5] = opts.box_speed_limit
+        free = np.full(nx, np.inf)
+        w, lbw, ubw, residuals = [], [], [], []
+        g, lbg, ubg = [xs[:, 0] - x_init], [0.0] * nx, [0.0] * nx
+        c_last = twist_prev
+        for k in range(H):
+            x, c = xs[:, k], cs[:, k]
+            twist, slack = c[0:TWIST_DIM], c[TWIST_DIM]
+            bound = free if k == 0 else speed_bound  # x_0 is fixed: a bound on it could only be infeasible
+            w += [x, c]
+            lbw += list(-bound) + [-np.inf] * TWIST_DIM + [0.0]
+            ubw += list(bound) + [np.inf] * nc
+            if opts.integrator == "rk4":
+                x_next = rk4_step(f, x, c, dummy_p, opts.dt, opts.substeps)
+                g.append(xs[:, k + 1] - x_next)
+            else:
+                g.append(xs[:, k + 1] - x - 0.5 * opts.dt * (f(x, c, dummy_p) + f(xs[:, k + 1], c, dummy_p)))
+            lbg += [0.0] * nx
+            ubg += [0.0] * nx
+            rows, lower, upper = self._robot_limits(p_comp, twist, slack, x, follower_dir)
+            g.append(rows)
+            lbg += lower
+            ubg += upper
+            if k > 0:
+                residuals.append(state_residual(x, opts.w_pos, opts.w_yaw, opts.w_vel))
+            residuals.append(ca.vertcat(math.sqrt(opts.w_u) * twist, math.sqrt(opts.w_du) * (twist - c_last), math.sqrt(opts.w_slack) * slack))
+            c_last = twist
+        w.append(xs[:, H])
+        lbw += list(-speed_bound)
+        ubw += list(speed_bound)
+        residuals.append(state_residual(xs[:, H], opts.terminal_pos, opts.terminal_yaw, opts.terminal_vel))
+
+        self._w, self._g = ca.vertcat(*w), ca.vertcat(*g)
+        self._P = P
+        residual = self._residual = ca.vertcat(*residuals)
+        self._lbw, self._ubw = np.array(lbw, dtype=float), np.array(ubw, dtype=float)
+        self._lbg, self._ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
+        self._n_w = self._w.shape[0]
+        plugin, plugin_opts = _solver_options(opts)
+        if plugin == "sqpmethod":
+            plugin_opts["hess_lag"] = self._gauss_newton_hessian(residual, P)
+        if plugin == "fatrop":
+            plugin_opts["equality"] = [bool(lo == hi) for lo, hi in zip(self._lbg, self._ubg)]
+        self.nlp = {"x": self._w, "p": P, "f": ca.sumsqr(residual), "g": self._g}
+        self.solver = ca.nlpsol(f"nmpc_{self.mode}", plugin, self.nlp, plugin_opts)
+        stride = nx + nc
+        self._x_index = np.array([[k * stride + i for i in range(nx)] for k in range(H + 1)])
+        self._c_index = np.array([[k * stride + nx + i for i in range(TWIST_DIM)] for k in range(H)])
+        self._slack_index = np.array([k * stride + nx + TWIST_DIM for k in range(H)])
+
+    def _gauss_newton_hessian(self, residual, P) -> ca.Function:
+        """``(x, p, lam_f, lam_g) -> lam_f * 2 J_r^T J_r``: the constraints' curvature is ignored."""
+        lam_f = ca.SX.sym("lam_f")
+        lam_g = ca.SX.sym("lam_g", self._g.shape[0])
+        jac = ca.jacobian(residual, self._w)
+        hess = 2.0 * lam_f * ca.mtimes(jac.T, jac)
+        return ca.Function("nlp_hess_l", [self._w, P, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
+
+    # ----- solving ---------------------------------------------------------------------------
+    @property
+    def bounds(self) -> dict:
+        """Variable and constraint bounds (lbx, ubx, lbg, ubg) of the NLP."""
+        return {"lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
+
+    def pack_parameters(self, x_init, composite_vec, follower_dir, target, twist_prev) -> np.ndarray:
+        """Parameter vector [n_p] (see the module docstring); shapes are checked."""
+        parts = {"x_init": (x_init, PLAN_STATE_DIM), "composite": (composite_vec, COMPOSITE_PARAM_DIM),
+                 "follower_dir": (follower_dir, 2), "target": (target, 3), "twist_prev": (twist_prev, TWIST_DIM)}
+        out = []
+        for name, (value, size) in parts.items():
+            arr = np.asarray(value, dtype=float).ravel()
+            if arr.shape != (size,):
+                raise ValueError(f"{name} must have {size} entries, got shape {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name} contains NaN or inf: {arr}")
+            out.append(arr)
+        return np.concatenate(out)
+
+    def initial_guess(self, x_init, twist=None) -> np.ndarray:
+        """Every node at x_init, every interval's twist command at ``twist`` (None: zero), no slack."""
+        w0 = np.zeros(self._n_w)
+        w0[self._x_index] = np.asarray(x_init, dtype=float)
+        if twist is not None:
+            w0[self._c_index] = np.asarray(twist, dtype=float)
+        return w0
+
+    def linearisation_point(self, P):
+        """Symbolic version of :meth:`initial_guess` (x_init and twist_prev taken from P)."""
+        x_init = P[0:PLAN_STATE_DIM]
+        twist_prev = P[self.n_p - TWIST_DIM : self.n_p]
+        H = self.options.horizon
+        blocks = []
+        for _ in range(H):
+            blocks += [x_init, twist_prev, ca.DM.zeros(1)]
+        blocks.append(x_init)
+        return ca.vertcat(*blocks)
+
+    def solve(self, x_init, composite_vec, follower_dir, target, twist_prev, warm_start: dict | None = None) -> SolveResult:
+        """Solve once from ``warm_start`` (a previous result's ``warm_start``; None: cold start).
+
+        ``success`` only when the solver reports convergence and the result is finite; the
+        returned ``warm_start`` (the solution shifted by one interval) is None after a failure.
+        """
+        p = self.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev)
+        args = {"p": p, **self.bounds}
+        if warm_start is not None:
+            args.update(warm_start)
+        else:
+            args["x0"] = self.initial_guess(x_init)
+        start = time.perf_counter()
+        sol = self.solver(**args)
+        solve_ms = 1e3 * (time.perf_counter() - start)
+        stats = self.solver.stats()
+        w = np.asarray(sol["x"]).ravel()
+        success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(w)))
+        twists = w[self._c_index]
+        return SolveResult(
+            twist0=twists[0].copy(),
+            twists=twists,
+            states=w[self._x_index],
+            success=success,
+            status=str(stats.get("return_status", "unknown")),
+            solve_ms=solve_ms,
+            iterations=int(stats.get("iter_count", -1)),
+            warm_start=self._shifted_warm_start(w, sol) if success else None,
+        )
+
+    def _shifted_warm_start(self, w, sol) -> dict:
+        """Primal guess shifted by one interval (last interval repeated); duals as they are."""
+        stride = PLAN_STATE_DIM + TWIST_DIM + 1
+        shifted = w.copy()
+        shifted[:-stride] = w[stride:]
+        return {"x0": shifted, "lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": np.asarray(sol["lam_g"]).ravel()}
+
+    # ----- export ----------------------------------------------------------------------------
+    def policy_function(self) -> ca.Function:
+        """``policy(p [n_p], w0 [n_w]) -> (twist0 [3], w [n_w])``: the solver with its bounds baked in."""
+        p = ca.MX.sym("p", self.n_p)
+        w0 = ca.MX.sym("w0", self._n_w)
+        sol = self.solver(x0=w0, p=p, **self.bounds)
+        twist0 = sol["x"][self._c_index[0].tolist()]
+        return ca.Function(f"{self.mode}_nmpc", [p, w0], [twist0, sol["x"]], ["p", "w0"], ["twist0", "w"])
+
+
+def nominal_parameters(nmpc: RigidTransportNMPC, x_init=None, target=(0.5, 0.0, 0.0)) -> np.ndarray:
+    """A parameter vector for the nominal slots (robots side by side behind the box's -x face).
+
+    x_init [6] defaults to a box at rest at (-1, 0.1) m with yaw 0.1 rad; target (x, y [m], yaw [rad]).
+    """
+    from controllers.model import build_composite, nominal_attach_poses
+
+    slots = nominal_attach_poses(nmpc.params, gap=0.002)
+    composite = build_composite(nmpc.params, slots)
+    to_centre = -slots[1, :2] / np.linalg.norm(slots[1, :2])
+    x_init = np.array([-1.0, 0.1, 0.1, 0.0, 0.0, 0.0]) if x_init is None else np.asarray(x_init, dtype=float)
+    return nmpc.pack_parameters(x_init, composite.as_vector(), to_centre, np.asarray(target, dtype=float), np.zeros(3))
