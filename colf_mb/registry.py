@@ -24,10 +24,12 @@ def make_controller(name: str, device: str = "cpu"):
 
 def _register_defaults() -> None:
     """The shipped learned policies (one per method, seed 0) and the model-based controllers."""
+    from controllers import register_model_based_controllers
     from controllers.gradient_planner import register as register_gradient_planner
     from rl.policy import register_shipped_policies
 
     register_shipped_policies()
+    register_model_based_controllers()
     register_gradient_planner()
 
 

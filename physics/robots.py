@@ -161,6 +161,12 @@ class BaseRobot(RobotModel):
         )
         return body
 
+    @property
+    def load(self) -> wp.array:
+        """The load observer's current estimate (fx, fy [N] world frame, tz [N m]), vec3 [num_robots]:
+        what each robot's legs feel from the box and the other robot (the force-feedback follower's sensor)."""
+        return self.drive[2]
+
     def new_drive_state(self, num_robots, device, requires_grad=False):
         """Load observer state (previous planar velocity, previous effort, load estimate), vec3 [num_robots] each."""
         return tuple(wp.zeros(num_robots, dtype=wp.vec3, device=device, requires_grad=requires_grad) for _ in range(3))
