@@ -85,3 +85,19 @@ def test_quick_real_scenarios_study_covers_the_five_scenarios(tmp_path):
     for r in rows:
         assert 0 <= int(r["fixed_successes"]) <= int(r["fixed_trials"]) == real_scenarios.QUICK["fixed"]
     assert (tmp_path / "real_scenarios" / "real_scenarios.png").stat().st_size > 1000
+
+
+def test_quick_rigid_vs_free_study_compares_every_controller_in_both_modes(tmp_path):
+    from studies import rigid_vs_free
+
+    rigid_vs_free.run(str(tmp_path), quick=True)
+    folder = tmp_path / "rigid_vs_free"
+    rows = list(csv.DictReader(open(folder / "rigid_vs_free.csv")))
+    assert {r["controller"] for r in rows} == set(rigid_vs_free.CONTROLLERS)
+    assert {r["contact"] for r in rows} == {"attached", "free"}
+    for r in rows:
+        lo, sr, hi = float(r["sr_065_lo"]), float(r["sr_065"]), float(r["sr_065_hi"])
+        assert 0.0 <= lo <= sr <= hi <= 1.0
+        assert float(r["ogd_lo"]) <= float(r["ogd_mean"]) <= float(r["ogd_hi"])
+        assert float(r["contact_losses_mean"]) >= 0.0
+    assert (folder / "rigid_vs_free.png").stat().st_size > 1000
