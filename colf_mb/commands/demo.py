@@ -9,7 +9,7 @@ def register(groups: dict) -> None:
     @groups["root"].command("demo")
     def demo_cmd(
         out: str = typer.Option("results/demo", help="Folder for demo.json and the figures."),
-        trials: int = typer.Option(10, help="Trials per (controller, scenario, contact) cell."),
+        trials: int = typer.Option(5, help="Trials per (controller, scenario, contact) cell."),
         controller: list[str] = typer.Option(None, help="Controllers to evaluate (default: all registered)."),
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
     ) -> None:
