@@ -41,6 +41,9 @@ def base_robot_drive(
     drive_prev_f: wp.array[wp.vec3],
     drive_load: wp.array[wp.vec3],
     body_f: wp.array[wp.spatial_vector],
+    drive_prev_v_out: wp.array[wp.vec3],
+    drive_prev_f_out: wp.array[wp.vec3],
+    drive_load_out: wp.array[wp.vec3],
 ):
     """Locomotion layer of the single-body robot.
 
@@ -55,7 +58,10 @@ def base_robot_drive(
     change and applied effort, low-passed with time constant observer_tau [s], and compensated, so
     the free response is first order with time constant tau and a pushing robot keeps its commanded
     speed until the traction limit. drive_prev_v / drive_prev_f / drive_load [N*2] hold the
-    observer's state (planar velocity, applied effort, load estimate).
+    observer's state (planar velocity, applied effort, load estimate) before the substep, the
+    ``_out`` arrays receive it after. The environment passes the same arrays for both (each thread
+    reads its entry before writing it); a differentiable rollout passes one set per substep, since
+    a ``wp.Tape`` cannot replay a kernel whose inputs were overwritten.
     """
     tid = wp.tid()
     b = robot_body[tid]
@@ -66,9 +72,9 @@ def base_robot_drive(
     w = wp.spatial_bottom(body_qd[b])
     up = wp.quat_rotate(q, wp.vec3(0.0, 0.0, 1.0))
     if up[2] < wp.cos(fall_tilt) or p[2] > stance_height + 0.15:
-        drive_prev_v[tid] = wp.vec3(v[0], v[1], w[2])
-        drive_prev_f[tid] = wp.vec3(0.0)
-        drive_load[tid] = wp.vec3(0.0)
+        drive_prev_v_out[tid] = wp.vec3(v[0], v[1], w[2])
+        drive_prev_f_out[tid] = wp.vec3(0.0)
+        drive_load_out[tid] = wp.vec3(0.0)
         return
 
     # disturbance observer: load = M dv/dt - applied effort, low-passed
@@ -90,9 +96,9 @@ def base_robot_drive(
         fx = fx * scale
         fy = fy * scale
     tz = wp.clamp(inertia[2] * (c[2] - w[2]) / tau - load[2], -yaw_torque_limit, yaw_torque_limit)
-    drive_prev_v[tid] = v_planar
-    drive_prev_f[tid] = wp.vec3(fx, fy, tz)
-    drive_load[tid] = load
+    drive_prev_v_out[tid] = v_planar
+    drive_prev_f_out[tid] = wp.vec3(fx, fy, tz)
+    drive_load_out[tid] = load
 
     fz = wp.clamp(
         mass * gravity + height_stiffness * (stance_height - p[2]) - height_damping * v[2],
@@ -180,23 +186,32 @@ def hold_attachment(
     rel_pose: wp.array[wp.transform],
     box_body: wp.array[wp.int32],
     robot_body: wp.array[wp.int32],
-    k_lin: float,
-    d_lin: float,
-    k_rot: float,
-    d_rot: float,
+    body_mass: wp.array[float],
+    k_lin_per_kg: float,
+    d_lin_per_kg: float,
+    k_rot_per_kg: float,
+    d_rot_per_kg: float,
     body_f: wp.array[wp.spatial_vector],
 ):
-    """Stiff 6-DoF spring-damper that holds a latched robot at its relative pose on the box.
+    """Stiff planar spring-damper that holds a latched robot at its relative pose on the box.
 
-    Equal and opposite wrenches: force k_lin e + d_lin (v_box_at_robot - v_robot) [N] at the robot's
-    centre of mass, torque k_rot theta + d_rot (w_box - w_robot) [N m] with theta the small-angle
-    rotation vector of the orientation error.
+    It constrains the planar degrees of freedom (x, y, yaw) of the robot relative to the box, the
+    rigid-contact assumption of planar transport models; height, roll and pitch stay with each
+    body's own support (the robot's stance, the box's ground contact). Equal and opposite wrenches:
+    horizontal force k_lin e + d_lin (v_box_at_robot - v_robot) [N] at the robot's centre of mass
+    (so the box also feels its pitch/roll moment), yaw torque k_rot theta_z + d_rot (wz_box - wz_robot) [N m].
+    The gains are per kg of box mass: the box's effective mass at the attachment sets the stable range.
     """
     tid = wp.tid()
     if latched[tid] == 0:
         return
     bb = box_body[tid]
     rb = robot_body[tid]
+    m = body_mass[bb]
+    k_lin = k_lin_per_kg * m
+    d_lin = d_lin_per_kg * m
+    k_rot = k_rot_per_kg * m
+    d_rot = d_rot_per_kg * m
     xb = body_q[bb]
     xr = body_q[rb]
     target = wp.transform_multiply(xb, rel_pose[tid])
@@ -207,12 +222,67 @@ def hold_attachment(
     wb = wp.spatial_bottom(body_qd[bb])
     vr = wp.spatial_top(body_qd[rb])
     wr = wp.spatial_bottom(body_qd[rb])
-    force = k_lin * (wp.transform_get_translation(target) - pr) + d_lin * (vb + wp.cross(wb, r) - vr)
+    e = wp.transform_get_translation(target) - pr
+    dv = vb + wp.cross(wb, r) - vr
+    force = wp.vec3(k_lin * e[0] + d_lin * dv[0], k_lin * e[1] + d_lin * dv[1], 0.0)
     q_err = wp.mul(wp.transform_get_rotation(target), wp.quat_inverse(wp.transform_get_rotation(xr)))
     sign = 1.0
     if q_err[3] < 0.0:
         sign = -1.0
-    theta = 2.0 * sign * wp.vec3(q_err[0], q_err[1], q_err[2])
-    torque = k_rot * theta + d_rot * (wb - wr)
+    torque = wp.vec3(0.0, 0.0, k_rot * 2.0 * sign * q_err[2] + d_rot * (wb[2] - wr[2]))
     wp.atomic_add(body_f, rb, wp.spatial_vector(force, torque))
     wp.atomic_add(body_f, bb, wp.spatial_vector(-force, -torque - wp.cross(r, force)))
+
+
+@wp.kernel
+def write_box_params(
+    mass: wp.array[float],
+    friction: wp.array[float],
+    robot_box_friction: wp.array[float],
+    box_body: wp.array[wp.int32],
+    ground_shape: wp.array[wp.int32],
+    box_shape: wp.array[wp.int32],
+    robot0_shape: wp.array[wp.int32],
+    robot1_shape: wp.array[wp.int32],
+    inertia_per_kg: wp.mat33,
+    friction_gain_per_kg: float,
+    stiffness_per_kg: float,
+    damping_per_kg: float,
+    body_mass: wp.array[float],
+    body_inv_mass: wp.array[float],
+    body_inertia: wp.array[wp.mat33],
+    body_inv_inertia: wp.array[wp.mat33],
+    shape_kf: wp.array[float],
+    shape_mu: wp.array[float],
+    shape_ke: wp.array[float],
+    shape_kd: wp.array[float],
+):
+    """Write each environment's box mass [kg] and box-ground / robot-box friction [-] into the model.
+
+    One thread per environment. The inertia is inertia_per_kg [m^2] times the mass (uniform
+    density); the ground's and box's friction gain kf, stiffness ke and damping kd are their per-kg
+    constants times the mass (see ``physics.scene``). Newton averages a pair's per-shape values, so the
+    ground and the box get ``friction`` and the robots 2 robot_box_friction - friction. Written as
+    a kernel so that a ``wp.Tape`` carries gradients from the model arrays back to mass and friction.
+    """
+    e = wp.tid()
+    m = mass[e]
+    b = box_body[e]
+    inertia = inertia_per_kg * m
+    body_mass[b] = m
+    body_inv_mass[b] = 1.0 / m
+    body_inertia[b] = inertia
+    body_inv_inertia[b] = wp.inverse(inertia)
+    kf = friction_gain_per_kg * m
+    shape_kf[ground_shape[e]] = kf
+    shape_kf[box_shape[e]] = kf
+    shape_ke[ground_shape[e]] = stiffness_per_kg * m
+    shape_ke[box_shape[e]] = stiffness_per_kg * m
+    shape_kd[ground_shape[e]] = damping_per_kg * m
+    shape_kd[box_shape[e]] = damping_per_kg * m
+    mu = friction[e]
+    mu_robot = 2.0 * robot_box_friction[e] - mu
+    shape_mu[ground_shape[e]] = mu
+    shape_mu[box_shape[e]] = mu
+    shape_mu[robot0_shape[e]] = mu_robot
+    shape_mu[robot1_shape[e]] = mu_robot

@@ -27,6 +27,9 @@ from typing import Callable
 
 import torch
 
+from physics.observations import device_constant
+from physics.scene import ShapeSpec
+
 Sampler = Callable[[int, torch.Generator, str], tuple[torch.Tensor, torch.Tensor, torch.Tensor]]
 
 
@@ -37,6 +40,10 @@ class Scenario:
     landmarks_collide: bool
     sample: Sampler
     description: str = ""
+    landmark_shapes: tuple[tuple[ShapeSpec, ...], ...] = ()
+    """Per landmark, the shapes that replace its default cylinder (r 0.3 m, h 0.8 m); empty: cylinders."""
+    props: tuple[ShapeSpec, ...] = ()
+    """Static shapes (distractors, furniture) in every world, world frame."""
 
 
 _REGISTRY: dict[str, Scenario] = {}
@@ -93,7 +100,7 @@ def _sample_paper_start(n, gen, device):
 def _fixed_goals(points: list[tuple[float, float]]) -> Sampler:
     def sample(n, gen, device):
         obj, robots = _sample_paper_start(n, gen, device)
-        goals = torch.tensor(points, dtype=torch.float32, device=device).expand(n, -1, -1).clone()
+        goals = device_constant(tuple(map(tuple, points)), str(device)).expand(n, -1, -1).clone()
         return obj, robots, goals
 
     return sample

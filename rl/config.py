@@ -52,6 +52,8 @@ class TrainConfig:
     """Episode time-out [s]; time-outs bootstrap from the critic (they are not terminal)."""
     randomize_episode_start: bool = True
     """Start training with each environment's episode step counter drawn uniformly from [0, max_episode_steps), so time-outs are spread over iterations instead of hitting every environment at once (rsl_rl does the same)."""
+    cuda_graph: bool = True
+    """On CUDA, replay the environment's physics substeps from a captured CUDA graph."""
     env_check_nan: str = "auto"
     """Environment's own per-step NaN check (a host sync each step): on, off, or auto (on for cpu, off on a GPU; the learner still checks observations once per rollout)."""
 
@@ -100,6 +102,8 @@ class TrainConfig:
     """Iterations between checkpoints (the final one is always written)."""
     progress: bool = True
     """Show a tqdm progress bar."""
+    max_wall_s: float = 0.0
+    """Stop after this much wall-clock time [s], writing the final checkpoint as at the end of the budget; 0: no limit."""
     resume: str = ""
     """Checkpoint (or run folder, meaning its latest checkpoint) to continue; the run keeps its folder and config."""
 

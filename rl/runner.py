@@ -31,7 +31,8 @@ def make_env(cfg: TrainConfig, seed: int):
     return TransportEnv(EnvConfig(num_envs=cfg.num_envs, device=cfg.device, scenario=cfg.scenario,
                                   contact=cfg.contact, robot=cfg.robot, box_mass=cfg.box_mass,
                                   box_friction=cfg.box_friction, seed=seed,
-                                  episode_length_s=cfg.episode_length_s, check_nan=cfg.env_nan_check_enabled))
+                                  episode_length_s=cfg.episode_length_s, check_nan=cfg.env_nan_check_enabled,
+                                  cuda_graph=cfg.cuda_graph))
 
 
 def default_run_name(cfg: TrainConfig) -> str:
@@ -256,8 +257,9 @@ class Runner:
                    unit_scale=True, disable=not cfg.progress, desc=f"{cfg.method} seed {cfg.seed}")
         logged: dict[str, float] = {}
         last_time, last_steps = time.perf_counter(), self.env_steps
+        deadline = time.perf_counter() + cfg.max_wall_s if cfg.max_wall_s > 0 else float("inf")
         try:
-            while self.iteration < target_iterations:
+            while self.iteration < target_iterations and time.perf_counter() < deadline:
                 start = time.perf_counter()
                 obs = self.collect(obs)
                 self.monitor.raise_if_bad(self.iteration)
@@ -301,4 +303,7 @@ class Runner:
         scalars["train/iteration"] = self.iteration
         for name, value in scalars.items():
             self.writer.add_scalar(name, value, self.env_steps)
+        # the same scalars as JSON lines: learning curves without a TensorBoard reader
+        with open(self.run_dir / "scalars.jsonl", "a") as f:
+            f.write(json.dumps({"env_steps": self.env_steps, **scalars}) + "\n")
         return scalars

@@ -40,3 +40,64 @@ def test_quick_scaling_study_writes_its_table_figure_and_provenance(tmp_path):
         assert math.isfinite(rate) and 10 < rate < 1e9
     prov = json.loads((folder / "provenance.json").read_text())
     assert prov["device"] == "cpu" and prov["code_version"]
+
+
+def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):
+    from studies import paper
+
+    summary = paper.run(str(tmp_path), quick=True, runs=str(tmp_path / "no_runs"))
+    folder = tmp_path / "paper"
+    assert summary.startswith("paper: CoLF one_goal")
+    for name in ("paper_table.csv", "paper_table.md", "learning_curves.png", "trajectories.png", "provenance.json"):
+        assert (folder / name).stat().st_size > 100, name
+    rows = list(csv.DictReader(open(folder / "paper_table.csv")))
+    assert len(rows) == 2 * len(paper.METHODS)
+    for r in rows:
+        for key in ("sr_065_mean", "sr_075_mean"):
+            assert 0.0 <= float(r[key]) <= 1.0
+        assert float(r["sr_065_mean"]) <= float(r["sr_075_mean"])
+        assert 0.55 < float(r["ogd_mean_mean"]) < 10.0  # the box centre cannot come nearer than ~0.6 m
+
+
+def test_quick_misalignment_study_finds_the_two_goal_ambiguity(tmp_path):
+    """Leader and follower start on opposite sides of the two green cylinders: each grounds the
+    nearer one, so their goal estimates disagree by about the landmarks' 3 m spacing."""
+    from studies import misalignment
+
+    misalignment.run(str(tmp_path), quick=True)
+    folder = tmp_path / "misalignment"
+    assert (folder / "misalignment.png").stat().st_size > 1000
+    rows = list(csv.DictReader(open(folder / "misalignment.csv")))
+    assert [r["method"] for r in rows] == list(misalignment.METHODS)
+    for r in rows:
+        assert 0.0 <= float(r["disagreement_rate"]) <= 1.0 and 0.0 <= float(r["sr_065"]) <= 1.0
+        assert float(r["both_estimated"]) > 0.5
+        assert 1.0 < float(r["first_estimate_distance_mean_m"]) < 4.0
+
+
+def test_quick_real_scenarios_study_covers_the_five_scenarios(tmp_path):
+    from colf_mb.scenarios import REAL_WORLD
+    from studies import real_scenarios
+
+    real_scenarios.run(str(tmp_path), quick=True)
+    rows = list(csv.DictReader(open(tmp_path / "real_scenarios" / "real_scenarios.csv")))
+    assert len(rows) == len(REAL_WORLD) * len(real_scenarios.METHODS) == 10
+    for r in rows:
+        assert 0 <= int(r["fixed_successes"]) <= int(r["fixed_trials"]) == real_scenarios.QUICK["fixed"]
+    assert (tmp_path / "real_scenarios" / "real_scenarios.png").stat().st_size > 1000
+
+
+def test_quick_rigid_vs_free_study_compares_every_controller_in_both_modes(tmp_path):
+    from studies import rigid_vs_free
+
+    rigid_vs_free.run(str(tmp_path), quick=True)
+    folder = tmp_path / "rigid_vs_free"
+    rows = list(csv.DictReader(open(folder / "rigid_vs_free.csv")))
+    assert {r["controller"] for r in rows} == set(rigid_vs_free.CONTROLLERS)
+    assert {r["contact"] for r in rows} == {"attached", "free"}
+    for r in rows:
+        lo, sr, hi = float(r["sr_065_lo"]), float(r["sr_065"]), float(r["sr_065_hi"])
+        assert 0.0 <= lo <= sr <= hi <= 1.0
+        assert float(r["ogd_lo"]) <= float(r["ogd_mean"]) <= float(r["ogd_hi"])
+        assert float(r["contact_losses_mean"]) >= 0.0
+    assert (folder / "rigid_vs_free.png").stat().st_size > 1000
