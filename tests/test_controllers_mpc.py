@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -146,9 +147,9 @@ def test_centralised_regression_against_stored_trajectory():
         poses.append(env.object_pose[0].numpy().copy())
     poses = np.asarray(poses)[::10]
     stored = DATA / "centralised_mpc_docked_3s.npy"
-    if not stored.exists():  # pragma: no cover - written once, on purpose, then committed
-        stored.parent.mkdir(exist_ok=True)
+    if os.environ.get("COLF_REGENERATE_CONTROLLER_DATA"):  # deliberate, after a physics change; then commit it
         np.save(stored, poses)
+    assert stored.exists(), f"{stored} missing: regenerate with COLF_REGENERATE_CONTROLLER_DATA=1"
     np.testing.assert_allclose(poses, np.load(stored), atol=5e-3)
     assert poses[-1, 0] - poses[0, 0] > 0.6  # it is pushing toward the goal at x = 0.5
 
