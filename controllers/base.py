@@ -193,7 +193,7 @@ class PushController:
         target = self._target(plan, state, goal)
         try:
             result = planner.solve(state, plan.composite, plan.follower_dir, target, plan.twist, plan.warm)
-        except RuntimeError as err:  # a solver that raises counts as a failed solve, like one that returns failure
+        except Exception as err:  # a solver that raises counts as a failed solve, like one that returns failure
             result = SolveResult(np.full(3, np.nan), np.full((1, 3), np.nan), state[None], False, f"exception: {str(err)[:80]}", 0.0)
         st = self.stats_
         st.solves += 1

@@ -7,7 +7,7 @@ limits linearised there (so the dynamics are LTI over the horizon), cost Hessian
 gradient 2 J_r^T r. In the step dw:
 
     min 1/2 dw^T P dw + q^T dw   s.t.  lbg - g(w_bar) <= J_g dw <= ubg - g(w_bar),
-                                       lbw - w_bar <= dw <= ubw - w_bar
+                                       lbw - w_bar <= dw <= ubw - w_bar   (bounded variables only)
 
 The QP's matrices come from one CasADi function ``qp_data(p)`` (the same parameter vector as the
 NMPC), with a fixed sparsity, so OSQP is set up once and then only updated (``update`` of the
@@ -42,6 +42,7 @@ class OSQPSettings:
     max_iter: int = 4000
     adaptive_rho_interval: int = 25
     polishing: bool = False
+    check_termination: int = 5  # check convergence every 5 ADMM iterations (25: 0.34 ms, 5: 0.27 ms median QP here)
 
     @classmethod
     def create(cls, **kwargs) -> "OSQPSettings":
@@ -66,7 +67,7 @@ def _csc(sparsity: ca.Sparsity, values) -> sp.csc_matrix:
 def build_qp_data(nmpc: RigidTransportNMPC) -> ca.Function:
     """``qp_data(p) -> (w_bar, P_nz, q, A_nz, l, u)``: the linearised QP's data (see module docstring).
 
-    P is upper triangular; A = [J_g; I]; the nonzeros are in CasADi's (column-major) order of the
+    P is upper triangular; A = [J_g; rows of I for the variables with a finite bound]; the nonzeros are in CasADi's (column-major) order of the
     sparsities ``qp_data.sparsity_out("P")`` and ``("A")``. Infinite bounds become -+1e30.
     """
     P = nmpc._P
@@ -77,14 +78,15 @@ def build_qp_data(nmpc: RigidTransportNMPC) -> ca.Function:
     hess = ca.triu(2.0 * ca.mtimes(jr.T, jr))
     grad = 2.0 * ca.mtimes(jr.T, residual)
     jg = ca.jacobian(g, w)
-    a_mat = ca.vertcat(jg, ca.DM.eye(w.shape[0]))
     bounds = nmpc.bounds
+    bounded = np.flatnonzero(np.isfinite(bounds["lbx"]) | np.isfinite(bounds["ubx"]))  # variable bounds worth a row
+    a_mat = ca.vertcat(jg, ca.DM.eye(w.shape[0])[bounded.tolist(), :])
     lbg = np.maximum(bounds["lbg"], -OSQP_INF)
     ubg = np.minimum(bounds["ubg"], OSQP_INF)
-    lbw = np.maximum(bounds["lbx"], -OSQP_INF)
-    ubw = np.minimum(bounds["ubx"], OSQP_INF)
-    lower = ca.vertcat(ca.DM(lbg) - g, ca.DM(lbw) - w)
-    upper = ca.vertcat(ca.DM(ubg) - g, ca.DM(ubw) - w)
+    lbw = np.maximum(bounds["lbx"][bounded], -OSQP_INF)
+    ubw = np.minimum(bounds["ubx"][bounded], OSQP_INF)
+    lower = ca.vertcat(ca.DM(lbg) - g, ca.DM(lbw) - w[bounded.tolist()])
+    upper = ca.vertcat(ca.DM(ubg) - g, ca.DM(ubw) - w[bounded.tolist()])
     outs = [w, hess, grad, a_mat, ca.fmax(lower, -OSQP_INF), ca.fmin(upper, OSQP_INF)]
     outs = ca.substitute(outs, [w], [w_bar])
     return ca.Function("qp_data", [P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u"])
@@ -150,6 +152,11 @@ class LinearMPCSolver:
         p = self.nmpc.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev)
         start = time.perf_counter()
         data = self.evaluate(p)
+        invalid = self._invalid(data)
+        if invalid:  # OSQP's update would reject the data, print an error and keep the old problem
+            nan = np.full(self.nmpc._c_index.shape, np.nan)
+            return SolveResult(nan[0], nan, np.full(self.nmpc._x_index.shape, np.nan), False, invalid,
+                               1e3 * (time.perf_counter() - start), 0, None)
         state = warm_start if warm_start is not None else {"prob": self.new_problem(), "w": None, "y": None}
         prob = state["prob"]
         prob.update(Px=data["P"], Ax=data["A"], q=data["q"], l=data["l"], u=data["u"])
@@ -182,6 +189,15 @@ class LinearMPCSolver:
             warm_start=state,
             qp_ms=1e3 * (end - qp_start),
         )
+
+    @staticmethod
+    def _invalid(data: dict) -> str:
+        """Why the QP data cannot be solved ('' when it can): non-finite entries or l > u."""
+        if not all(np.all(np.isfinite(v)) for v in data.values()):
+            return "non-finite QP data"
+        if np.any(data["l"] > data["u"]):
+            return "infeasible bounds (l > u)"
+        return ""
 
     def _shift(self, w: np.ndarray) -> np.ndarray:
         """The solution shifted by one interval (nodes move one step earlier, the last repeated)."""

@@ -104,8 +104,8 @@ def _run(env, controller, steps):
 
 @pytest.mark.parametrize("make", [lambda: CentralisedMPC(horizon=5), lambda: LinearMPC(horizon=5)], ids=["nmpc", "linear"])
 def test_impossible_bound_triggers_counted_fallbacks(make):
-    """After 10 good solves, an impossible bound (first twist >= 5 m/s while the robots' command
-    limit is 1 m/s) makes every solve fail: the controller falls back to its last plan (5
+    """After 10 good solves, an impossible bound (box speed >= 5 m/s 0.1 s ahead, while the robots'
+    command limit is 1 m/s) makes every solve fail: the controller falls back to its last plan (5
     intervals), shifted, then to zero, counts every failure, and sends only finite commands."""
     env = _push_ready_env()
     controller = make()
@@ -114,7 +114,7 @@ def test_impossible_bound_triggers_counted_fallbacks(make):
     assert good["solves"] == 10 and good["failures"] == 0
     planner = next(iter(controller._planners.values()))
     nmpc = planner.nmpc if isinstance(planner, LinearMPCSolver) else planner
-    nmpc._lbw[nmpc._c_index[0, 0]] = 5.0  # vx of the first twist command >= 5 m/s: infeasible
+    nmpc._lbw[nmpc._x_index[1, 3]] = 5.0  # box vx at node 1 >= 5 m/s: infeasible
     if isinstance(planner, LinearMPCSolver):
         planner.qp_data = build_qp_data(nmpc)  # the QP's bounds are built from the NMPC's
     actions = _run_continue(env, controller, 40)  # 8 failing solves
