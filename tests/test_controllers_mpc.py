@@ -165,3 +165,13 @@ def test_leader_follower_reaches_the_goal_from_the_scenario_start():
     stats = controller.stats()
     assert stats["approach_timeouts"] == 0 and stats["nan_commands"] == 0
     assert stats["failures"] <= 0.05 * stats["solves"], stats
+
+
+def test_all_model_based_controllers_implement_the_protocol():
+    from colf_mb.controller import Controller
+    from controllers import REGISTERED
+    from colf_mb.registry import make_controller
+
+    for name in REGISTERED:
+        controller = make_controller(name)
+        assert isinstance(controller, Controller) and controller.name == name
