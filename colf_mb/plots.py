@@ -13,6 +13,16 @@ import numpy as np  # noqa: E402
 from physics.scene import BOX_SIZE, LANDMARK_RADIUS  # noqa: E402
 
 
+def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
+    """Lay out, write (creating the folder) and close ``fig``; returns the path."""
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def trajectory_panel(ax, object_traj, robot_traj, goal_pos, title: str, trial: int = 0) -> None:
     """Draw one trial's paths: object_traj [T, N, 3], robot_traj [T, N, 2, 3], goal_pos [N, G, 2]."""
     obj = np.asarray(object_traj)[:, trial]
@@ -46,12 +56,7 @@ def save_trajectory_figure(panels: list[dict], path: str | Path, trial: int = 0)
     for ax in list(axes.flat)[len(panels):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def save_scaling_plot(results: list[dict], path: str | Path, key: str = "env_steps_per_s") -> Path:
@@ -68,9 +73,4 @@ def save_scaling_plot(results: list[dict], path: str | Path, key: str = "env_ste
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
     ax.set_title(f"{results[0]['date']}", fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
