@@ -18,13 +18,16 @@ other; ``truncated`` [N] at the time-out only (never both). Ended environments a
 
 Each step runs ``substeps`` physics substeps of Newton: collision detection, contact flags, (in
 ``attached`` mode) latching and the 6-DoF attachment constraint, the robots' locomotion forces, and
-the solver step.
+the solver step. The task layer around the physics is five Warp kernels, one thread per
+environment (``kernels.prepare_commands``, ``kernels.evaluate_step``, ``observations.observe_envs``
+twice, ``kernels.write_reset_state``), plus the scenario's torch sampler for the masked resets.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+from dataclasses import dataclass
 
 import newton
 import numpy as np
@@ -33,6 +36,7 @@ import warp as wp
 from torch.utils._pytree import tree_flatten, tree_unflatten
 
 from physics import kernels, observations, rewards
+from physics.observations import GROUP_SHAPES
 from physics.config import EnvConfig
 from physics.robots import ROBOT_MODELS
 from physics.scenarios import get_scenario
@@ -61,10 +65,40 @@ class AttachmentGains:
     d_rot_per_kg = 20.0 / 11.0
 
 
-def _yaw_quat(yaw: torch.Tensor) -> torch.Tensor:
-    """Quaternions [..., 4] (x, y, z, w) of a rotation ``yaw`` [...] about z."""
-    zeros = torch.zeros_like(yaw)
-    return torch.stack([zeros, zeros, (0.5 * yaw).sin(), (0.5 * yaw).cos()], -1)
+def _wp(t: torch.Tensor, dtype=None) -> wp.array:
+    """A Warp view of a torch tensor (shared memory, no gradient)."""
+    return wp.from_torch(t, dtype=dtype, requires_grad=False)
+
+
+def _carve(n: int, device: str, dtype: torch.dtype, shapes: dict[str, tuple[int, ...]]) -> dict[str, torch.Tensor]:
+    """Contiguous tensors [n, *shape] of ``shapes``, all views of one fresh buffer."""
+    sizes = [n * math.prod(shape) for shape in shapes.values()]
+    flat = torch.empty(sum(sizes), dtype=dtype, device=device)
+    return {name: chunk.view(n, *shape) for (name, shape), chunk in zip(shapes.items(), flat.split(sizes))}
+
+
+_STEP_FLOATS = {
+    **{"final_" + k: v for k, v in GROUP_SHAPES.items()}, **GROUP_SHAPES,
+    "reward": (2,), "r_rob": (2,), "r_obj": (), "r_term": (2,), "object_pose": (3,), "goal_xy": (2,),
+}
+"""The step's float outputs, per environment (one buffer, see ``_carve``)."""
+_STEP_BOOLS = {"terminated": (), "truncated": (), "fallen": (2,), "robots_collided": (), "box_contact": (2,), "done": ()}
+"""The step's bool outputs, per environment."""
+
+
+@dataclass(frozen=True)
+class _TaskArrays:
+    """Warp views, per environment, of the state that the task kernels read and write."""
+
+    body_q: wp.array  # [N, B] transform
+    body_qd: wp.array  # [N, B] spatial_vector
+    flags: wp.array  # [N, 3] int32
+    latched: wp.array  # [N, 2] int32
+    goal_pos: wp.array  # [N, G] vec2
+    goal_index: wp.array  # [N, 2] int64
+    episode_step: wp.array  # [N] int64
+    bad_actions: wp.array  # [N] bool
+    bad_state: wp.array  # [N] bool
 
 
 class TransportEnv:
@@ -83,6 +117,7 @@ class TransportEnv:
         self.max_episode_steps = cfg.max_episode_steps
         params = self.robot_model.params
         self.action_limit = torch.tensor([params.max_speed, params.max_speed, params.max_yaw_rate], device=self.device)
+        self._action_limit_wp = wp.vec3(params.max_speed, params.max_speed, params.max_yaw_rate)
         self.obs_dims = dict(observations.OBS_DIMS)
 
         self.model, self.layout, role, shape_env = build_scene(
@@ -115,6 +150,8 @@ class TransportEnv:
         self.robot_model.allocate(n * 2, self.device)
 
         b = self.layout.bodies_per_world
+        if b != 3 + self.scenario.num_landmarks:
+            raise AssertionError(f"scene has {b} bodies per world, the task kernels expect box, 2 robots and {self.scenario.num_landmarks} landmarks")
         self._body_q = wp.to_torch(self.state_0.body_q, requires_grad=False).view(n, b, 7)
         self._body_qd = wp.to_torch(self.state_0.body_qd, requires_grad=False).view(n, b, 6)
         self._commands_t = wp.to_torch(self._commands).view(n, 2, 3)
@@ -135,6 +172,13 @@ class TransportEnv:
         self._steps_since_check = 0
         self._bad_actions = torch.zeros(n, dtype=torch.bool, device=self.device)
         self._bad_state = torch.zeros(n, dtype=torch.bool, device=self.device)
+        # Warp views of the state that the task kernels read and write ([N, ...] per environment)
+        self._task = _TaskArrays(
+            body_q=self.state_0.body_q.reshape((n, b)), body_qd=self.state_0.body_qd.reshape((n, b)),
+            flags=self._flags.reshape((n, 3)), latched=self._latched.reshape((n, 2)),
+            goal_pos=_wp(self.goal_pos, wp.vec2), goal_index=_wp(self.goal_index), episode_step=_wp(self.episode_step),
+            bad_actions=_wp(self._bad_actions), bad_state=_wp(self._bad_state),
+        )
 
     # ------------------------------------------------------------------ set-up
     def _make_solver(self):
@@ -343,34 +387,29 @@ class TransportEnv:
         torch_stream.wait_stream(self._stream)
 
     # ------------------------------------------------------------------ resets
-    def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos) -> None:
-        """Place object, robots and landmarks of the environments in ``mask`` [N] (bool), at rest."""
-        n = self.num_envs
-        hz = 0.5 * BOX_SIZE[2]
-        stance = self.robot_model.params.stance_height
-        z_robot = torch.full((n, 2, 1), stance, device=self.device)
-        box = torch.cat([object_pose[:, :2], torch.full((n, 1), hz, device=self.device), _yaw_quat(object_pose[:, 2])], -1)
-        robots = torch.cat([robot_pose[..., :2], z_robot, _yaw_quat(robot_pose[..., 2])], -1)
+    def _launch(self, kernel, dim, inputs) -> None:
+        """Launch a task kernel on torch's current stream, so that it is ordered with the torch work
+        around it (and captured with it in the step's CUDA graph)."""
+        stream = wp.stream_from_torch(torch.cuda.current_stream(self.device)) if self._stream is not None else None
+        wp.launch(kernel, dim=dim, inputs=inputs, device=self.device, stream=stream, record_tape=False)
+
+    def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos, goal_index) -> None:
+        """Place object [N, 3], robots [N, 2, 3] and landmarks [N, G, 2] of the environments in ``mask``
+        [N] (bool) at rest, with their goal_index [N, 2] (see ``kernels.write_reset_state``)."""
+        t = self._task
         mark_z = 0.5 * LANDMARK_HEIGHT if self.scenario.landmarks_collide else PARKED_Z
-        marks = torch.cat(
-            [goal_pos, torch.full((*goal_pos.shape[:2], 1), mark_z, device=self.device), _yaw_quat(torch.zeros_like(goal_pos[..., 0]))],
-            -1,
-        )
-        new_q = torch.cat([box[:, None], robots, marks], 1)
-        m = mask[:, None, None]
-        self._body_q.copy_(torch.where(m, new_q, self._body_q))
-        self._body_qd.masked_fill_(m, 0.0)
-        self.goal_pos.copy_(torch.where(m, goal_pos, self.goal_pos))
-        self._latched_t.masked_fill_(mask[:, None], 0)
+        self._launch(kernels.write_reset_state, self.num_envs, [
+            _wp(mask), _wp(object_pose.contiguous()), _wp(robot_pose.contiguous()), _wp(goal_pos.contiguous()),
+            _wp(goal_index.contiguous()), 0.5 * BOX_SIZE[2], self.robot_model.params.stance_height, mark_z,
+            t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.latched, t.episode_step,
+        ])
         self.robot_model.reset(mask.repeat_interleave(2))
-        self.episode_step.masked_fill_(mask, 0)
 
     def _reset_masked(self, mask: torch.Tensor) -> None:
         obj, robots, goals = self.scenario.sample(self.num_envs, self.generator, self.device)
         g = self.scenario.num_landmarks
         index = torch.randint(0, g, (self.num_envs, 1), generator=self.generator, device=self.device).expand(-1, 2)
-        self.goal_index.copy_(torch.where(mask[:, None], index, self.goal_index))
-        self._write_state(mask, obj, robots, goals)
+        self._write_state(mask, obj, robots, goals, index)
 
     def reset(self, mask: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """Reset the environments in ``mask`` [N] (bool; all when None) from the scenario; the others
@@ -404,9 +443,8 @@ class TransportEnv:
             full[ids] = values
             return full
 
-        self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos))
-        if goal_index is not None:
-            self.goal_index[ids] = torch.as_tensor(goal_index, device=self.device, dtype=torch.long).expand(m, 2)
+        index = self.goal_index if goal_index is None else scatter(torch.as_tensor(goal_index, device=self.device, dtype=torch.long).expand(m, 2), self.goal_index)
+        self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos), index)
         with self._physics_stream():
             self._flags.zero_()
             self._detect_contacts(self.state_0, self.contacts, self._latched)
@@ -426,30 +464,14 @@ class TransportEnv:
         idx = self.goal_index[..., None].expand(-1, -1, 2)
         return torch.gather(self.goal_pos, 1, idx)
 
-    def observe(self) -> dict[str, torch.Tensor]:
-        q = self._body_q
-        robot_q = q[:, 1:3, 3:7]
-        robot_yaw = observations.yaw_from_quat(robot_q)
-        robot_xy = q[:, 1:3, :2]
-        obj_xy = q[:, 0, :2]
-        goal_xy = self._goal_xy()
-        o_obj, o_goal, o_rest = observations.robot_observations(
-            robot_xy, robot_yaw, robot_q, self._body_qd[:, 1:3, :3], obj_xy, goal_xy
-        )
-        return observations.observation_groups(
-            o_obj, o_goal, o_rest, robot_xy, robot_yaw, self.robot_velocity, obj_xy,
-            observations.yaw_from_quat(q[:, 0, 3:7]), self.object_velocity, goal_xy[:, 0],
-        )
-
-    def reward_terms(self, terminated: torch.Tensor) -> dict[str, torch.Tensor]:
-        q = self._body_q
-        robot_xy = q[:, 1:3, :2]
-        obj_xy = q[:, 0, :2]
-        return {
-            "r_rob": rewards.robot_object_reward(robot_xy, observations.yaw_from_quat(q[:, 1:3, 3:7]), obj_xy),
-            "r_obj": rewards.object_goal_reward(obj_xy, self._goal_xy()[:, 0]),
-            "r_term": rewards.termination_reward(terminated),
-        }
+    def observe(self, buffers: dict[str, torch.Tensor] | None = None) -> dict[str, torch.Tensor]:
+        """The observation groups of all environments (:mod:`physics.observations`), written by one
+        kernel into ``buffers`` (a dict of the ``GROUP_SHAPES`` tensors; fresh ones when None)."""
+        buffers = buffers if buffers is not None else _carve(self.num_envs, self.device, torch.float32, GROUP_SHAPES)
+        t = self._task
+        self._launch(observations.observe_envs, self.num_envs,
+                     [t.body_q, t.body_qd, t.goal_pos, t.goal_index, *(_wp(buffers[k]) for k in GROUP_SHAPES)])
+        return observations.groups_from_buffers(buffers)
 
     def _shaped_actions(self, actions) -> torch.Tensor:
         actions = torch.as_tensor(actions, dtype=torch.float32, device=self.device)
@@ -483,32 +505,34 @@ class TransportEnv:
 
     def _step_tensors(self, actions: torch.Tensor, physics) -> tuple:
         """The whole step on the device, no host sync: the code that the CUDA graph captures, and that
-        runs eagerly on the CPU. ``physics`` advances the Newton state by one control period."""
-        finite = torch.isfinite(actions).all(-1, keepdim=True)
-        self._bad_actions |= ~finite.all(-2)[:, 0]
-        safe = torch.where(finite, actions, torch.zeros_like(actions))
-        self._commands_t.copy_(torch.maximum(torch.minimum(safe, self.action_limit), -self.action_limit))
+        runs eagerly on the CPU. ``physics`` advances the Newton state by one control period.
+
+        Five kernels (commands, outcome, two observations, reset placement) plus the scenario's
+        sampler; every output lives in one float and one bool buffer (see ``_StaticOutputs``)."""
+        n, t = self.num_envs, self._task
+        f = _carve(n, self.device, torch.float32, _STEP_FLOATS)
+        b = _carve(n, self.device, torch.bool, _STEP_BOOLS)
+        self._launch(kernels.prepare_commands, (n, 2), [_wp(actions.contiguous()), self._action_limit_wp,
+                                                         self._commands, t.bad_actions])
         physics()
-        self._bad_state |= ~torch.isfinite(self._body_q).all(-1).all(-1) | ~torch.isfinite(self._body_qd).all(-1).all(-1)
-        self.episode_step += 1
-        fallen = self.robot_tilt > self.cfg.fall_tilt_rad
-        collided = self._flags_t[:, 2].bool()
-        terminated = fallen.any(-1) | collided
-        truncated = (self.episode_step >= self.max_episode_steps) & ~terminated
-        terms = self.reward_terms(terminated)
-        reward = rewards.total_reward(terms["r_rob"], terms["r_obj"], terms["r_term"])
-        final_obs = self.observe()
+        self._launch(kernels.evaluate_step, n, [
+            t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.flags, t.latched, self.max_episode_steps, self.cfg.fall_tilt_rad,
+            wp.vec2(*rewards.ROBOT_WEIGHTS), t.episode_step, t.bad_state,
+            *(_wp(f[k]) for k in ("reward", "r_rob", "r_obj", "r_term")),
+            *(_wp(b[k]) for k in ("terminated", "truncated", "fallen", "robots_collided", "box_contact")),
+            _wp(f["object_pose"]), _wp(f["goal_xy"]), _wp(b["done"]),
+        ])
+        final_obs = self.observe({k: f["final_" + k] for k in GROUP_SHAPES})
+        self._reset_masked(b["done"])
+        obs = self.observe({k: f[k] for k in GROUP_SHAPES})
         info = {
-            "terms": terms,
+            "terms": {"r_rob": f["r_rob"], "r_obj": f["r_obj"], "r_term": f["r_term"]},
             "final_obs": final_obs,
-            "fallen": fallen,
-            "robots_collided": collided,
-            "box_contact": self.box_contact,
-            "object_pose": self.object_pose,
-            "goal_xy": self._goal_xy()[:, 0],
+            **{k: b[k] for k in ("fallen", "robots_collided", "box_contact")},
+            "object_pose": f["object_pose"],
+            "goal_xy": f["goal_xy"],
         }
-        self._reset_masked(terminated | truncated)
-        return self.observe(), reward, terminated, truncated, info
+        return obs, f["reward"], b["terminated"], b["truncated"], info
 
     def step(self, actions):
         """Apply commands [N, 2, 3] for one control period; returns (obs, reward, terminated, truncated, info).
@@ -550,17 +574,16 @@ class TransportEnv:
         stream.wait_stream(torch.cuda.current_stream(self.device))
         with torch.cuda.stream(stream), wp.ScopedStream(warp_stream):
             first = self._step_tensors(inputs, self._simulate)
-        outputs = _StaticOutputs(first)
         graph = torch.cuda.CUDAGraph()
         graph.register_generator_state(self.generator)
         with wp.ScopedStream(warp_stream), torch.cuda.graph(graph, stream=stream):
             wp.capture_begin(device=self.device, stream=warp_stream, force_module_load=False, external=True)
             try:
-                outputs.write(self._step_tensors(inputs, self._simulate))
+                captured = self._step_tensors(inputs, self._simulate)
             finally:
                 wp.capture_end(device=self.device, stream=warp_stream)
         torch.cuda.current_stream(self.device).wait_stream(stream)
-        self._graph_step = _GraphStep(graph, inputs, outputs)
+        self._graph_step = _GraphStep(graph, inputs, _StaticOutputs(captured))
         return first
 
 
@@ -572,27 +595,23 @@ class _GraphStep:
 
 
 class _StaticOutputs:
-    """The step's outputs (a tree of tensors) packed into one flat buffer per dtype, so that handing
-    out a replay's results costs one copy per dtype instead of one per tensor."""
+    """The tensors that the captured step writes at every replay (a tree; they live in the graph's
+    memory pool, one float and one bool buffer, see ``_carve``). Handing out a replay's results clones
+    each underlying buffer once and rebuilds the views on the copies."""
 
-    def __init__(self, example):
-        leaves, self.spec = tree_flatten(example)
-        self.layout, sizes = [], {}
+    def __init__(self, tree):
+        leaves, self.spec = tree_flatten(tree)
+        self.storages, self.layout, index = [], [], {}
         for t in leaves:
-            offset = sizes.get(t.dtype, 0)
-            self.layout.append((t.dtype, offset, tuple(t.shape)))
-            sizes[t.dtype] = offset + t.numel()
-        device = leaves[0].device
-        self.buffers = {dtype: torch.empty(size, dtype=dtype, device=device) for dtype, size in sizes.items()}
-        self.views = self._views(self.buffers)
-
-    def _views(self, buffers):
-        return [buffers[dtype][offset : offset + math.prod(shape)].view(shape) for dtype, offset, shape in self.layout]
-
-    def write(self, tree) -> None:
-        for view, t in zip(self.views, tree_flatten(tree)[0]):
-            view.copy_(t)
+            storage = t.untyped_storage()
+            k = index.setdefault(storage.data_ptr(), len(self.storages))
+            if k == len(self.storages):
+                self.storages.append(storage)
+            self.layout.append((k, t.dtype, t.storage_offset(), tuple(t.shape), t.stride()))
+        self.device = leaves[0].device
 
     def read(self):
-        copies = {dtype: b.clone() for dtype, b in self.buffers.items()}
-        return tree_unflatten(self._views(copies), self.spec)
+        copies = [s.clone() for s in self.storages]
+        leaves = [torch.empty(0, dtype=dtype, device=self.device).set_(copies[k], offset, shape, stride)
+                  for k, dtype, offset, shape, stride in self.layout]
+        return tree_unflatten(leaves, self.spec)

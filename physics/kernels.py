@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import warp as wp
 
+from physics.observations import leader_goal, planar, yaw_of
+from physics.rewards import object_goal_reward, robot_object_reward, termination_reward
+
 ROLE_OTHER = wp.constant(0)
 ROLE_BOX = wp.constant(1)
 ROLE_ROBOT0 = wp.constant(2)
@@ -293,3 +296,163 @@ def write_box_params(
     shape_mu[box_shape[e]] = mu
     shape_mu[robot0_shape[e]] = mu_robot
     shape_mu[robot1_shape[e]] = mu_robot
+
+
+# ---------------------------------------------------------------------------------- task layer
+# The step's non-physics work (commands, rewards, terminations, resets) in a few kernels, one thread
+# per environment, so that the CUDA graph of a step is dominated by the physics, not by launches.
+
+
+@wp.kernel
+def prepare_commands(
+    actions: wp.array3d[wp.float32],
+    action_limit: wp.vec3,
+    commands: wp.array[wp.vec3],
+    bad_actions: wp.array[wp.bool],
+):
+    """Commands [N*2] from actions [N, 2, 3] clipped to +-action_limit; a robot whose action has a
+    NaN or inf gets a zero command, and its environment is flagged in ``bad_actions`` [N] (or-ed in)."""
+    env, i = wp.tid()
+    cmd = wp.vec3(0.0)
+    finite = True
+    for k in range(3):
+        a = actions[env, i, k]
+        if not wp.isfinite(a):
+            finite = False
+        cmd[k] = wp.clamp(a, -action_limit[k], action_limit[k])
+    if not finite:
+        cmd = wp.vec3(0.0)
+        bad_actions[env] = True
+    commands[env * 2 + i] = cmd
+
+
+@wp.func
+def finite_body(q: wp.transform, qd: wp.spatial_vector) -> bool:
+    ok = True
+    for k in range(7):
+        ok = ok and wp.isfinite(q[k])
+    for k in range(6):
+        ok = ok and wp.isfinite(qd[k])
+    return ok
+
+
+@wp.kernel
+def evaluate_step(
+    body_q: wp.array2d[wp.transform],
+    body_qd: wp.array2d[wp.spatial_vector],
+    goal_pos: wp.array2d[wp.vec2],
+    goal_index: wp.array2d[wp.int64],
+    flags: wp.array2d[wp.int32],
+    latched: wp.array2d[wp.int32],
+    max_episode_steps: wp.int64,
+    fall_tilt: float,
+    robot_weights: wp.vec2,
+    episode_step: wp.array[wp.int64],
+    bad_state: wp.array[wp.bool],
+    reward: wp.array2d[wp.float32],
+    r_rob: wp.array2d[wp.float32],
+    r_obj: wp.array[wp.float32],
+    r_term: wp.array2d[wp.float32],
+    terminated: wp.array[wp.bool],
+    truncated: wp.array[wp.bool],
+    fallen: wp.array2d[wp.bool],
+    collided: wp.array[wp.bool],
+    box_contact: wp.array2d[wp.bool],
+    object_pose: wp.array2d[wp.float32],
+    goal_xy: wp.array2d[wp.float32],
+    done: wp.array[wp.bool],
+):
+    """After the physics of a step, per environment: count the step (``episode_step`` [N] += 1), flag
+    a non-finite state (``bad_state`` [N], or-ed in), and write the outcome.
+
+    Terminated: a robot's tilt (angle of its up axis to the vertical) exceeds ``fall_tilt`` [rad] or
+    the robots touched (contact flag slot 2); truncated: the time-out and not terminated; done: either.
+    Rewards [N, 2] = r_rob_i + r_obj + r_term_i (:mod:`physics.rewards`), each term written too.
+    Also box_contact [N, 2] (touched during the step or latched), object_pose [N, 3] (x, y [m], yaw
+    [rad]) and goal_xy [N, 2], the leader's goal [m].
+    """
+    env = wp.tid()
+    nonfinite = int(0)
+    for b in range(body_q.shape[1]):
+        if not finite_body(body_q[env, b], body_qd[env, b]):
+            nonfinite += 1
+    if nonfinite > 0:
+        bad_state[env] = True
+    steps = episode_step[env] + wp.int64(1)
+    episode_step[env] = steps
+
+    box = body_q[env, 0]
+    obj_xy = planar(wp.transform_get_translation(box))
+    goal = leader_goal(goal_pos, goal_index, env, 0)
+    any_fallen = bool(False)
+    for i in range(2):
+        q = wp.transform_get_rotation(body_q[env, 1 + i])
+        up_z = 1.0 - 2.0 * (q[0] * q[0] + q[1] * q[1])
+        f = wp.acos(wp.clamp(up_z, -1.0, 1.0)) > fall_tilt
+        fallen[env, i] = f
+        any_fallen = any_fallen or f
+        box_contact[env, i] = flags[env, i] != 0 or latched[env, i] != 0
+    hit = flags[env, 2] != 0
+    term = any_fallen or hit
+    trunc = steps >= max_episode_steps and not term
+    collided[env] = hit
+    terminated[env] = term
+    truncated[env] = trunc
+    done[env] = term or trunc
+
+    r_goal = object_goal_reward(obj_xy, goal)
+    r_obj[env] = r_goal
+    for i in range(2):
+        X = body_q[env, 1 + i]
+        r = robot_object_reward(planar(wp.transform_get_translation(X)), yaw_of(wp.transform_get_rotation(X)), obj_xy, robot_weights[i])
+        t = termination_reward(term)
+        r_rob[env, i] = r
+        r_term[env, i] = t
+        reward[env, i] = r + r_goal + t
+    object_pose[env, 0] = obj_xy[0]
+    object_pose[env, 1] = obj_xy[1]
+    object_pose[env, 2] = yaw_of(wp.transform_get_rotation(box))
+    goal_xy[env, 0] = goal[0]
+    goal_xy[env, 1] = goal[1]
+
+
+@wp.func
+def yaw_transform(x: float, y: float, z: float, yaw: float) -> wp.transform:
+    return wp.transform(wp.vec3(x, y, z), wp.quat(0.0, 0.0, wp.sin(0.5 * yaw), wp.cos(0.5 * yaw)))
+
+
+@wp.kernel
+def write_reset_state(
+    mask: wp.array[wp.bool],
+    object_pose: wp.array2d[wp.float32],
+    robot_pose: wp.array3d[wp.float32],
+    goal_pos_new: wp.array3d[wp.float32],
+    goal_index_new: wp.array2d[wp.int64],
+    box_z: float,
+    robot_z: float,
+    landmark_z: float,
+    body_q: wp.array2d[wp.transform],
+    body_qd: wp.array2d[wp.spatial_vector],
+    goal_pos: wp.array2d[wp.vec2],
+    goal_index: wp.array2d[wp.int64],
+    latched: wp.array2d[wp.int32],
+    episode_step: wp.array[wp.int64],
+):
+    """Place, at rest, the object [N, 3] and robots [N, 2, 3] (x, y [m], yaw [rad]) and the landmarks
+    [N, G, 2] [m] of the environments in ``mask`` [N]; the body heights are box_z, robot_z and
+    landmark_z [m]. Also sets their goal_index [N, 2], unlatches the robots and zeroes the step count."""
+    env = wp.tid()
+    if not mask[env]:
+        return
+    body_q[env, 0] = yaw_transform(object_pose[env, 0], object_pose[env, 1], box_z, object_pose[env, 2])
+    for i in range(2):
+        body_q[env, 1 + i] = yaw_transform(robot_pose[env, i, 0], robot_pose[env, i, 1], robot_z, robot_pose[env, i, 2])
+        goal_index[env, i] = goal_index_new[env, i]
+        latched[env, i] = 0
+    for g in range(goal_pos.shape[1]):
+        xy = wp.vec2(goal_pos_new[env, g, 0], goal_pos_new[env, g, 1])
+        goal_pos[env, g] = xy
+        body_q[env, 3 + g] = yaw_transform(xy[0], xy[1], landmark_z, 0.0)
+    for b in range(body_qd.shape[1]):
+        body_qd[env, b] = wp.spatial_vector()
+    episode_step[env] = wp.int64(0)

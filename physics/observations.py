@@ -1,4 +1,4 @@
-"""Observations of the CoLF paper, computed in torch from the batched state.
+"""Observations of the CoLF paper, computed by one Warp kernel from the batched state.
 
 Per robot i, in its own base frame (x forward, y left, yaw only for planar vectors):
 
@@ -14,6 +14,10 @@ robot 1 (11, no goal information); ``symmetric`` [N, 2, 13] = [o_obj, o_goal, o_
 ``critic`` (20) = world-frame global state: per robot x, y, cos(yaw), sin(yaw) (8), per robot
 vx, vy, wz (6), object x, y, cos(yaw), sin(yaw) (4), leader's goal x, y (2); ``critic_aac`` (23) =
 critic plus object vx, vy [m/s] and wz [rad/s].
+
+The kernel :func:`observe_envs` writes every group in one launch (one thread per environment), so
+that the CUDA graph of the step holds one node for the observations instead of about a hundred small
+torch kernels. The torch helpers below serve the code outside the step (perception, properties).
 """
 
 from __future__ import annotations
@@ -22,8 +26,15 @@ import functools
 import math
 
 import torch
+import warp as wp
 
 OBS_DIMS = {"leader": 13, "follower": 11, "symmetric": 13, "critic": 20, "critic_aac": 23}
+GROUP_SHAPES = {"symmetric": (2, 13), "follower": (11,), "critic": (20,), "critic_aac": (23,)}
+"""Per-environment shapes of the groups that :func:`observe_envs` writes (``leader`` is a view of
+``symmetric``)."""
+
+BOX, ROBOT0 = 0, 1
+"""Body slots within a world: box, robot 0, robot 1, then the landmarks."""
 
 
 @functools.lru_cache(maxsize=64)
@@ -33,29 +44,11 @@ def device_constant(values: tuple, device: str) -> torch.Tensor:
     return torch.tensor(values, dtype=torch.float32, device=device)
 
 
-def wrap_angle(a: torch.Tensor) -> torch.Tensor:
-    """Wrap angles [rad] to [-pi, pi)."""
-    return torch.remainder(a + math.pi, 2 * math.pi) - math.pi
-
-
 def rotate_to_frame(vec_xy: torch.Tensor, yaw: torch.Tensor) -> torch.Tensor:
     """Express planar world vectors [..., 2] in frames of heading ``yaw`` [...]."""
     c, s = yaw.cos(), yaw.sin()
     x, y = vec_xy[..., 0], vec_xy[..., 1]
     return torch.stack([c * x + s * y, -s * x + c * y], -1)
-
-
-def quat_rotate_inverse(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
-    """Rotate world vectors v [..., 3] into body frames of quaternions q [..., 4] (x, y, z, w)."""
-    xyz, w = q[..., :3], q[..., 3:4]
-    t = 2.0 * torch.cross(xyz, v, dim=-1)
-    return v - w * t + torch.cross(xyz, t, dim=-1)
-
-
-def body_up_in_base(q: torch.Tensor) -> torch.Tensor:
-    """World z axis expressed in body frames of quaternions q [..., 4] (x, y, z, w): R^T e_z."""
-    x, y, z, w = q.unbind(-1)
-    return torch.stack([2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)], -1)
 
 
 def yaw_from_quat(q: torch.Tensor) -> torch.Tensor:
@@ -64,54 +57,115 @@ def yaw_from_quat(q: torch.Tensor) -> torch.Tensor:
     return torch.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def robot_observations(
-    robot_xy: torch.Tensor,
-    robot_yaw: torch.Tensor,
-    robot_quat: torch.Tensor,
-    robot_lin_vel: torch.Tensor,
-    obj_xy: torch.Tensor,
-    goal_xy: torch.Tensor,
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Per-robot (o_obj, o_goal, o_rest), shapes [N, 2, 2], [N, 2, 2], [N, 2, 9].
+# ---------------------------------------------------------------------------------- Warp functions
+@wp.func
+def yaw_of(q: wp.quat) -> float:
+    """Heading [rad] of a quaternion (x, y, z, w)."""
+    return wp.atan2(2.0 * (q[3] * q[2] + q[0] * q[1]), 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
 
-    robot_xy [N, 2, 2] m, robot_yaw [N, 2] rad, robot_quat [N, 2, 4], robot_lin_vel [N, 2, 3] m/s
-    (world), obj_xy [N, 2] m, goal_xy [N, 2, 2] m (the landmark each robot refers to).
+
+@wp.func
+def to_frame(v: wp.vec2, yaw: float) -> wp.vec2:
+    """A planar world vector [m] expressed in the frame of heading ``yaw`` [rad]."""
+    c = wp.cos(yaw)
+    s = wp.sin(yaw)
+    return wp.vec2(c * v[0] + s * v[1], -s * v[0] + c * v[1])
+
+
+@wp.func
+def wrap_to_pi(a: float) -> float:
+    """Angle [rad] wrapped to [-pi, pi)."""
+    two_pi = 2.0 * wp.pi
+    r = wp.mod(a + wp.pi, two_pi)
+    if r < 0.0:
+        r += two_pi
+    return r - wp.pi
+
+
+@wp.func
+def planar(p: wp.vec3) -> wp.vec2:
+    return wp.vec2(p[0], p[1])
+
+
+@wp.func
+def leader_goal(goal_pos: wp.array2d[wp.vec2], goal_index: wp.array2d[wp.int64], env: int, robot: int) -> wp.vec2:
+    """Landmark position [m] that robot ``robot``'s o_goal refers to."""
+    return goal_pos[env, int(goal_index[env, robot])]
+
+
+@wp.kernel
+def observe_envs(
+    body_q: wp.array2d[wp.transform],
+    body_qd: wp.array2d[wp.spatial_vector],
+    goal_pos: wp.array2d[wp.vec2],
+    goal_index: wp.array2d[wp.int64],
+    symmetric: wp.array3d[wp.float32],
+    follower: wp.array2d[wp.float32],
+    critic: wp.array2d[wp.float32],
+    critic_aac: wp.array2d[wp.float32],
+):
+    """Observation groups (module table) of every environment.
+
+    body_q [N, B] poses, body_qd [N, B] (linear [m/s], angular [rad/s]) world-frame velocities,
+    goal_pos [N, G] landmark positions [m], goal_index [N, 2] the landmark each robot refers to.
+    Outputs: symmetric [N, 2, 13], follower [N, 11], critic [N, 20], critic_aac [N, 23].
     """
-    o_obj = rotate_to_frame(obj_xy[:, None, :] - robot_xy, robot_yaw)
-    o_goal = rotate_to_frame(goal_xy - robot_xy, robot_yaw)
-    v_base = quat_rotate_inverse(robot_quat, robot_lin_vel)
-    g_base = -body_up_in_base(robot_quat)
-    other_xy = robot_xy.flip(1)
-    other_rel = rotate_to_frame(other_xy - robot_xy, robot_yaw)
-    other_yaw = wrap_angle(robot_yaw.flip(1) - robot_yaw)[..., None]
-    o_rest = torch.cat([v_base, g_base, other_rel, other_yaw], -1)
-    return o_obj, o_goal, o_rest
+    env = wp.tid()
+    obj_xy = planar(wp.transform_get_translation(body_q[env, BOX]))
+    obj_yaw = yaw_of(wp.transform_get_rotation(body_q[env, BOX]))
+    for i in range(2):
+        X = body_q[env, ROBOT0 + i]
+        other = body_q[env, ROBOT0 + 1 - i]
+        q = wp.transform_get_rotation(X)
+        xy = planar(wp.transform_get_translation(X))
+        yaw = yaw_of(q)
+        o_obj = to_frame(obj_xy - xy, yaw)
+        o_goal = to_frame(leader_goal(goal_pos, goal_index, env, i) - xy, yaw)
+        v_base = wp.quat_rotate_inv(q, wp.spatial_top(body_qd[env, ROBOT0 + i]))
+        g_base = wp.quat_rotate_inv(q, wp.vec3(0.0, 0.0, -1.0))
+        other_rel = to_frame(planar(wp.transform_get_translation(other)) - xy, yaw)
+        other_yaw = wrap_to_pi(yaw_of(wp.transform_get_rotation(other)) - yaw)
+        symmetric[env, i, 0] = o_obj[0]
+        symmetric[env, i, 1] = o_obj[1]
+        symmetric[env, i, 2] = o_goal[0]
+        symmetric[env, i, 3] = o_goal[1]
+        for k in range(3):
+            symmetric[env, i, 4 + k] = v_base[k]
+            symmetric[env, i, 7 + k] = g_base[k]
+        symmetric[env, i, 10] = other_rel[0]
+        symmetric[env, i, 11] = other_rel[1]
+        symmetric[env, i, 12] = other_yaw
+        if i == 1:  # the follower's groups leave out o_goal
+            follower[env, 0] = o_obj[0]
+            follower[env, 1] = o_obj[1]
+            for k in range(9):
+                follower[env, 2 + k] = symmetric[env, i, 4 + k]
+        # critic: per robot x, y, cos(yaw), sin(yaw), then per robot vx, vy, wz
+        critic[env, 4 * i + 0] = xy[0]
+        critic[env, 4 * i + 1] = xy[1]
+        critic[env, 4 * i + 2] = wp.cos(yaw)
+        critic[env, 4 * i + 3] = wp.sin(yaw)
+        qd = body_qd[env, ROBOT0 + i]
+        critic[env, 8 + 3 * i + 0] = qd[0]
+        critic[env, 8 + 3 * i + 1] = qd[1]
+        critic[env, 8 + 3 * i + 2] = qd[5]
+    goal = leader_goal(goal_pos, goal_index, env, 0)
+    critic[env, 14] = obj_xy[0]
+    critic[env, 15] = obj_xy[1]
+    critic[env, 16] = wp.cos(obj_yaw)
+    critic[env, 17] = wp.sin(obj_yaw)
+    critic[env, 18] = goal[0]
+    critic[env, 19] = goal[1]
+    for k in range(20):
+        critic_aac[env, k] = critic[env, k]
+    box_qd = body_qd[env, BOX]
+    critic_aac[env, 20] = box_qd[0]
+    critic_aac[env, 21] = box_qd[1]
+    critic_aac[env, 22] = box_qd[5]
 
 
-def observation_groups(
-    o_obj: torch.Tensor,
-    o_goal: torch.Tensor,
-    o_rest: torch.Tensor,
-    robot_xy: torch.Tensor,
-    robot_yaw: torch.Tensor,
-    robot_vel: torch.Tensor,
-    obj_xy: torch.Tensor,
-    obj_yaw: torch.Tensor,
-    obj_vel: torch.Tensor,
-    leader_goal_xy: torch.Tensor,
-) -> dict[str, torch.Tensor]:
-    """Assemble the observation groups (see the module table). robot_vel [N, 2, 3] and obj_vel
-    [N, 3] are world-frame (vx, vy, wz)."""
-    symmetric = torch.cat([o_obj, o_goal, o_rest], -1)
-    n = robot_xy.shape[0]
-    robot_pose = torch.cat([robot_xy, robot_yaw.cos()[..., None], robot_yaw.sin()[..., None]], -1).reshape(n, 8)
-    critic = torch.cat(
-        [robot_pose, robot_vel.reshape(n, 6), obj_xy, obj_yaw.cos()[:, None], obj_yaw.sin()[:, None], leader_goal_xy], -1
-    )
-    return {
-        "leader": symmetric[:, 0],
-        "follower": torch.cat([o_obj[:, 1], o_rest[:, 1]], -1),
-        "symmetric": symmetric,
-        "critic": critic,
-        "critic_aac": torch.cat([critic, obj_vel], -1),
-    }
+def groups_from_buffers(buffers: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The observation dict (module table) from the tensors :func:`observe_envs` wrote."""
+    b = buffers
+    return {"leader": b["symmetric"][:, 0], "follower": b["follower"], "symmetric": b["symmetric"], "critic": b["critic"],
+            "critic_aac": b["critic_aac"]}

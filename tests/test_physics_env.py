@@ -210,16 +210,24 @@ def test_unchecked_nonfinite_actions_become_zero_commands_and_are_reported():
     env.check_health()  # the report clears the record
 
 
-def test_static_outputs_pack_and_unpack_the_step_outputs():
-    """The CUDA-graph step hands out its results through one flat buffer per dtype."""
-    from physics.env import _StaticOutputs
+def test_static_outputs_hand_out_copies_of_the_step_buffers():
+    """The CUDA-graph step hands out its results by cloning each underlying buffer once; views
+    (strided ones included) come back with their values, and later replays leave them unchanged."""
+    from physics.env import _StaticOutputs, _carve
 
-    tree = ({"a": torch.arange(6.0).view(2, 3)}, torch.tensor([True, False]), {"b": {"c": torch.ones(4)}, "d": torch.tensor([[False], [True]])})
+    f = _carve(2, "cpu", torch.float32, {"a": (3,), "c": (2,)})
+    b = _carve(2, "cpu", torch.bool, {"x": (), "d": (1,)})
+    f["a"].copy_(torch.arange(6.0).view(2, 3))
+    f["c"].fill_(1.0)
+    b["x"].copy_(torch.tensor([True, False]))
+    b["d"].copy_(torch.tensor([[False], [True]]))
+    tree = ({"a": f["a"], "a0": f["a"][:, 0]}, b["x"], {"b": {"c": f["c"]}, "d": b["d"]})
     pack = _StaticOutputs(tree)
-    pack.write(tree)
+    assert len(pack.storages) == 2  # one float and one bool buffer
     out = pack.read()
-    assert torch.equal(out[0]["a"], tree[0]["a"]) and torch.equal(out[1], tree[1])
-    assert torch.equal(out[2]["b"]["c"], tree[2]["b"]["c"]) and torch.equal(out[2]["d"], tree[2]["d"])
-    pack.buffers[torch.float32].zero_()  # later replays do not change results already handed out
-    assert torch.equal(out[0]["a"], tree[0]["a"])
-    assert len(pack.buffers) == 2
+    assert torch.equal(out[0]["a"], torch.arange(6.0).view(2, 3)) and torch.equal(out[0]["a0"], torch.tensor([0.0, 3.0]))
+    assert torch.equal(out[1], torch.tensor([True, False])) and torch.equal(out[2]["d"], torch.tensor([[False], [True]]))
+    assert torch.equal(out[2]["b"]["c"], torch.ones(2, 2))
+    f["a"].zero_()  # the next replay overwrites the buffers: results already handed out keep their values
+    b["x"].fill_(False)
+    assert torch.equal(out[0]["a"], torch.arange(6.0).view(2, 3)) and torch.equal(out[1], torch.tensor([True, False]))
