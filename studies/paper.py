@@ -102,14 +102,14 @@ def perception_available() -> bool:
     return True
 
 
-def plot_curves(runs: Path, seeds, path: Path) -> None:
+def plot_curves(runs: Path, seeds, path: Path, methods=METHODS) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    for method in METHODS:
+    for method in methods:
         curves = [c for c in (curve(method, s, runs) for s in seeds) if c is not None]
         if not curves:
             continue
@@ -128,14 +128,14 @@ def plot_curves(runs: Path, seeds, path: Path) -> None:
     plt.close(fig)
 
 
-def trajectory_figure(seeds, runs, cfg, device, path: Path) -> None:
+def trajectory_figure(seeds, runs, cfg, device, path: Path, methods=METHODS) -> None:
     from colf_mb.evaluation import rollout
     from colf_mb.plots import save_trajectory_figure
     from physics import EnvConfig, TransportEnv
     from rl.policy import LearnedPolicy
 
     panels = []
-    for method in METHODS:
+    for method in methods:
         policy = LearnedPolicy(checkpoint_for(method, seeds[0], runs, cfg["train_steps"], cfg["num_envs"], device), device)
         env = TransportEnv(EnvConfig(num_envs=1, scenario="one_goal", seed=7, device=device, episode_length_s=cfg.get("episode_length_s", 20.0)))
         env.reset()  # the same seed gives every method the same initial state
@@ -144,25 +144,31 @@ def trajectory_figure(seeds, runs, cfg, device, path: Path) -> None:
     save_trajectory_figure(panels, path)
 
 
-def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/paper", execution: str = "both") -> str:
-    """``execution``: ``ground_truth``, ``perception`` or ``both`` (of those the protocol runs)."""
+def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/paper", execution: str = "both",
+        methods: tuple[str, ...] = METHODS) -> str:
+    """``execution``: ``ground_truth``, ``perception`` or ``both`` (of those the protocol runs);
+    ``methods``: a subset of :data:`METHODS` (e.g. the three that the paper's ordering compares)."""
     if execution not in EXECUTIONS:
         raise ValueError(f"unknown execution {execution!r}; valid choices: {', '.join(EXECUTIONS)}")
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise ValueError(f"unknown or no methods {unknown or list(methods)}; valid choices: {', '.join(METHODS)}")
     cfg = dict(QUICK if quick else FULL)
     executions = [e for e in cfg["executions"] if (e == "ground_truth" or perception_available()) and execution in (e, "both")]
     if not executions:
         raise ValueError(f"execution {execution!r}: this protocol runs only {', '.join(cfg['executions'])}")
-    folder = ResultsFolder.create(out, "paper", {"quick": quick, **cfg, "executions": executions, "runs": runs}, device)
+    folder = ResultsFolder.create(out, "paper", {"quick": quick, **cfg, "executions": executions, "runs": runs, "methods": list(methods)}, device)
     runs_path = Path(runs)
     rows = [
         evaluate_method(m, cfg["seeds"], runs_path, cfg, device, execution, scenario)
-        for execution in executions for scenario in ("one_goal", "two_goal") for m in METHODS
+        for execution in executions for scenario in ("one_goal", "two_goal") for m in methods
     ]
     folder.write_rows("paper_table", rows)
-    plot_curves(runs_path, cfg["seeds"], folder.path / "learning_curves.png")
-    trajectory_figure(cfg["seeds"], runs_path, cfg, device, folder.path / "trajectories.png")
-    colf = next(r for r in rows if r["method"] == "CoLF" and r["scenario"] == "one_goal")
+    plot_curves(runs_path, cfg["seeds"], folder.path / "learning_curves.png", methods)
+    trajectory_figure(cfg["seeds"], runs_path, cfg, device, folder.path / "trajectories.png", methods)
+    first = next(r for r in rows if r["scenario"] == "one_goal")
+    colf = next((r for r in rows if r["method"] == "CoLF" and r["scenario"] == "one_goal"), first)
     return folder.write_summary(
-        f"paper: CoLF one_goal ({colf['execution']}) SR<0.75 {colf['sr_075_mean']:.2f}+-{colf['sr_075_std']:.2f} over {colf['seeds']} "
-        f"seed(s) (paper: {PAPER_SR075_ONE_GOAL_COLF}); {len(rows)} rows"
+        f"paper: {colf['method']} one_goal ({colf['execution']}) SR<0.75 {colf['sr_075_mean']:.2f}+-{colf['sr_075_std']:.2f} over {colf['seeds']} "
+        f"seed(s) (paper, CoLF: {PAPER_SR075_ONE_GOAL_COLF}); {len(rows)} rows"
     )

@@ -59,6 +59,16 @@ def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):
         assert 0.55 < float(r["ogd_mean_mean"]) < 10.0  # the box centre cannot come nearer than ~0.6 m
 
 
+def test_paper_study_runs_a_subset_of_methods_and_rejects_unknown_ones(tmp_path):
+    from studies import paper
+
+    paper.run(str(tmp_path), quick=True, runs=str(tmp_path / "no_runs"), methods=("mappo", "colf"))
+    rows = list(csv.DictReader(open(tmp_path / "paper" / "paper_table.csv")))
+    assert sorted({r["method"] for r in rows}) == ["CoLF", "MAPPO"] and len(rows) == 4
+    with pytest.raises(ValueError, match="valid choices: mappo"):
+        paper.run(str(tmp_path / "bad"), quick=True, methods=("colf", "ippo"))
+
+
 def test_quick_misalignment_study_finds_the_two_goal_ambiguity(tmp_path):
     """Leader and follower start on opposite sides of the two green cylinders: each grounds the
     nearer one, so their goal estimates disagree by about the landmarks' 3 m spacing."""

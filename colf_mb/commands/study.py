@@ -19,6 +19,7 @@ def register(groups: dict) -> None:
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
         execution: str = typer.Option("both", help="paper only: ground_truth, perception or both."),
+        methods: str = typer.Option("", help="paper only: comma-separated subset of mappo, mappo_aac, colf_no_aac, colf_no_ce, colf (default: all)."),
     ) -> None:
         """Run a study; writes CSV, Markdown tables, PNG figures and provenance, prints a one-line summary."""
         if name not in STUDIES:
@@ -29,5 +30,11 @@ def register(groups: dict) -> None:
             if err.name != f"studies.{name}":
                 raise
             raise typer.BadParameter(f"study {name!r} is not implemented yet") from err
-        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": {"runs": runs, "execution": execution}}.get(name, {})
+        paper = {"runs": runs, "execution": execution}
+        if methods:
+            paper["methods"] = tuple(m.strip() for m in methods.split(",") if m.strip())
+            unknown = [m for m in paper["methods"] if m not in module.METHODS] if name == "paper" else []
+            if unknown:
+                raise typer.BadParameter(f"unknown methods {unknown}; valid choices: {', '.join(module.METHODS)}")
+        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper}.get(name, {})
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))
