@@ -6,8 +6,8 @@
 #   bash studies/gpu_session.sh env   "$OUT"  # install, GPU tests, environment scaling sweep
 #   bash studies/gpu_session.sh bench "$OUT"  # training, perception and gradient throughput
 #   bash studies/gpu_session.sh train "$OUT"  # SEEDS x 5 methods side by side (studies/gpu_train.sh)
-#   bash studies/gpu_session.sh paper "$OUT"  # the paper study's perception-based execution of those
-#                                             # runs plus the seed-0 runs carried in runs/paper
+#   bash studies/gpu_session.sh paper "$OUT"  # the paper study's perception-based execution of the runs
+#                                             # carried in runs/paper (this session's runs fill gaps only)
 # Phases that find the wheels not yet installed install them first.
 set -uo pipefail
 phase=${1:?phase: env, check, bench, train or paper}
@@ -68,7 +68,8 @@ train)
 paper)
   runs=/tmp/colf-gpu/paper_runs
   mkdir -p $runs && cp -r runs/paper/* $runs/ 2>/dev/null
-  for r in /tmp/colf-gpu/train/runs/*_seed*; do [ -d "$r/checkpoints" ] && ln -sfn "$r" "$runs/$(basename "$r")"; done
+  # runs trained in this session fill in only what the carried runs/paper lacks: one table, one budget
+  for r in /tmp/colf-gpu/train/runs/*_seed*; do [ -d "$r/checkpoints" ] && [ ! -e "$runs/$(basename "$r")" ] && ln -sfn "$r" "$runs/$(basename "$r")"; done
   ls $runs
   timeout 580 python3 -m colf_mb study paper --execution "${EXECUTION:-perception}" --device cuda:0 --runs $runs --out "$keep" 2>&1 | tail -5
   stamp "paper study done"
