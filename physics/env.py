@@ -166,6 +166,7 @@ class TransportEnv:
         self.goal_pos = torch.zeros(n, self.scenario.num_landmarks, 2, device=self.device)
         self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
         self._stream = wp.Stream(self.device) if self.device.startswith("cuda") else None
+        self._warp_streams: dict[int, tuple] = {}  # torch stream handle -> (torch stream, its Warp stream)
         self._graph = None  # CUDA graph of one control period of physics (see simulate)
         self._warm = False
         self._graph_step = None  # the whole step captured (see step)
@@ -380,7 +381,7 @@ class TransportEnv:
         if self._stream is None:
             yield
             return
-        torch_stream = wp.stream_from_torch(torch.cuda.current_stream(self.device))
+        torch_stream = self._warp_stream(torch.cuda.current_stream(self.device))
         self._stream.wait_stream(torch_stream)
         with wp.ScopedStream(self._stream):
             yield
@@ -390,8 +391,17 @@ class TransportEnv:
     def _launch(self, kernel, dim, inputs) -> None:
         """Launch a task kernel on torch's current stream, so that it is ordered with the torch work
         around it (and captured with it in the step's CUDA graph)."""
-        stream = wp.stream_from_torch(torch.cuda.current_stream(self.device)) if self._stream is not None else None
+        stream = self._warp_stream(torch.cuda.current_stream(self.device)) if self._stream is not None else None
         wp.launch(kernel, dim=dim, inputs=inputs, device=self.device, stream=stream, record_tape=False)
+
+    def _warp_stream(self, torch_stream) -> wp.Stream:
+        """The Warp stream of a torch CUDA stream, made once per stream: Warp unregisters an external
+        stream's handle when any of its wrappers is deleted, so a temporary wrapper would break the
+        later ones (capture fails with "unknown stream")."""
+        key = torch_stream.cuda_stream
+        if key not in self._warp_streams:
+            self._warp_streams[key] = (torch_stream, wp.stream_from_torch(torch_stream))
+        return self._warp_streams[key][1]
 
     def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos, goal_index) -> None:
         """Place object [N, 3], robots [N, 2, 3] and landmarks [N, G, 2] of the environments in ``mask``
@@ -569,7 +579,7 @@ class TransportEnv:
                 "set EnvConfig(cuda_graph=False)"
             )
         stream = torch.cuda.Stream(self.device)
-        warp_stream = wp.stream_from_torch(stream)
+        warp_stream = self._warp_stream(stream)
         inputs = actions.clone()
         stream.wait_stream(torch.cuda.current_stream(self.device))
         with torch.cuda.stream(stream), wp.ScopedStream(warp_stream):
