@@ -23,11 +23,17 @@ def save_figure(fig, path: str | Path, dpi: int = 120) -> Path:
     return path
 
 
+def _host(values) -> np.ndarray:
+    """A numpy array of a tensor on any device (or of array-likes)."""
+    return values.detach().cpu().numpy() if hasattr(values, "detach") else np.asarray(values)
+
+
 def trajectory_panel(ax, object_traj, robot_traj, goal_pos, title: str, trial: int = 0) -> None:
-    """Draw one trial's paths: object_traj [T, N, 3], robot_traj [T, N, 2, 3], goal_pos [N, G, 2]."""
-    obj = np.asarray(object_traj)[:, trial]
-    rob = np.asarray(robot_traj)[:, trial]
-    for g in np.asarray(goal_pos)[trial]:
+    """Draw one trial's paths: object_traj [T, N, 3], robot_traj [T, N, 2, 3], goal_pos [N, G, 2]
+    (tensors on any device, or arrays)."""
+    obj = _host(object_traj)[:, trial]
+    rob = _host(robot_traj)[:, trial]
+    for g in _host(goal_pos)[trial]:
         ax.add_patch(plt.Circle(g, LANDMARK_RADIUS, color="tab:green", alpha=0.4))
     ax.plot(obj[:, 0], obj[:, 1], color="tab:red", lw=2, label="box")
     half = 0.5 * BOX_SIZE[0]
