@@ -141,7 +141,7 @@ class PushController:
 
     def stats(self) -> dict:
         """Solve counters and times (see :class:`SolveStats`) plus the approach's time-outs."""
-        return {**self.stats_.summary(), "approach_timeouts": self.approach.timeouts}
+        return {**self.stats_.summary(), "approach_timeouts": self.approach.timeouts, "approach_yield_steps": self.approach.yield_steps}
 
     # ----- push phase ---------------------------------------------------------------------------
     def planner_for(self, env, e: int):

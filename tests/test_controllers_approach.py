@@ -1,0 +1,75 @@
+"""Approach phase (controllers/approach.py): footprints, slot order, and collision-free approaches
+from the evaluation scenarios' starts (numbers over seeded trials, not a smoke test)."""
+
+import math
+
+import pytest
+import torch
+
+from controllers.approach import PUSH, STAGE, ApproachPlanner
+
+
+def _pose(x, y, yaw):
+    return torch.tensor([x, y, yaw])
+
+
+def test_footprint_gap_accounts_for_the_robots_length_and_width():
+    planner = ApproachPlanner()  # 0.6 x 0.3 m robots
+    side_by_side, _ = planner.footprint_gap(_pose(0.0, 0.4, 0.0), _pose(0.0, 0.0, 0.0))
+    end_to_end, unit = planner.footprint_gap(_pose(0.7, 0.0, 0.0), _pose(0.0, 0.0, 0.0))
+    crossing, _ = planner.footprint_gap(_pose(0.0, 0.0, 0.5 * math.pi), _pose(0.0, 0.0, 0.0))
+    t_bone, _ = planner.footprint_gap(_pose(0.0, 0.55, 0.5 * math.pi), _pose(0.0, 0.0, 0.0))
+    assert float(side_by_side) == pytest.approx(0.1, abs=1e-5)
+    assert float(end_to_end) == pytest.approx(0.1, abs=1e-5) and unit.tolist() == pytest.approx([1.0, 0.0])
+    assert float(crossing) < 0.0
+    # nose of one robot 0.55 m from the other's centre line: 0.1 m clear of its side (the old
+    # centre-distance repulsion, 0.36 m, would not act at all here)
+    assert float(t_bone) == pytest.approx(0.1, abs=1e-5)
+
+
+def _approach_only(scenario: str, trials: int, seed: int, contact: str = "attached", max_s: float = 10.0) -> dict:
+    """Run the approach alone (zero commands after hand-over) and count what happened."""
+    from physics import EnvConfig, TransportEnv
+
+    env = TransportEnv(EnvConfig(num_envs=trials, scenario=scenario, contact=contact, box_mass=11.0, box_friction=0.5,
+                                 robot_box_friction=0.5, episode_length_s=max_s + 1.0, seed=seed))
+    env.reset()
+    planner = ApproachPlanner()
+    planner.reset(env)
+    collided = torch.zeros(trials, dtype=torch.bool)
+    box_in_stage = torch.zeros(trials, dtype=torch.bool)
+    handed_over = torch.zeros(trials, dtype=torch.bool)
+    for _ in range(int(max_s / env.dt)):
+        commands, pushing = planner.step(env)
+        handed_over |= pushing
+        if handed_over.all():
+            break
+        staging = planner.phase == STAGE
+        commands = torch.where(pushing[:, None, None], torch.zeros_like(commands), commands)
+        _, _, terminated, _, info = env.step(commands)
+        collided |= info["robots_collided"]
+        box_in_stage |= (info["box_contact"] & staging).any(-1)
+        assert not terminated.any(), "an approach must not end an episode"
+    return {"collided": int(collided.sum()), "box_in_stage": int(box_in_stage.sum()), "handed_over": int(handed_over.sum()),
+            "timeouts": planner.timeouts, "yield_steps": planner.yield_steps, "swap": planner.swap.clone()}
+
+
+@pytest.mark.parametrize("scenario", ["side_goal", "one_goal", "two_goal"])
+def test_approach_reaches_the_slots_without_robot_robot_or_robot_box_contact(scenario):
+    """16 seeded trials per scenario, attached: every environment hands over by docking (no
+    time-out), with zero robot-robot collisions and no box contact before docking. Before the
+    angular slot order and the yield rule, these same trials collided in 12 of 16 (side_goal),
+    0 of 16 (one_goal) and 6 of 16 (two_goal) approaches."""
+    out = _approach_only(scenario, trials=16, seed=0)
+    assert out["collided"] == 0 and out["box_in_stage"] == 0, out
+    assert out["handed_over"] == 16 and out["timeouts"] == 0, out
+    if scenario == "side_goal":
+        assert out["yield_steps"] > 0, out  # the crossing is resolved by the yield rule, not by luck
+
+
+def test_side_goal_slots_follow_the_robots_order_around_the_box():
+    """side_goal: the push heads +y, so robot 1 (starting north-west, going round the west side)
+    takes the left (west) slot and robot 0 the right one: no swap. The old straight-line assignment
+    swapped 5 of these 8 starts (and all 5 approaches collided)."""
+    out = _approach_only("side_goal", trials=8, seed=1, max_s=0.1)
+    assert not out["swap"].any()
