@@ -5,11 +5,19 @@ over box-ground friction, box mass and goal direction (``one_goal`` straight ahe
 requiring a turn). Per cell: SR (delta < 0.65 m) with a bootstrap 95 % interval over trials, OGD
 with its interval, contact-loss events per trial, terminations. The figure shows SR per controller
 against the condition, one panel per contact mode.
+
+Parallel runs: ``jobs`` > 1 (``colf-mb study rigid_vs_free --jobs N``) evaluates the cells in a
+pool of N processes (spawned, 1 torch thread each; one controller per name per process); the rows
+come back in the grid's order and go to the same CSV, Markdown and figure writers as a serial
+run, so the outputs do not depend on N. ``controllers`` (``--controllers a,b``) runs a subset.
 """
 
 from __future__ import annotations
 
 import itertools
+import os
+from concurrent.futures import ProcessPoolExecutor
+import multiprocessing
 
 import numpy as np
 
@@ -85,9 +93,35 @@ def plot(rows: list[dict], path) -> None:
     plt.close(fig)
 
 
-def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None) -> str:
+def cells(cfg: dict, names: list[str]) -> list[tuple]:
+    """The grid's cells (controller, contact, friction, mass, scenario), in the table's order."""
+    return [(name, *cell) for name in names for cell in itertools.product(cfg["contacts"], cfg["frictions"], cfg["masses"], cfg["scenarios"])]
+
+
+_WORKER_CONTROLLERS: dict = {}
+
+
+def _init_worker() -> None:
+    """Pool process: 1 torch/OpenMP thread (the pool gives the parallelism)."""
+    os.environ["OMP_NUM_THREADS"] = "1"
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _evaluate_in_worker(cell: tuple, trials: int, episode_length_s: float, device: str) -> dict:
+    from colf_mb.registry import make_controller
+
+    name = cell[0]
+    if name not in _WORKER_CONTROLLERS:
+        _WORKER_CONTROLLERS[name] = make_controller(name, device)
+    return evaluate_cell(_WORKER_CONTROLLERS[name], *cell, trials, episode_length_s, device)
+
+
+def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None, jobs: int = 1) -> str:
     """``controllers``: names in :mod:`colf_mb.registry` (default ``CONTROLLERS``); ``trials``
-    overrides the protocol's trials per cell (recorded in the provenance)."""
+    overrides the protocol's trials per cell (recorded in the provenance); ``jobs``: processes
+    evaluating cells in parallel (1: in this process)."""
     from colf_mb.registry import CONTROLLERS as REGISTERED, make_controller
 
     cfg = dict(QUICK if quick else FULL)
@@ -95,16 +129,25 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
         if trials < 1:
             raise ValueError(f"trials must be at least 1, got {trials}")
         cfg["trials"] = trials
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     names = [c for c in (controllers or CONTROLLERS)]
     missing = [c for c in names if c not in REGISTERED]
     if missing:
         raise RuntimeError(f"rigid_vs_free needs controllers that are not registered: {', '.join(missing)}")
-    folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, **cfg}, device)
-    rows = []
-    for name in names:
-        controller = make_controller(name, device)
-        for contact, friction, mass, scenario in itertools.product(cfg["contacts"], cfg["frictions"], cfg["masses"], cfg["scenarios"]):
-            rows.append(evaluate_cell(controller, name, contact, friction, mass, scenario, cfg["trials"], cfg["episode_length_s"], device))
+    folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, "jobs": jobs, **cfg}, device)
+    grid = cells(cfg, names)
+    if jobs == 1:
+        rows, built = [], {}
+        for cell in grid:
+            if cell[0] not in built:
+                built[cell[0]] = make_controller(cell[0], device)
+            rows.append(evaluate_cell(built[cell[0]], *cell, cfg["trials"], cfg["episode_length_s"], device))
+    else:
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(jobs, len(grid)), mp_context=context, initializer=_init_worker) as pool:
+            futures = [pool.submit(_evaluate_in_worker, cell, cfg["trials"], cfg["episode_length_s"], device) for cell in grid]
+            rows = [f.result() for f in futures]
     folder.write_rows("rigid_vs_free", rows)
     plot(rows, folder.path / "rigid_vs_free.png")
     by = {(r["controller"], r["contact"]): [] for r in rows}

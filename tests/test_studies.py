@@ -101,3 +101,29 @@ def test_quick_rigid_vs_free_study_compares_every_controller_in_both_modes(tmp_p
         assert float(r["ogd_lo"]) <= float(r["ogd_mean"]) <= float(r["ogd_hi"])
         assert float(r["contact_losses_mean"]) >= 0.0
     assert (folder / "rigid_vs_free.png").stat().st_size > 1000
+
+
+def test_rigid_vs_free_runs_its_cells_in_parallel_processes_with_the_serial_rows(tmp_path):
+    """--jobs 2 over the quick grid of one controller: the same CSV as the serial run (rows in the
+    grid's order, same numbers), and the figure and provenance from the same writers."""
+    from studies import rigid_vs_free
+
+    for jobs in (1, 2):
+        rigid_vs_free.run(str(tmp_path / f"jobs{jobs}"), quick=True, controllers=["ff_leader_follower"], trials=2, jobs=jobs)
+    serial, parallel = ((tmp_path / f"jobs{j}" / "rigid_vs_free" / "rigid_vs_free.csv").read_text() for j in (1, 2))
+    assert parallel == serial and len(serial.strip().splitlines()) == 1 + len(rigid_vs_free.QUICK["contacts"])
+    folder = tmp_path / "jobs2" / "rigid_vs_free"
+    assert json.loads((folder / "provenance.json").read_text())["config"]["jobs"] == 2
+    assert (folder / "rigid_vs_free.png").stat().st_size > 1000 and (folder / "rigid_vs_free.md").exists()
+
+
+def test_study_cli_parallel_options_are_checked():
+    from typer.testing import CliRunner
+
+    from colf_mb.cli import app
+
+    cli = CliRunner()
+    assert cli.invoke(app, ["study", "scaling", "--jobs", "2"]).exit_code != 0
+    assert cli.invoke(app, ["study", "rigid_vs_free", "--jobs", "0"]).exit_code != 0
+    out = cli.invoke(app, ["study", "rigid_vs_free", "--controllers", "no_such_controller"])
+    assert out.exit_code != 0 and "no_such_controller" in str(out.exception or out.output)

@@ -19,6 +19,9 @@ def register(groups: dict) -> None:
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
         execution: str = typer.Option("both", help="paper only: ground_truth, perception or both."),
+        controllers: str = typer.Option("", help="rigid_vs_free only: comma-separated registry names (default: the study's list)."),
+        jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's cells in parallel (1 torch thread each)."),
+        trials: int = typer.Option(0, help="rigid_vs_free only: trials per cell instead of the protocol's (0: the protocol's)."),
     ) -> None:
         """Run a study; writes CSV, Markdown tables, PNG figures and provenance, prints a one-line summary."""
         if name not in STUDIES:
@@ -29,5 +32,10 @@ def register(groups: dict) -> None:
             if err.name != f"studies.{name}":
                 raise
             raise typer.BadParameter(f"study {name!r} is not implemented yet") from err
-        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": {"runs": runs, "execution": execution}}.get(name, {})
+        rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None}
+        if name != "rigid_vs_free" and (controllers or jobs != 1 or trials):
+            raise typer.BadParameter("--controllers, --jobs and --trials apply to rigid_vs_free only")
+        if jobs < 1:
+            raise typer.BadParameter(f"--jobs must be at least 1, got {jobs}")
+        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": {"runs": runs, "execution": execution}, "rigid_vs_free": rigid}.get(name, {})
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))
