@@ -12,7 +12,8 @@ NMPC (``leader``, ``centralised``), in the output folder:
 
 linear MPC (``linear``):
 
-- ``qp_data.casadi`` and ``qp_data.c`` (in ``liblinear_mpc.so``): p -> the QP's data;
+- ``qp_data.casadi`` and ``qp_data.c`` (in ``liblinear_mpc.so``): p -> the QP's (equilibrated) data
+  and its constant scalings D, E (the solution is w = w_bar + D x);
 - ``osqp/``: OSQP's generated C for the QP (``codegen``, matrices mode: P and A values are
   updated each solve), compiled with ``lmpc_wrapper.c`` and ``qp_data.c`` into
   ``liblinear_mpc.so`` (a C entry point ``lmpc_solve``, see ``README.md``).
@@ -240,11 +241,11 @@ class ExportedLinearMPC:
 
     def solve(self, p):
         out = self.qp_data(p)
-        w_bar, px, q, ax, lo, hi = (np.asarray(v.nonzeros() if i in (1, 3) else v, dtype=np.float64).ravel() for i, v in enumerate(out))
+        w_bar, px, q, ax, lo, hi, scale, _ = (np.asarray(v.nonzeros() if i in (1, 3) else v, dtype=np.float64).ravel() for i, v in enumerate(out))
         n, m = self.dims["n"], self.dims["m"]
         x, y, info = np.zeros(n), np.zeros(m), np.zeros(2, dtype=np.int32)
         flag = self.lib.lmpc_solve(px, ax, q, lo, hi, self.manifest["rho_cold"], np.zeros(n), np.zeros(m), x, y, info)
-        w = w_bar + x
+        w = w_bar + scale * x  # the QP is in the scaled step x = D^-1 dw
         success = flag == 0 and int(info[0]) == 1 and bool(np.all(np.isfinite(w)))
         return w[self.manifest["twist0_index"]], w, success
 
@@ -298,11 +299,13 @@ shifted, else zero), as controllers/base.py does.
 LINEAR_README = """# Exported {mode} linear MPC (OSQP)
 
 The NMPC's problem linearised about the current state (controllers/linear_mpc.py), as a sparse QP
-in the step dw from w_bar: min 1/2 dw'P dw + q'dw s.t. l <= A dw <= u; n = {n}, m = {m}.
+in the scaled step x from w_bar (dw = D x, D a constant diagonal scaling; the constraint rows are
+scaled by the constant E): min 1/2 x'P x + q'x s.t. l <= A x <= u; n = {n}, m = {m}. The data is
+already equilibrated, so OSQP runs with scaling 0.
 
 ## Files
-- `qp_data.casadi` / `qp_data.c`: `qp_data(p[{n_p}]) -> (w_bar[{n}], P, q, A, l, u)` (P upper triangular
-  with {nnz_p} structural nonzeros, A with {nnz_a}, CSC order).
+- `qp_data.casadi` / `qp_data.c`: `qp_data(p[{n_p}]) -> (w_bar[{n}], P, q, A, l, u, D[{n}], E[{m}])` (P upper
+  triangular with {nnz_p} structural nonzeros, A with {nnz_a}, CSC order; D and E constant).
 - `osqp/`: OSQP's generated C (matrices mode) of this QP.
 - `lmpc_wrapper.c`: `int lmpc_solve(Px, Ax, q, l, u, rho, x_warm, y_warm, x_out, y_out, info)`:
   updates the generated problem, starts from (x_warm, y_warm) with step size rho, solves;
@@ -313,7 +316,7 @@ in the step dw from w_bar: min 1/2 dw'P dw + q'dw s.t. l <= A dw <= u; n = {n}, 
 - `manifest.json`: sizes, OSQP settings, layouts.
 
 ## Inputs and outputs
-p: as the NMPC's ({p}). Solution w = w_bar + x_out; twist0 = w[{twist0_index}] (vx, vy [m/s],
+p: as the NMPC's ({p}). Solution w = w_bar + D * x_out (elementwise); twist0 = w[{twist0_index}] (vx, vy [m/s],
 wz [rad/s]) in the box frame; robot i's command u_i = J_i twist0. Use it only if info[0] == 1.
 """
 

@@ -11,9 +11,17 @@ gradient 2 J_r^T r. In the step dw:
 
 The QP's matrices come from one CasADi function ``qp_data(p)`` (the same parameter vector as the
 NMPC), with a fixed sparsity, so OSQP is set up once and then only updated (``update`` of the
-values of P and A, q, l, u) and warm-started from the previous solution shifted by one interval.
-The same split is what :mod:`controllers.export` ships: ``qp_data`` as CasADi C code and the
-OSQP problem as OSQP's generated C.
+values of P and A, q, l, u) and warm-started from the previous primal and dual solution shifted by
+one interval. The same split is what :mod:`controllers.export` ships: ``qp_data`` as CasADi C code
+and the OSQP problem as OSQP's generated C.
+
+Scaling: OSQP's own (Ruiz) equilibration is recomputed from scratch at every matrix update, which
+was two thirds of the update's cost (10 passes over P and A, about 0.13 ms of 0.18 ms here). The QP
+is instead equilibrated once, when ``qp_data`` is built, by OSQP's Ruiz iteration (without its cost
+normalisation) on the QP at the nominal parameters (:func:`ruiz_equilibration`), and ``qp_data`` returns the scaled QP in
+x = D^-1 dw: ``P_s = D P D``, ``q_s = D q``, ``A_s = E A D``, ``l_s = E l``, ``u_s = E u`` (infinite
+bounds stay +-1e30), with OSQP's scaling off. The cost is not normalised (OSQP's c = 1), so OSQP's
+dual tolerance stays in the cost's units; dw = D x and the duals are y = E y_s.
 """
 
 from __future__ import annotations
@@ -46,9 +54,38 @@ class OSQPSettings(StrictOptions):
     check_termination: int = 5  # check convergence every 5 ADMM iterations (25: 0.34 ms, 5: 0.27 ms median QP here)
     option_noun = "OSQP setting"
 
-
     def as_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self)} | {"verbose": False, "warm_starting": True}
+        """Settings passed to OSQP. ``scaling`` is 0: the QP from :func:`build_qp_data` is already
+        equilibrated (module docstring), and OSQP would otherwise redo it at every update."""
+        return {f.name: getattr(self, f.name) for f in fields(self)} | {"verbose": False, "warm_starting": True, "scaling": 0}
+
+
+SCALING_ITERATIONS = 10
+"""Ruiz iterations of the build-time equilibration (OSQP's default number of scaling iterations)."""
+_SCALING_MIN, _SCALING_MAX = 1e-4, 1e4  # OSQP's MIN_SCALING and MAX_SCALING
+
+
+def ruiz_equilibration(P: sp.spmatrix, A: sp.spmatrix, iterations: int = SCALING_ITERATIONS) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal scalings (D [n], E [m]) that equilibrate the KKT matrix [[P, A^T], [A, 0]] (P: upper
+    triangle of the Hessian) by modified Ruiz iteration, the algorithm of OSQP's ``scale_data``:
+    each pass divides every column of the KKT matrix by the square root of its infinity norm
+    (norms below 1e-4 count as 1, above 1e4 as 1e4). No cost normalisation (c = 1)."""
+    P = sp.csc_matrix(P)
+    full = abs(P + sp.triu(P, 1).T).tocsc()
+    A = abs(sp.csc_matrix(A))
+    D, E = np.ones(P.shape[0]), np.ones(A.shape[0])
+
+    def limited(norms):
+        return np.minimum(np.where(norms < _SCALING_MIN, 1.0, norms), _SCALING_MAX)
+
+    for _ in range(iterations):
+        scaled_p = sp.diags(D) @ full @ sp.diags(D)
+        scaled_a = sp.diags(E) @ A @ sp.diags(D)
+        col = np.maximum(scaled_p.max(axis=0).toarray().ravel(), scaled_a.max(axis=0).toarray().ravel())
+        row = scaled_a.max(axis=1).toarray().ravel()
+        D = D / np.sqrt(limited(col))
+        E = E / np.sqrt(limited(row))
+    return D, E
 
 
 def _csc(sparsity: ca.Sparsity, values) -> sp.csc_matrix:
@@ -59,12 +96,9 @@ def _csc(sparsity: ca.Sparsity, values) -> sp.csc_matrix:
     return sp.csc_matrix((np.asarray(values, dtype=float).ravel(), indices, indptr), shape=(rows, cols))
 
 
-def build_qp_data(nmpc: RigidTransportNMPC) -> ca.Function:
-    """``qp_data(p) -> (w_bar, P_nz, q, A_nz, l, u)``: the linearised QP's data (see module docstring).
-
-    P is upper triangular; A = [J_g; rows of I for the variables with a finite bound]; the nonzeros are in CasADi's (column-major) order of the
-    sparsities ``qp_data.sparsity_out("P")`` and ``("A")``. Infinite bounds become -+1e30.
-    """
+def _unscaled_qp(nmpc: RigidTransportNMPC) -> tuple[list, np.ndarray, np.ndarray, np.ndarray]:
+    """SX expressions (w_bar, P, q, A, lower, upper) of the unscaled QP in p, and the masks of the
+    rows of A whose lower / upper bound is infinite, and the bounded variables' indices."""
     P = nmpc._P
     w = nmpc._w
     w_bar = nmpc.linearisation_point(P)
@@ -76,31 +110,64 @@ def build_qp_data(nmpc: RigidTransportNMPC) -> ca.Function:
     bounds = nmpc.bounds
     bounded = np.flatnonzero(np.isfinite(bounds["lbx"]) | np.isfinite(bounds["ubx"]))  # variable bounds worth a row
     a_mat = ca.vertcat(jg, ca.DM.eye(w.shape[0])[bounded.tolist(), :])
-    lbg = np.maximum(bounds["lbg"], -OSQP_INF)
-    ubg = np.minimum(bounds["ubg"], OSQP_INF)
-    lbw = np.maximum(bounds["lbx"][bounded], -OSQP_INF)
-    ubw = np.minimum(bounds["ubx"][bounded], OSQP_INF)
-    lower = ca.vertcat(ca.DM(lbg) - g, ca.DM(lbw) - w[bounded.tolist()])
-    upper = ca.vertcat(ca.DM(ubg) - g, ca.DM(ubw) - w[bounded.tolist()])
-    outs = [w, hess, grad, a_mat, ca.fmax(lower, -OSQP_INF), ca.fmin(upper, OSQP_INF)]
-    outs = [ca.densify(o) if i not in (1, 3) else o for i, o in enumerate(ca.substitute(outs, [w], [w_bar]))]  # vectors dense
-    return ca.Function("qp_data", [P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u"])
+    lower_bound = np.concatenate([bounds["lbg"], bounds["lbx"][bounded]])
+    upper_bound = np.concatenate([bounds["ubg"], bounds["ubx"][bounded]])
+    no_lower, no_upper = ~np.isfinite(lower_bound), ~np.isfinite(upper_bound)
+    value = ca.vertcat(g, w[bounded.tolist()])
+    lower = ca.DM(np.where(no_lower, 0.0, lower_bound)) - value
+    upper = ca.DM(np.where(no_upper, 0.0, upper_bound)) - value
+    outs = ca.substitute([w, hess, grad, a_mat, lower, upper], [w], [w_bar])
+    return outs, no_lower, no_upper, bounded
+
+
+def build_qp_data(nmpc: RigidTransportNMPC, scaling_iterations: int = SCALING_ITERATIONS) -> ca.Function:
+    """``qp_data(p) -> (w_bar, P, q, A, l, u, D, E)``: the linearised, equilibrated QP's data (see
+    the module docstring); the step is dw = D x for the QP's solution x.
+
+    P is upper triangular; A = E [J_g; rows of I for the variables with a finite bound] D; the
+    nonzeros are in CasADi's (column-major) order of the sparsities ``qp_data.sparsity_out("P")``
+    and ``("A")``. Infinite bounds are -+1e30. D [n] and E [m] are constants (the Ruiz scaling of
+    the QP at :func:`controllers.nmpc.nominal_parameters`, ``scaling_iterations`` passes; 0: none).
+    """
+    from controllers.nmpc import nominal_parameters
+
+    (w_bar, hess, grad, a_mat, lower, upper), no_lower, no_upper, _ = _unscaled_qp(nmpc)
+    nominal = ca.Function("qp_matrices", [nmpc._P], [hess, a_mat])(nominal_parameters(nmpc))
+    D, E = ruiz_equilibration(nominal[0].sparse(), nominal[1].sparse(), scaling_iterations)
+    d_mat, e_mat = ca.diag(ca.DM(D)), ca.diag(ca.DM(E))
+    hess = ca.mtimes(ca.mtimes(d_mat, hess), d_mat)
+    a_mat = ca.mtimes(ca.mtimes(e_mat, a_mat), d_mat)
+    grad = ca.DM(D) * grad
+    lower = _bound(E, lower, no_lower, -OSQP_INF)
+    upper = _bound(E, upper, no_upper, OSQP_INF)
+    outs = [w_bar, hess, grad, a_mat, lower, upper, ca.DM(D), ca.DM(E)]
+    outs = [o if i in (1, 3) else ca.densify(ca.SX(o)) for i, o in enumerate(outs)]  # vectors dense
+    return ca.Function("qp_data", [nmpc._P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u", "D", "E"])
+
+
+def _bound(scale: np.ndarray, expr, infinite: np.ndarray, inf: float):
+    """E * expr where the bound is finite, the constant +-1e30 where it is infinite."""
+    return ca.DM(np.where(infinite, 0.0, scale)) * expr + ca.DM(np.where(infinite, inf, 0.0))
 
 
 class _EvaluationBuffer:
     """A CasADi function evaluated into preallocated numpy arrays (CasADi's ``Function.buffer``):
-    about 0.08 ms per call here instead of 0.3 ms through DM outputs and their conversion."""
+    about 0.05 ms per call here instead of 0.3 ms through DM outputs and their conversion. The
+    outputs are consecutive views of one array, ``flat``, so one reduction checks them all."""
 
     def __init__(self, function: ca.Function):
         self._arg = np.zeros(function.nnz_in(0))
-        self._res = {name: np.zeros(function.nnz_out(i)) for i, name in enumerate(function.name_out())}
+        sizes = [function.nnz_out(i) for i in range(function.n_out())]
+        self.flat = np.zeros(sum(sizes))
+        ends = np.cumsum(sizes)
+        self._res = {name: self.flat[end - size : end] for name, size, end in zip(function.name_out(), sizes, ends)}
         self._buf, self._eval = function.buffer()
         self._buf.set_arg(0, memoryview(self._arg))
         for i, out in enumerate(self._res.values()):
             self._buf.set_res(i, memoryview(out))
 
     def __call__(self, p: np.ndarray) -> dict:
-        self._arg[:] = np.asarray(p, dtype=float).ravel()
+        self._arg[:] = np.ravel(p)
         self._eval()
         return self._res
 
@@ -123,6 +190,9 @@ class LinearMPCSolver:
         self.p_sparsity = self.qp_data.sparsity_out("P")
         self.a_sparsity = self.qp_data.sparsity_out("A")
         self.n_w = nmpc._n_w
+        import osqp
+
+        self._solved = osqp.SolverStatus.OSQP_SOLVED
 
     @property
     def qp_data(self) -> ca.Function:
@@ -134,6 +204,30 @@ class LinearMPCSolver:
     def qp_data(self, function: ca.Function) -> None:
         self._qp_data = function
         self._buffer = _EvaluationBuffer(function)
+        self._dual_shift = self._dual_shift_index()
+        row_scale = self.evaluate(np.zeros(function.nnz_in(0)))["E"]  # a constant of the function
+        if row_scale.shape != self._dual_shift.shape:
+            raise ValueError(f"qp_data has {row_scale.size} constraint rows, the NMPC's bounds give {self._dual_shift.size}")
+        self._dual_ratio = row_scale[self._dual_shift] / row_scale  # scaled duals moved between rows
+
+    def _dual_shift_index(self) -> np.ndarray:
+        """Row index [m]: row r of the next QP takes its dual warm start from row ``index[r]`` of
+        this one, the same constraint one interval later (rows of the last interval, of x_0 = x_init
+        and of variables without a successor keep their own), as the primal warm start is shifted."""
+        nmpc = self.nmpc
+        n_g, horizon, nx = nmpc._lbg.size, nmpc.options.horizon, nmpc._x_index.shape[1]
+        per = (n_g - nx) // horizon
+        if nx + per * horizon != n_g:
+            raise ValueError(f"constraints are not stage-interleaved: {n_g} rows for horizon {horizon}")
+        bounds = nmpc.bounds
+        bounded = np.flatnonzero(np.isfinite(bounds["lbx"]) | np.isfinite(bounds["ubx"]))
+        index = np.arange(n_g + bounded.size)
+        index[nx : n_g - per] += per
+        stride = nmpc._c_index[1, 0] - nmpc._c_index[0, 0] if horizon > 1 else 0
+        row_of = {int(v): n_g + j for j, v in enumerate(bounded)}
+        for j, v in enumerate(bounded):
+            index[n_g + j] = row_of.get(int(v) + stride, n_g + j)
+        return index
 
     def evaluate(self, p: np.ndarray) -> dict:
         """The QP's data (numpy copies; P and A as nonzeros) for parameter vector p [n_p]."""
@@ -164,41 +258,51 @@ class LinearMPCSolver:
         )
         return prob
 
+    def _new_state(self) -> dict:
+        """A fresh OSQP instance and no previous solution. ``solver`` is the instance's compiled
+        solver (``OSQP._solver``), whose update/warm_start/solve the live controller calls directly."""
+        prob = self.new_problem()
+        solver = getattr(prob, "_solver", None)
+        if solver is None or not all(hasattr(solver, name) for name in ("update_data_vec", "update_data_mat", "warm_start", "solve")):
+            raise RuntimeError(f"osqp {getattr(__import__('osqp'), '__version__', '?')}: OSQP._solver lacks the update/solve "
+                               "methods of osqp 1.x that the linear MPC calls")
+        return {"prob": prob, "solver": solver, "w": None, "y": None}
+
     def solve(self, x_init, composite_vec, follower_dir, target, twist_prev, warm_start=None) -> SolveResult:
         """Linearise, update OSQP, warm-start, solve, check the status.
 
         A cold solve (``warm_start`` None, or after a failure) updates a fresh instance, resets rho
         to ``RHO_COLD`` and starts from zero: the exact sequence of the exported ``lmpc_solve``.
         """
-        import osqp
-
         p = self.nmpc.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev)
         start = time.perf_counter()
         # a new problem first: setting it up evaluates the nominal data into the same buffer
-        state = warm_start if warm_start is not None else {"prob": self.new_problem(), "w": None, "y": None}
+        state = warm_start if warm_start is not None else self._new_state()
         data = self._buffer(p)  # views of the buffer, valid until the next evaluation
         invalid = self._invalid(data)
         if invalid:  # OSQP's update would reject the data, print an error and keep the old problem
             nan = np.full(self.nmpc._c_index.shape, np.nan)
             return SolveResult(nan[0], nan, np.full(self.nmpc._x_index.shape, np.nan), False, invalid,
                                1e3 * (time.perf_counter() - start), 0, None)
-        prob = state["prob"]
-        prob.update(Px=data["P"], Ax=data["A"], q=data["q"], l=data["l"], u=data["u"])
+        solver = state["solver"]
+        # the C calls that OSQP.update makes, in its order (vectors, then matrices), without its
+        # bookkeeping for derivatives (0.05 ms of the step in the bench); l, u are within +-1e30
+        solver.update_data_vec(q=data["q"], l=data["l"], u=data["u"])
+        solver.update_data_mat(P_x=data["P"], P_i=None, A_x=data["A"], A_i=None)
         if state["w"] is None:
-            prob.update_settings(rho=self.RHO_COLD)
-            prob.warm_start(x=np.zeros(self.n_w), y=np.zeros(data["l"].size))
-        else:  # previous solution, shifted, as a step from the new w_bar
-            prob.warm_start(x=state["w"] - data["w_bar"], y=state["y"])
+            solver.update_rho(self.RHO_COLD)
+            solver.warm_start(np.zeros(self.n_w), np.zeros(data["l"].size))
+        else:  # previous solution, shifted, as a (scaled) step from the new w_bar
+            solver.warm_start((state["w"] - data["w_bar"]) / data["D"], state["y"])
         qp_start = time.perf_counter()
-        res = prob.solve(raise_error=False)
+        solver.solve()
         end = time.perf_counter()
-        solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
-        dw = np.asarray(res.x, dtype=float) if res.x is not None else np.full(self.n_w, np.nan)
-        w = data["w_bar"] + dw
-        success = bool(solved) and bool(np.all(np.isfinite(w)))
+        info, solution = solver.info, solver.solution
+        w = data["w_bar"] + data["D"] * solution.x
+        success = info.status_val == self._solved and bool(np.all(np.isfinite(w)))
         if success:
             state["w"] = self._shift(w)
-            state["y"] = np.asarray(res.y, dtype=float)
+            state["y"] = solution.y[self._dual_shift] * self._dual_ratio
         else:
             state["w"] = state["y"] = None
         twists = w[self.nmpc._c_index]
@@ -207,17 +311,16 @@ class LinearMPCSolver:
             twists=twists,
             states=w[self.nmpc._x_index],
             success=success,
-            status=str(res.info.status),
+            status=str(info.status),
             solve_ms=1e3 * (end - start),
-            iterations=int(res.info.iter),
+            iterations=int(info.iter),
             warm_start=state,
             qp_ms=1e3 * (end - qp_start),
         )
 
-    @staticmethod
-    def _invalid(data: dict) -> str:
+    def _invalid(self, data: dict) -> str:
         """Why the QP data cannot be solved ('' when it can): non-finite entries or l > u."""
-        if not all(np.all(np.isfinite(v)) for v in data.values()):
+        if not np.isfinite(self._buffer.flat).all():  # every output of the last evaluation
             return "non-finite QP data"
         if np.any(data["l"] > data["u"]):
             return "infeasible bounds (l > u)"
