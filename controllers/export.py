@@ -241,7 +241,7 @@ class ExportedLinearMPC:
 
     def solve(self, p):
         out = self.qp_data(p)
-        w_bar, px, q, ax, lo, hi, scale, _ = (np.asarray(v.nonzeros() if i in (1, 3) else v, dtype=np.float64).ravel() for i, v in enumerate(out))
+        w_bar, px, q, ax, lo, hi, scale, _, _ = (np.asarray(v.nonzeros() if i in (1, 3) else v, dtype=np.float64).ravel() for i, v in enumerate(out))
         n, m = self.dims["n"], self.dims["m"]
         x, y, info = np.zeros(n), np.zeros(m), np.zeros(2, dtype=np.int32)
         flag = self.lib.lmpc_solve(px, ax, q, lo, hi, self.manifest["rho_cold"], np.zeros(n), np.zeros(m), x, y, info)

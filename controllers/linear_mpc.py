@@ -26,6 +26,7 @@ dual tolerance stays in the cost's units; dw = D x and the duals are y = E y_s.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, fields
 
@@ -121,8 +122,9 @@ def _unscaled_qp(nmpc: RigidTransportNMPC) -> tuple[list, np.ndarray, np.ndarray
 
 
 def build_qp_data(nmpc: RigidTransportNMPC, scaling_iterations: int = SCALING_ITERATIONS) -> ca.Function:
-    """``qp_data(p) -> (w_bar, P, q, A, l, u, D, E)``: the linearised, equilibrated QP's data (see
-    the module docstring); the step is dw = D x for the QP's solution x.
+    """``qp_data(p) -> (w_bar, P, q, A, l, u, D, E, check)``: the linearised, equilibrated QP's data
+    (see the module docstring); the step is dw = D x for the QP's solution x. ``check`` [2]: the
+    sum of all entries of w_bar, P, q, A, l, u (finite iff they all are) and min(u - l).
 
     P is upper triangular; A = E [J_g; rows of I for the variables with a finite bound] D; the
     nonzeros are in CasADi's (column-major) order of the sparsities ``qp_data.sparsity_out("P")``
@@ -140,9 +142,16 @@ def build_qp_data(nmpc: RigidTransportNMPC, scaling_iterations: int = SCALING_IT
     grad = ca.DM(D) * grad
     lower = _bound(E, lower, no_lower, -OSQP_INF)
     upper = _bound(E, upper, no_upper, OSQP_INF)
-    outs = [w_bar, hess, grad, a_mat, lower, upper, ca.DM(D), ca.DM(E)]
-    outs = [o if i in (1, 3) else ca.densify(ca.SX(o)) for i, o in enumerate(outs)]  # vectors dense
-    return ca.Function("qp_data", [nmpc._P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u", "D", "E"])
+    outs = [w_bar, hess, grad, a_mat, lower, upper]
+    outs = [o if i in (1, 3) else ca.densify(o) for i, o in enumerate(outs)]  # vectors dense
+    entries = ca.vertcat(*[ca.vertcat(*o.nonzeros()) if i in (1, 3) else o for i, o in enumerate(outs)])
+    # evaluated with the data, so that checking it costs no separate pass: a NaN or inf entry makes
+    # the sum non-finite (so would entries near the float limit, which OSQP could not use either)
+    check = ca.vertcat(ca.sum1(entries), ca.mmin(upper - lower))
+    outs += [ca.SX(ca.DM(D)), ca.SX(ca.DM(E)), check]
+    # cse: the stages, linearised at the same point, share most of their expressions (38k -> 15k
+    # instructions for horizon 20, the same values)
+    return ca.Function("qp_data", [nmpc._P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u", "D", "E", "check"], {"cse": True})
 
 
 def _bound(scale: np.ndarray, expr, infinite: np.ndarray, inf: float):
@@ -150,10 +159,48 @@ def _bound(scale: np.ndarray, expr, infinite: np.ndarray, inf: float):
     return ca.DM(np.where(infinite, 0.0, scale)) * expr + ca.DM(np.where(infinite, inf, 0.0))
 
 
+COMPILE_FLAGS = ("-O2",)
+
+
+def compiled_function(function: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS) -> ca.Function:
+    """``function`` as CasADi-generated C, compiled with the system C compiler (as
+    :mod:`controllers.export` does) and loaded with ``casadi.external``: the same outputs, evaluated
+    about 3x faster than CasADi's SX virtual machine (0.008 vs 0.027 ms for ``qp_data`` here, warm;
+    0.06-0.08 vs 0.08-0.09 ms inside the closed-loop bench, whose physics step evicts the caches).
+
+    The library is cached by a hash of the source and the flags, in ``$COLF_MB_CACHE`` (default
+    ``~/.cache/colf-mb``)/casadi: compiling the horizon-20 QP takes about 6 s, once per distinct
+    function. No compiler, or a failed compilation, raises (``LinearMPC(compiled=False)`` evaluates
+    the SX function instead).
+    """
+    import hashlib
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from controllers.export import _compile, _compiler
+
+    cache = Path(os.environ.get("COLF_MB_CACHE", Path.home() / ".cache" / "colf-mb")) / "casadi"
+    cache.mkdir(parents=True, exist_ok=True)
+    name = function.name()
+    with tempfile.TemporaryDirectory(dir=cache) as tmp:
+        generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        generator.add(function)
+        generator.generate(tmp + os.sep)
+        source = Path(tmp) / f"{name}.c"
+        digest = hashlib.sha256(source.read_bytes() + " ".join((_compiler(), *flags)).encode()).hexdigest()[:20]
+        library = cache / f"{name}_{digest}.so"
+        if not library.exists():
+            partial = Path(tmp) / library.name
+            _compile([source], partial, flags=flags)
+            os.replace(partial, library)  # atomic: concurrent builds of the same function are safe
+    return ca.external(name, str(library))
+
+
 class _EvaluationBuffer:
     """A CasADi function evaluated into preallocated numpy arrays (CasADi's ``Function.buffer``):
     about 0.05 ms per call here instead of 0.3 ms through DM outputs and their conversion. The
-    outputs are consecutive views of one array, ``flat``, so one reduction checks them all."""
+    outputs are consecutive views of one array, ``flat``."""
 
     def __init__(self, function: ca.Function):
         self._arg = np.zeros(function.nnz_in(0))
@@ -180,12 +227,13 @@ class LinearMPCSolver:
     OSQP instance of the environment (created on first use) with its previous solution.
     """
 
-    def __init__(self, nmpc: RigidTransportNMPC, settings: OSQPSettings | None = None):
+    def __init__(self, nmpc: RigidTransportNMPC, settings: OSQPSettings | None = None, compiled: bool = True):
         self.nmpc = nmpc
         self.mode = nmpc.mode
         self.params = nmpc.params
         self.follower_gains = nmpc.follower_gains
         self.settings = settings or OSQPSettings()
+        self.compiled = compiled
         self.qp_data = build_qp_data(nmpc)
         self.p_sparsity = self.qp_data.sparsity_out("P")
         self.a_sparsity = self.qp_data.sparsity_out("A")
@@ -196,14 +244,15 @@ class LinearMPCSolver:
 
     @property
     def qp_data(self) -> ca.Function:
-        """``qp_data(p)``, see :func:`build_qp_data`; setting it (e.g. after changing the NMPC's
-        bounds) also rebuilds the evaluation buffer."""
+        """``qp_data(p)`` (the SX function), see :func:`build_qp_data`; setting it (e.g. after
+        changing the NMPC's bounds) also rebuilds the evaluation buffer, on the compiled function
+        (:func:`compiled_function`) if ``compiled``."""
         return self._qp_data
 
     @qp_data.setter
     def qp_data(self, function: ca.Function) -> None:
         self._qp_data = function
-        self._buffer = _EvaluationBuffer(function)
+        self._buffer = _EvaluationBuffer(compiled_function(function) if self.compiled else function)
         self._dual_shift = self._dual_shift_index()
         row_scale = self.evaluate(np.zeros(function.nnz_in(0)))["E"]  # a constant of the function
         if row_scale.shape != self._dual_shift.shape:
@@ -318,11 +367,14 @@ class LinearMPCSolver:
             qp_ms=1e3 * (end - qp_start),
         )
 
-    def _invalid(self, data: dict) -> str:
-        """Why the QP data cannot be solved ('' when it can): non-finite entries or l > u."""
-        if not np.isfinite(self._buffer.flat).all():  # every output of the last evaluation
+    @staticmethod
+    def _invalid(data: dict) -> str:
+        """Why the QP data cannot be solved ('' when it can): non-finite entries or l > u (from
+        ``data["check"]``, computed by ``qp_data`` itself)."""
+        total, margin = data["check"]
+        if not math.isfinite(total):
             return "non-finite QP data"
-        if np.any(data["l"] > data["u"]):
+        if not margin >= 0.0:
             return "infeasible bounds (l > u)"
         return ""
 
@@ -337,7 +389,9 @@ class LinearMPCSolver:
 class LinearMPC(PushController):
     """OSQP linear MPC as a controller. mode ``centralised`` (default: both robots planned) or
     ``leader`` (robot 0 planned, robot 1 force-feedback follower); horizon, dt, options as for
-    the NMPC controllers (the linearised problem is the NMPC's); osqp: :class:`OSQPSettings`.
+    the NMPC controllers (the linearised problem is the NMPC's); osqp: :class:`OSQPSettings`;
+    compiled: evaluate the QP data with compiled C (:func:`compiled_function`, needs a C compiler)
+    rather than CasADi's SX virtual machine.
 
     Information used: as :class:`controllers.centralised.CentralisedMPC` or
     :class:`controllers.leader_mpc.LeaderFollowerMPC` for the chosen mode.
@@ -346,12 +400,14 @@ class LinearMPC(PushController):
     name = "linear_mpc"
 
     def __init__(self, mode: str = "centralised", horizon: int = 20, dt: float = 0.1, options: dict | None = None,
-                 osqp: OSQPSettings | None = None, approach: ApproachConfig | None = None):
+                 osqp: OSQPSettings | None = None, approach: ApproachConfig | None = None, compiled: bool = True):
         from controllers.leader_mpc import nmpc_options
 
         self.options = nmpc_options("sqpmethod", horizon, dt, options)
         self.osqp_settings = osqp or OSQPSettings()
+        self.compiled = compiled
         super().__init__(mode, self.options.dt, approach)
 
     def make_planner(self, params):
-        return LinearMPCSolver(RigidTransportNMPC(self.mode, params, self.options, self.follower.gains), self.osqp_settings)
+        nmpc = RigidTransportNMPC(self.mode, params, self.options, self.follower.gains)
+        return LinearMPCSolver(nmpc, self.osqp_settings, self.compiled)

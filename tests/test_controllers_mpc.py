@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 import torch
@@ -79,6 +80,65 @@ def test_linear_mpc_matches_nmpc_near_the_linearisation_point(centralised_nmpc):
     assert np.isfinite(linear.qp_ms)
     np.testing.assert_allclose(linear.twist0[:2], nonlinear.twist0[:2], atol=0.05)
     assert 0 < linear.twist0[2] < nonlinear.twist0[2]
+
+
+def test_equilibrated_qp_has_the_unscaled_qps_solution(centralised_nmpc):
+    """qp_data's build-time scaling changes the QP's coordinates only: solved tightly, its step
+    D x equals the step of the unscaled QP solved by OSQP with its own scaling; the compiled and
+    the SX qp_data agree to the last bit."""
+    import osqp
+    import scipy.sparse as sp
+
+    from controllers.linear_mpc import OSQPSettings, _csc, _unscaled_qp
+
+    tight = OSQPSettings(eps_abs=1e-9, eps_rel=1e-9, max_iter=100000)
+    lin = LinearMPCSolver(centralised_nmpc, tight)
+    p = nominal_parameters(centralised_nmpc, [-0.5, -0.3, -0.2, 0.3, 0.05, 0.1])
+    scaled = _solve_p(lin, p)
+    assert scaled.success, scaled.status
+    sx = LinearMPCSolver(centralised_nmpc, tight, compiled=False)
+    data, sx_data = lin.evaluate(p), sx.evaluate(p)
+    for name in data:
+        np.testing.assert_array_equal(data[name], sx_data[name], err_msg=name)
+    assert np.ptp(data["D"]) > 0.1 and np.ptp(data["E"]) > 0.1  # the scaling is not the identity
+    outs, no_lower, no_upper, _ = _unscaled_qp(centralised_nmpc)
+    w_bar, P, q, A, lower, upper = (np.asarray(v) for v in ca.Function("raw", [centralised_nmpc._P], outs)(p))
+    prob = osqp.OSQP()
+    prob.setup(P=sp.csc_matrix(P), q=q.ravel(), A=sp.csc_matrix(A), l=np.where(no_lower, -np.inf, lower.ravel()),
+               u=np.where(no_upper, np.inf, upper.ravel()), verbose=False, polishing=False, eps_abs=1e-9, eps_rel=1e-9, max_iter=100000)
+    res = prob.solve(raise_error=False)
+    assert res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
+    w = w_bar.ravel() + res.x
+    np.testing.assert_allclose(scaled.twists, w[centralised_nmpc._c_index], atol=1e-6)
+    np.testing.assert_allclose(scaled.states, w[centralised_nmpc._x_index], atol=1e-6)
+
+
+def _solve_p(planner, p, warm=None):
+    return planner.solve(p[:6], p[6:69], p[69:71], p[71:74], p[74:77], warm)
+
+
+def test_linear_mpc_rejects_non_finite_qp_data_and_shifts_its_duals(centralised_nmpc):
+    """qp_data's own check flags data that overflows (1e300 m/s) before OSQP sees it; a warm start
+    carries the duals one interval forward, as it does the primal solution."""
+    lin = LinearMPCSolver(centralised_nmpc)
+    p = nominal_parameters(centralised_nmpc)
+    assert lin._invalid(lin.evaluate(p)) == ""
+    fast = p.copy()
+    fast[3] = fast[5] = 1e300
+    data = lin.evaluate(fast)
+    assert not all(np.isfinite(data[k]).all() for k in ("P", "q", "A", "l", "u"))
+    assert lin._invalid(data) == "non-finite QP data"
+    result = _solve_p(lin, fast)
+    assert not result.success and result.status == "non-finite QP data"
+    first = _solve_p(lin, p)
+    assert first.success, first.status
+    y = first.warm_start["prob"]._solver.solution.y
+    per = (centralised_nmpc._lbg.size - 6) // centralised_nmpc.options.horizon
+    stage = slice(6 + per, 6 + 2 * per)  # interval 1's rows become interval 0's
+    np.testing.assert_allclose(first.warm_start["y"][6 : 6 + per], y[stage] * lin._dual_ratio[6 : 6 + per])
+    np.testing.assert_array_equal(lin._dual_shift[6 : 6 + per], np.arange(6 + per, 6 + 2 * per))
+    second = _solve_p(lin, p, first.warm_start)
+    assert second.success and second.iterations <= first.iterations
 
 
 def _push_ready_env(contact="attached", num_envs=1):
