@@ -66,6 +66,48 @@ def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, 
     }
 
 
+def kernel_profile(num_envs: int, steps: int, device: str, warmup: int = 20, seed: int = 0, **cfg) -> dict:
+    """Time every Warp kernel of ``steps`` full steps (uncaptured, so each launch is its own
+    activity) with Warp's CUDA activity timing. Returns the total Warp kernel time per step and, per
+    kernel name, ms per step, launches per step and share, largest first. Torch kernels (the
+    scenario's sampler) are not Warp activities and are not listed: the difference between the
+    step's wall time and the Warp total bounds them (with the launch gaps)."""
+    import warp as wp
+
+    if not device.startswith("cuda"):
+        raise ValueError(f"kernel profiling uses Warp's CUDA activity timing: needs a CUDA device, got {device!r}")
+    if num_envs < 1 or steps < 1:
+        raise ValueError("num_envs and steps must be positive")
+    env = TransportEnv(EnvConfig(num_envs=num_envs, device=device, seed=seed, **{**cfg, "cuda_graph": False}))
+    env.reset()
+    gen = torch.Generator(device=device).manual_seed(seed)
+    actions = [torch.rand(num_envs, 2, 3, generator=gen, device=device) * 2 - 1 for _ in range(8)]
+    for i in range(warmup):
+        env.step(actions[i % 8])
+    _sync(device)
+    start = time.perf_counter()
+    wp.timing_begin(cuda_filter=wp.TIMING_KERNEL)
+    for i in range(steps):
+        env.step(actions[i % 8])
+    results = wp.timing_end()
+    wall = time.perf_counter() - start
+    per_name: dict[str, list[float]] = {}
+    for r in results:
+        per_name.setdefault(r.name, []).append(r.elapsed)
+    total = sum(sum(v) for v in per_name.values())
+    kernels = sorted(
+        ({"kernel": name, "ms_per_step": sum(v) / steps, "launches_per_step": len(v) / steps, "share": sum(v) / total}
+         for name, v in per_name.items()),
+        key=lambda k: -k["ms_per_step"],
+    )
+    return {
+        "num_envs": num_envs, "steps": steps, "device_name": device_name(device),
+        "warp_kernel_ms_per_step": total / steps, "wall_ms_per_step_uncaptured": 1e3 * wall / steps,
+        "warp_launches_per_step": sum(len(v) for v in per_name.values()) / steps, "kernels": kernels,
+        "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
+    }
+
+
 def _placed_env(solver: str, **cfg) -> TransportEnv:
     env = TransportEnv(EnvConfig(num_envs=1, solver=solver, episode_length_s=100.0, **cfg))
     env.reset_to(torch.tensor([[0.0, 0.0, 0.0]]), torch.tensor([[[-0.6, 0.0, 0.0], [-6.0, 6.0, 0.0]]]), torch.tensor([[[5.0, 5.0]]]))

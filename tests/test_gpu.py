@@ -66,3 +66,15 @@ def test_graph_step_resets_by_mask_and_reports_nonfinite_actions():
         for _ in range(3):
             env.step(bad)
     assert torch.isfinite(env.body_q).all()
+
+
+def test_kernel_profile_lists_the_task_kernels_and_the_physics():
+    from physics.bench import kernel_profile
+
+    p = kernel_profile(256, 5, "cuda:0", warmup=3)
+    names = " ".join(k["kernel"] for k in p["kernels"])
+    for kernel in ("evaluate_step", "observe_envs", "prepare_commands", "write_reset_state"):
+        assert kernel in names, kernel
+    assert p["warp_kernel_ms_per_step"] > 0 and abs(sum(k["share"] for k in p["kernels"]) - 1.0) < 1e-6
+    observe = next(k for k in p["kernels"] if "observe_envs" in k["kernel"])
+    assert observe["launches_per_step"] == 2.0  # final and post-reset observations

@@ -231,3 +231,10 @@ def test_static_outputs_hand_out_copies_of_the_step_buffers():
     f["a"].zero_()  # the next replay overwrites the buffers: results already handed out keep their values
     b["x"].fill_(False)
     assert torch.equal(out[0]["a"], torch.arange(6.0).view(2, 3)) and torch.equal(out[1], torch.tensor([True, False]))
+
+
+def test_kernel_profile_needs_cuda():
+    from physics.bench import kernel_profile
+
+    with pytest.raises(ValueError, match="needs a CUDA device"):
+        kernel_profile(4, 1, "cpu")

@@ -24,14 +24,28 @@ def _register_env(groups: dict) -> None:
         cuda_graph: bool = typer.Option(True, help="On CUDA, replay the step (with --bare: the physics substeps) from a captured CUDA graph."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
         plot: str = typer.Option("", help="Write a PNG of env-steps/s against the number of environments here."),
+        profile: bool = typer.Option(False, help="CUDA only: time each Warp kernel of the (uncaptured) step instead; prints ms per step per kernel."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object (a list when sweeping)."),
     ) -> None:
         """Env-steps per second of the full step: physics, observations, rewards and resets."""
-        from physics.bench import bench_env
+        from physics.bench import bench_env, kernel_profile
 
         sizes = [int(s) for s in num_envs.split(",")]
         if peer not in ("", "vmas"):
             raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
+        if profile:
+            if not device.startswith("cuda"):
+                raise typer.BadParameter(f"--profile needs a CUDA device (Warp's CUDA activity timing), got {device!r}")
+            profiles = [kernel_profile(n, steps, device, contact=contact, solver=solver) for n in sizes]
+            if as_json:
+                typer.echo(dumps(profiles[0] if len(profiles) == 1 else profiles))
+                return
+            for p in profiles:
+                typer.echo(f"{p['num_envs']} envs, {p['device_name']}: Warp kernels {p['warp_kernel_ms_per_step']:.3f} ms/step "
+                           f"({p['warp_launches_per_step']:.0f} launches), uncaptured wall {p['wall_ms_per_step_uncaptured']:.3f} ms/step")
+                for k in p["kernels"]:
+                    typer.echo(f"  {k['ms_per_step']:8.4f} ms  {k['launches_per_step']:5.1f}x  {100 * k['share']:5.1f} %  {k['kernel']}")
+            return
         results = []
         for n in sizes:
             r = bench_env(n, steps, device=device, bare=bare, contact=contact, solver=solver, cuda_graph=cuda_graph)
