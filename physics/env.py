@@ -118,6 +118,7 @@ class TransportEnv:
         params = self.robot_model.params
         self.action_limit = torch.tensor([params.max_speed, params.max_speed, params.max_yaw_rate], device=self.device)
         self._action_limit_wp = wp.vec3(params.max_speed, params.max_speed, params.max_yaw_rate)
+        self._robot_weights_wp = wp.vec2(*rewards.ROBOT_WEIGHTS)
         self.obs_dims = dict(observations.OBS_DIMS)
 
         self.model, self.layout, role, shape_env = build_scene(
@@ -150,7 +151,7 @@ class TransportEnv:
         self.robot_model.allocate(n * 2, self.device)
 
         b = self.layout.bodies_per_world
-        if b != 3 + self.scenario.num_landmarks:
+        if b != observations.LANDMARK0 + self.scenario.num_landmarks:
             raise AssertionError(f"scene has {b} bodies per world, the task kernels expect box, 2 robots and {self.scenario.num_landmarks} landmarks")
         self._body_q = wp.to_torch(self.state_0.body_q, requires_grad=False).view(n, b, 7)
         self._body_qd = wp.to_torch(self.state_0.body_qd, requires_grad=False).view(n, b, 6)
@@ -527,7 +528,7 @@ class TransportEnv:
         physics()
         self._launch(kernels.evaluate_step, n, [
             t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.flags, t.latched, self.max_episode_steps, self.cfg.fall_tilt_rad,
-            wp.vec2(*rewards.ROBOT_WEIGHTS), t.episode_step, t.bad_state,
+            self._robot_weights_wp, t.episode_step, t.bad_state,
             *(_wp(f[k]) for k in ("reward", "r_rob", "r_obj", "r_term")),
             *(_wp(b[k]) for k in ("terminated", "truncated", "fallen", "robots_collided", "box_contact")),
             _wp(f["object_pose"]), _wp(f["goal_xy"]), _wp(b["done"]),

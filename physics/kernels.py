@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from physics.observations import leader_goal, planar, yaw_of
+from physics.observations import BOX, LANDMARK0, ROBOT0, goal_of, planar, yaw_of
 from physics.rewards import object_goal_reward, robot_object_reward, termination_reward
 
 ROLE_OTHER = wp.constant(0)
@@ -381,12 +381,12 @@ def evaluate_step(
     steps = episode_step[env] + wp.int64(1)
     episode_step[env] = steps
 
-    box = body_q[env, 0]
+    box = body_q[env, BOX]
     obj_xy = planar(wp.transform_get_translation(box))
-    goal = leader_goal(goal_pos, goal_index, env, 0)
+    goal = goal_of(goal_pos, goal_index, env, 0)
     any_fallen = bool(False)
     for i in range(2):
-        q = wp.transform_get_rotation(body_q[env, 1 + i])
+        q = wp.transform_get_rotation(body_q[env, ROBOT0 + i])
         up_z = 1.0 - 2.0 * (q[0] * q[0] + q[1] * q[1])
         f = wp.acos(wp.clamp(up_z, -1.0, 1.0)) > fall_tilt
         fallen[env, i] = f
@@ -403,7 +403,7 @@ def evaluate_step(
     r_goal = object_goal_reward(obj_xy, goal)
     r_obj[env] = r_goal
     for i in range(2):
-        X = body_q[env, 1 + i]
+        X = body_q[env, ROBOT0 + i]
         r = robot_object_reward(planar(wp.transform_get_translation(X)), yaw_of(wp.transform_get_rotation(X)), obj_xy, robot_weights[i])
         t = termination_reward(term)
         r_rob[env, i] = r
@@ -444,15 +444,15 @@ def write_reset_state(
     env = wp.tid()
     if not mask[env]:
         return
-    body_q[env, 0] = yaw_transform(object_pose[env, 0], object_pose[env, 1], box_z, object_pose[env, 2])
+    body_q[env, BOX] = yaw_transform(object_pose[env, 0], object_pose[env, 1], box_z, object_pose[env, 2])
     for i in range(2):
-        body_q[env, 1 + i] = yaw_transform(robot_pose[env, i, 0], robot_pose[env, i, 1], robot_z, robot_pose[env, i, 2])
+        body_q[env, ROBOT0 + i] = yaw_transform(robot_pose[env, i, 0], robot_pose[env, i, 1], robot_z, robot_pose[env, i, 2])
         goal_index[env, i] = goal_index_new[env, i]
         latched[env, i] = 0
     for g in range(goal_pos.shape[1]):
         xy = wp.vec2(goal_pos_new[env, g, 0], goal_pos_new[env, g, 1])
         goal_pos[env, g] = xy
-        body_q[env, 3 + g] = yaw_transform(xy[0], xy[1], landmark_z, 0.0)
+        body_q[env, LANDMARK0 + g] = yaw_transform(xy[0], xy[1], landmark_z, 0.0)
     for b in range(body_qd.shape[1]):
         body_qd[env, b] = wp.spatial_vector()
     episode_step[env] = wp.int64(0)

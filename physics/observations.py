@@ -33,7 +33,7 @@ GROUP_SHAPES = {"symmetric": (2, 13), "follower": (11,), "critic": (20,), "criti
 """Per-environment shapes of the groups that :func:`observe_envs` writes (``leader`` is a view of
 ``symmetric``)."""
 
-BOX, ROBOT0 = 0, 1
+BOX, ROBOT0, LANDMARK0 = 0, 1, 3
 """Body slots within a world: box, robot 0, robot 1, then the landmarks."""
 
 
@@ -88,7 +88,7 @@ def planar(p: wp.vec3) -> wp.vec2:
 
 
 @wp.func
-def leader_goal(goal_pos: wp.array2d[wp.vec2], goal_index: wp.array2d[wp.int64], env: int, robot: int) -> wp.vec2:
+def goal_of(goal_pos: wp.array2d[wp.vec2], goal_index: wp.array2d[wp.int64], env: int, robot: int) -> wp.vec2:
     """Landmark position [m] that robot ``robot``'s o_goal refers to."""
     return goal_pos[env, int(goal_index[env, robot])]
 
@@ -120,7 +120,7 @@ def observe_envs(
         xy = planar(wp.transform_get_translation(X))
         yaw = yaw_of(q)
         o_obj = to_frame(obj_xy - xy, yaw)
-        o_goal = to_frame(leader_goal(goal_pos, goal_index, env, i) - xy, yaw)
+        o_goal = to_frame(goal_of(goal_pos, goal_index, env, i) - xy, yaw)
         v_base = wp.quat_rotate_inv(q, wp.spatial_top(body_qd[env, ROBOT0 + i]))
         g_base = wp.quat_rotate_inv(q, wp.vec3(0.0, 0.0, -1.0))
         other_rel = to_frame(planar(wp.transform_get_translation(other)) - xy, yaw)
@@ -149,7 +149,7 @@ def observe_envs(
         critic[env, 8 + 3 * i + 0] = qd[0]
         critic[env, 8 + 3 * i + 1] = qd[1]
         critic[env, 8 + 3 * i + 2] = qd[5]
-    goal = leader_goal(goal_pos, goal_index, env, 0)
+    goal = goal_of(goal_pos, goal_index, env, 0)
     critic[env, 14] = obj_xy[0]
     critic[env, 15] = obj_xy[1]
     critic[env, 16] = wp.cos(obj_yaw)
