@@ -23,15 +23,20 @@ def _sync(device: str) -> None:
         torch.cuda.synchronize(device)
 
 
-def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, bare: bool = False, seed: int = 0, **cfg) -> dict:
-    """Time ``steps`` full environment steps (physics, observations, rewards, resets) with random
-    actions, or with ``bare`` only the Newton substeps. Returns a JSON-ready dict."""
+def _env_with_random_actions(num_envs: int, steps: int, device: str, seed: int, **cfg) -> tuple[TransportEnv, list[torch.Tensor]]:
+    """A reset environment and 8 seeded random action tensors [N, 2, 3] in [-1, 1] to cycle through."""
     if num_envs < 1 or steps < 1:
         raise ValueError("num_envs and steps must be positive")
     env = TransportEnv(EnvConfig(num_envs=num_envs, device=device, seed=seed, **cfg))
     env.reset()
     gen = torch.Generator(device=device).manual_seed(seed)
-    actions = [torch.rand(num_envs, 2, 3, generator=gen, device=device) * 2 - 1 for _ in range(8)]
+    return env, [torch.rand(num_envs, 2, 3, generator=gen, device=device) * 2 - 1 for _ in range(8)]
+
+
+def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, bare: bool = False, seed: int = 0, **cfg) -> dict:
+    """Time ``steps`` full environment steps (physics, observations, rewards, resets) with random
+    actions, or with ``bare`` only the Newton substeps. Returns a JSON-ready dict."""
+    env, actions = _env_with_random_actions(num_envs, steps, device, seed, **cfg)
 
     def one(i: int) -> None:
         if bare:
@@ -76,12 +81,7 @@ def kernel_profile(num_envs: int, steps: int, device: str, warmup: int = 20, see
 
     if not device.startswith("cuda"):
         raise ValueError(f"kernel profiling uses Warp's CUDA activity timing: needs a CUDA device, got {device!r}")
-    if num_envs < 1 or steps < 1:
-        raise ValueError("num_envs and steps must be positive")
-    env = TransportEnv(EnvConfig(num_envs=num_envs, device=device, seed=seed, **{**cfg, "cuda_graph": False}))
-    env.reset()
-    gen = torch.Generator(device=device).manual_seed(seed)
-    actions = [torch.rand(num_envs, 2, 3, generator=gen, device=device) * 2 - 1 for _ in range(8)]
+    env, actions = _env_with_random_actions(num_envs, steps, device, seed, **{**cfg, "cuda_graph": False})
     for i in range(warmup):
         env.step(actions[i % 8])
     _sync(device)
