@@ -209,10 +209,8 @@ class ApproachPlanner:
         on the circle)."""
         centre = env.object_pose[:, None, :2]
         r = self.config.keep_out
-        d = end_xy - start_xy
-        length = d.norm(dim=-1)
-        t = (((centre - start_xy) * d).sum(-1) / length.square().clamp_min(1e-12)).clamp(0.0, 1.0)
-        blocked = ((start_xy + t[..., None] * d - centre).norm(dim=-1) < r)
+        length = (end_xy - start_xy).norm(dim=-1)
+        blocked = (_closest_on_segment(centre, start_xy, end_xy) - centre).norm(dim=-1) < r
         a, b = start_xy - centre, end_xy - centre
         da, db = a.norm(dim=-1).clamp_min(r), b.norm(dim=-1).clamp_min(r)
         between = wrap(torch.atan2(b[..., 1], b[..., 0]) - torch.atan2(a[..., 1], a[..., 0])).abs()
@@ -224,10 +222,7 @@ class ApproachPlanner:
         """Waypoint [N, 2, 2]: target, or the tangent point of the keep-out circle toward it."""
         centre = env.object_pose[:, None, :2]
         radius = self.config.keep_out
-        d = target_xy - robot_xy
-        length = d.norm(dim=-1, keepdim=True).clamp_min(1e-6)
-        along = ((centre - robot_xy) * d).sum(-1, keepdim=True) / length
-        closest = robot_xy + d / length * along.clamp(min=0.0).minimum(length)
+        closest = _closest_on_segment(centre, robot_xy, target_xy)
         blocked = ((closest - centre).norm(dim=-1) < radius) & ((robot_xy - centre).norm(dim=-1) > 0.5 * radius)
         rel = robot_xy - centre
         dist = rel.norm(dim=-1).clamp_min(radius)
