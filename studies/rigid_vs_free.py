@@ -109,20 +109,25 @@ def _init_worker() -> None:
     torch.set_num_threads(1)
 
 
-def _evaluate_in_worker(cell: tuple, trials: int, episode_length_s: float, device: str) -> dict:
+def _evaluate_with(built: dict, cell: tuple, trials: int, episode_length_s: float, device: str) -> dict:
+    """Evaluate ``cell`` with its controller, built once per name into ``built``."""
     from colf_mb.registry import make_controller
 
     name = cell[0]
-    if name not in _WORKER_CONTROLLERS:
-        _WORKER_CONTROLLERS[name] = make_controller(name, device)
-    return evaluate_cell(_WORKER_CONTROLLERS[name], *cell, trials, episode_length_s, device)
+    if name not in built:
+        built[name] = make_controller(name, device)
+    return evaluate_cell(built[name], *cell, trials, episode_length_s, device)
+
+
+def _evaluate_in_worker(cell: tuple, trials: int, episode_length_s: float, device: str) -> dict:
+    return _evaluate_with(_WORKER_CONTROLLERS, cell, trials, episode_length_s, device)
 
 
 def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None, jobs: int = 1) -> str:
     """``controllers``: names in :mod:`colf_mb.registry` (default ``CONTROLLERS``); ``trials``
     overrides the protocol's trials per cell (recorded in the provenance); ``jobs``: processes
     evaluating cells in parallel (1: in this process)."""
-    from colf_mb.registry import CONTROLLERS as REGISTERED, make_controller
+    from colf_mb.registry import CONTROLLERS as REGISTERED
 
     cfg = dict(QUICK if quick else FULL)
     if trials is not None:
@@ -138,11 +143,8 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
     folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, "jobs": jobs, **cfg}, device)
     grid = cells(cfg, names)
     if jobs == 1:
-        rows, built = [], {}
-        for cell in grid:
-            if cell[0] not in built:
-                built[cell[0]] = make_controller(cell[0], device)
-            rows.append(evaluate_cell(built[cell[0]], *cell, cfg["trials"], cfg["episode_length_s"], device))
+        built: dict = {}
+        rows = [_evaluate_with(built, cell, cfg["trials"], cfg["episode_length_s"], device) for cell in grid]
     else:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(jobs, len(grid)), mp_context=context, initializer=_init_worker) as pool:
