@@ -40,7 +40,7 @@ from physics.observations import GROUP_SHAPES
 from physics.config import EnvConfig
 from physics.robots import ROBOT_MODELS
 from physics.scenarios import get_scenario
-from physics.scene import BOX_SIZE, CONTACT_DAMPING_PER_KG, CONTACT_STIFFNESS_PER_KG, FRICTION_GAIN_PER_KG, LANDMARK_HEIGHT, PARKED_Z, build_scene
+from physics.scene import BOX_SIZE, CONTACT_DAMPING_PER_KG, CONTACT_STIFFNESS_PER_KG, FRICTION_GAIN_PER_KG, LANDMARK_HEIGHT, PARKED_Z, build_scene, movable_contact_pairs
 
 TOUCH_DISTANCE = 0.01
 """[m] a robot-box or robot-robot pair whose contact gap is below this counts as touching."""
@@ -124,13 +124,17 @@ class TransportEnv:
         self.model, self.layout, role, shape_env = build_scene(
             n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device,
             requires_grad=requires_grad, landmark_shapes=self.scenario.landmark_shapes, props=self.scenario.props,
+            landmarks_collide=self.scenario.landmarks_collide,
         )
         self.solver = self._make_solver()
         self.state_0, self.state_1 = self.model.state(), self.model.state()
         self.control = self.model.control()
         # Contact geometry is not differentiated: gradients flow through body_q in the solver's
         # contact forces (local contact points held fixed within a substep).
-        self.collision = newton.CollisionPipeline(self.model, deterministic=cfg.deterministic, requires_grad=False)
+        self.collision = newton.CollisionPipeline(
+            self.model, broad_phase="explicit", shape_pairs_filtered=movable_contact_pairs(self.model),
+            deterministic=cfg.deterministic, requires_grad=False,
+        )
         self.contacts = self.collision.contacts()
 
         def ints(values):

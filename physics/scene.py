@@ -7,6 +7,7 @@ SI units, z up.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -167,12 +168,15 @@ def build_scene(
     requires_grad: bool = False,
     landmark_shapes: Sequence[Sequence[ShapeSpec]] = (),
     props: Sequence[ShapeSpec] = (),
+    landmarks_collide: bool = True,
 ) -> tuple[newton.Model, SceneLayout, np.ndarray, np.ndarray]:
     """Build and finalize the replicated scene.
 
     ``landmark_shapes`` (one non-empty sequence per landmark, or empty for the default cylinders)
     replaces each landmark's cylinder by the given shapes on the landmark's kinematic body;
-    ``props`` adds static shapes in every world (see :class:`ShapeSpec`).
+    ``props`` adds static shapes in every world (see :class:`ShapeSpec`). ``landmarks_collide``
+    False builds the landmarks' shapes without collision: a point-goal scenario parks them below the
+    ground, where each would otherwise keep three contacts with the ground plane in every substep.
 
     Returns the model, its layout, and per-shape ``role`` (see :mod:`physics.kernels`) and ``env``
     arrays used to interpret Newton's contacts. ``requires_grad`` gives the model's and its states'
@@ -200,12 +204,10 @@ def build_scene(
         mark = world.add_link(
             xform=wp.transform((3.0, 2.0 * k, PARKED_Z), wp.quat_identity()), is_kinematic=True, label=f"landmark{k}"
         )
-        if not landmark_shapes:
-            world.add_shape_cylinder(
-                mark, radius=LANDMARK_RADIUS, half_height=0.5 * LANDMARK_HEIGHT, cfg=shape_cfg(box_friction), label="landmark"
-            )
-        for spec in landmark_shapes[k] if landmark_shapes else ():
+        default = (ShapeSpec("cylinder", (LANDMARK_RADIUS, 0.5 * LANDMARK_HEIGHT), (0.0, 0.0, 0.5 * LANDMARK_HEIGHT), label="landmark"),)
+        for spec in landmark_shapes[k] if landmark_shapes else default:
             # the landmark's body origin sits LANDMARK_HEIGHT / 2 above the ground (see TransportEnv._write_state)
+            spec = dataclasses.replace(spec, collide=spec.collide and landmarks_collide)
             add_shape_spec(world, mark, spec, shape_cfg(box_friction), z_offset=-0.5 * LANDMARK_HEIGHT)
     for spec in props:
         add_shape_spec(world, -1, spec, shape_cfg(box_friction))
@@ -218,6 +220,20 @@ def build_scene(
     role, env = _shape_roles(model, layout)
     _check_layout(model, layout)
     return model, layout, role, env
+
+
+def movable_contact_pairs(model: newton.Model) -> wp.array:
+    """The model's candidate shape pairs [P] (vec2i) less those in which neither shape is on a
+    dynamic body (ground, props and kinematic landmarks against each other). Such a contact moves
+    nothing, yet Newton's explicit broad phase keeps it (``include_static_kinematic_pairs``
+    filters only inside the kernel), so each standing landmark would keep contacts with the
+    ground in every substep."""
+    pairs = model.shape_contact_pairs.numpy().reshape(-1, 2)
+    body = model.shape_body.numpy()
+    dynamic_body = (model.body_flags.numpy() & int(newton.BodyFlags.DYNAMIC)) != 0
+    dynamic_shape = np.where(body >= 0, dynamic_body[np.maximum(body, 0)], False)
+    keep = dynamic_shape[pairs[:, 0]] | dynamic_shape[pairs[:, 1]]
+    return wp.array(pairs[keep], dtype=wp.vec2i, device=model.device)
 
 
 def _check_layout(model: newton.Model, layout: SceneLayout) -> None:

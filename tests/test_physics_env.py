@@ -238,3 +238,37 @@ def test_kernel_profile_needs_cuda():
 
     with pytest.raises(ValueError, match="needs a CUDA device"):
         kernel_profile(4, 1, "cpu")
+
+
+@pytest.mark.parametrize("scenario, blocked", [("one_goal", True), ("train", False)])
+def test_a_standing_landmark_stops_the_box_and_a_point_goal_does_not(scenario, blocked):
+    """The box slides at 3 m/s toward the landmark at (1, 0): free, it would slide
+    v^2 / (2 mu g) = 0.92 m past its start; a standing landmark (one_goal) stops it where the two
+    touch (box half-size 0.295 m + landmark radius 0.3 m before the landmark's centre), a point goal
+    (train: no landmark body to hit) does not."""
+    env = make_env(scenario=scenario, episode_length_s=100.0, box_friction=0.5)
+    place(env, [0.0, 0.0, 0.0], [[-FAR, -FAR, 0.0], [-FAR, FAR, 0.0]], goal=[[1.0, 0.0]])
+    env.body_qd[:, 0, 0] = 3.0
+    run(env, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 40)
+    x = env.object_pose[0, 0].item()
+    if blocked:
+        assert x < 1.0 - 0.595 + 0.02
+    else:
+        assert x == pytest.approx(9.0 / (2 * 0.5 * 9.81), rel=0.1)
+
+
+@pytest.mark.parametrize("scenario", ["train", "one_goal", "two_goal"])
+def test_contact_pairs_each_have_a_movable_shape(scenario):
+    """Pairs of immovable shapes (ground, kinematic landmarks) are left out of collision detection,
+    and a point-goal scenario's parked landmarks collide with nothing; standing landmarks keep
+    their pairs with the box and the robots."""
+    env = make_env(scenario=scenario)
+    pairs = env.collision.shape_pairs_filtered.numpy().reshape(-1, 2)
+    labels = [env.model.shape_label[i] for i in pairs.reshape(-1)]
+    named = {tuple(sorted((labels[2 * k], labels[2 * k + 1]))) for k in range(len(pairs))}
+    assert ("ground", "landmark") not in named
+    touches_landmark = any("landmark" in pair for pair in named)
+    assert touches_landmark == env.scenario.landmarks_collide
+    if env.scenario.landmarks_collide:
+        assert ("box", "landmark") in named
+    assert ("box", "ground") in named and ("robot0_envelope", "robot1_envelope") in named
