@@ -6,14 +6,22 @@ requiring a turn). Per cell: SR (delta < 0.65 m) with a bootstrap 95 % interval 
 with its interval, contact-loss events per trial, terminations. The figure shows SR per controller
 against the condition, one panel per contact mode.
 
-Parallel runs: ``jobs`` > 1 (``colf-mb study rigid_vs_free --jobs N``) evaluates the cells in a
-pool of N processes (spawned, 1 torch thread each; one controller per name per process); the rows
-come back in the grid's order and go to the same CSV, Markdown and figure writers as a serial
-run, so the outputs do not depend on N. ``controllers`` (``--controllers a,b``) runs a subset.
+Parallel runs: the grid is split into work units, each evaluated in one environment.
+``batch="cell"`` (``--batch cell``, the default) gives each cell its own ``trials`` envs: on the
+CPU, where the per-env controller work dominates, the pool parallelises the cells.
+``batch="group"`` runs all frictions and masses of a (controller, contact, scenario) in one
+environment of ``conditions x trials`` envs (per-env box parameters): on a GPU a step of 900 envs
+costs about as much as one of 20. Either way every condition starts from the same ``trials``
+seeded initial states (paired cells), so the rows do not depend on ``batch``. ``jobs`` > 1
+(``--jobs N``) evaluates the units in a pool of N processes (spawned, 1 torch thread each; one
+controller per name per process); the rows come back in the grid's order and go to the same CSV,
+Markdown and figure writers as a serial run, so the outputs do not depend on N either.
+``controllers`` (``--controllers a,b``) runs a subset.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import os
 from concurrent.futures import ProcessPoolExecutor
@@ -40,18 +48,58 @@ QUICK = {
     "trials": 4,
     "episode_length_s": 8.0,
 }
+BATCHES = ("cell", "group")
+"""Work units: one environment per cell, or per (controller, contact, scenario) (module docstring)."""
 
 
-def evaluate_cell(controller, name: str, contact: str, friction: float, mass: float, scenario: str, trials: int, episode_length_s: float, device: str, seed: int = 0) -> dict:
-    from colf_mb.evaluation import metrics, rollout
+def initial_states(scenario: str, trials: int, device: str, seed: int = 0) -> tuple:
+    """Object pose [trials, 3], robot poses [trials, 2, 3], goals [trials, G, 2] and goal index
+    [trials, 2] of a reset of ``trials`` environments seeded ``seed``. Every condition of a batch
+    starts from these, so that the cells stay paired comparisons and a batch starts where a single
+    cell with the same seed does (read from a small environment, so they follow the env's sampler,
+    which draws them independently of contact mode and box parameters)."""
     from physics import EnvConfig, TransportEnv
 
-    env = TransportEnv(
-        EnvConfig(num_envs=trials, device=device, scenario=scenario, contact=contact, box_mass=mass, box_friction=friction,
-                  robot_box_friction=max(0.5, friction / 2), episode_length_s=episode_length_s, seed=seed)
-    )
+    env = TransportEnv(EnvConfig(num_envs=trials, device=device, scenario=scenario, seed=seed))
     env.reset()
-    result = rollout(env, controller)
+    return env.object_pose, env.robot_pose, env.goal_pos, env.goal_index
+
+
+def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: int, episode_length_s: float, device: str, seed: int = 0):
+    """One environment of ``len(conditions) * trials`` envs: condition i = (friction, mass) in envs
+    ``[i * trials, (i + 1) * trials)``, each block at the same :func:`initial_states`.
+
+    Built at EnvConfig's default mass and friction, then every env gets its condition's through
+    ``set_box_params``, whether it holds one condition or many: what ``set_box_params`` does not
+    write (the landmarks' friction, which the scene takes from the build's box friction) is then
+    the same in every run, so a cell's numbers do not depend on the batch it ran in."""
+    import torch
+
+    from physics import EnvConfig, TransportEnv
+
+    n = len(conditions) * trials
+    env = TransportEnv(EnvConfig(num_envs=n, device=device, scenario=scenario, contact=contact, episode_length_s=episode_length_s, seed=seed))
+
+    def per_env(values):
+        return torch.tensor(values, dtype=torch.float32, device=device).repeat_interleave(trials)
+
+    env.set_box_params(mass=per_env([m for _, m in conditions]), friction=per_env([f for f, _ in conditions]),
+                       robot_box_friction=per_env([max(0.5, f / 2) for f, _ in conditions]))
+    tiled = [s.repeat(len(conditions), *[1] * (s.dim() - 1)) for s in initial_states(scenario, trials, device, seed)]
+    env.reset_to(*tiled[:3], goal_index=tiled[3])  # also zeroes episode steps, latches and contact flags
+    return env
+
+
+def _envs(result, envs: slice):
+    """``result`` (a :class:`colf_mb.evaluation.Rollout`) of environments ``envs`` only; steps and
+    wall time stay the batch's (no row reports them)."""
+    return dataclasses.replace(result, final_distance=result.final_distance[envs], terminated=result.terminated[envs],
+                               contact_losses=result.contact_losses[envs], goal_pos=result.goal_pos[envs])
+
+
+def _row(name: str, contact: str, friction: float, mass: float, scenario: str, trials: int, result) -> dict:
+    from colf_mb.evaluation import metrics
+
     m = metrics(result)
     d = result.final_distance.cpu().numpy()
     sr_lo, sr_hi = bootstrap_ci(d < 0.65)
@@ -62,6 +110,16 @@ def evaluate_cell(controller, name: str, contact: str, friction: float, mass: fl
         "ogd_mean": m["ogd_mean"], "ogd_lo": ogd_lo, "ogd_hi": ogd_hi,
         "contact_losses_mean": m["contact_losses_mean"], "terminated": m["terminated"],
     }
+
+
+def evaluate_cells(controller, name: str, contact: str, scenario: str, conditions: list[tuple], trials: int, episode_length_s: float,
+                   device: str, seed: int = 0) -> list[dict]:
+    """Rows of the cells (name, contact, friction, mass, scenario), one per (friction, mass) of
+    ``conditions``, from one rollout of :func:`batched_env` (one condition: a single cell)."""
+    from colf_mb.evaluation import rollout
+
+    result = rollout(batched_env(contact, scenario, conditions, trials, episode_length_s, device, seed), controller)
+    return [_row(name, contact, f, m, scenario, trials, _envs(result, slice(i * trials, (i + 1) * trials))) for i, (f, m) in enumerate(conditions)]
 
 
 def plot(rows: list[dict], path) -> None:
@@ -109,24 +167,37 @@ def _init_worker() -> None:
     torch.set_num_threads(1)
 
 
-def _evaluate_with(built: dict, cell: tuple, trials: int, episode_length_s: float, device: str) -> dict:
-    """Evaluate ``cell`` with its controller, built once per name into ``built``."""
+def work_units(grid: list[tuple], batch: str) -> list[tuple]:
+    """(controller, contact, scenario, conditions [(friction, mass)]) covering ``grid``: one per cell
+    (``batch="cell"``) or one per (controller, contact, scenario) (``"group"``)."""
+    if batch not in BATCHES:
+        raise ValueError(f"unknown batch {batch!r}; valid choices: {', '.join(BATCHES)}")
+    units: dict = {}
+    for name, contact, friction, mass, scenario in grid:
+        key = (name, contact, scenario) if batch == "group" else (name, contact, friction, mass, scenario)
+        units.setdefault(key, (name, contact, scenario, []))[3].append((friction, mass))
+    return list(units.values())
+
+
+def _evaluate_with(built: dict, unit: tuple, trials: int, episode_length_s: float, device: str) -> list[dict]:
+    """Rows of work ``unit`` with its controller, built once per name into ``built``."""
     from colf_mb.registry import make_controller
 
-    name = cell[0]
+    name = unit[0]
     if name not in built:
         built[name] = make_controller(name, device)
-    return evaluate_cell(built[name], *cell, trials, episode_length_s, device)
+    return evaluate_cells(built[name], *unit, trials, episode_length_s, device)
 
 
-def _evaluate_in_worker(cell: tuple, trials: int, episode_length_s: float, device: str) -> dict:
-    return _evaluate_with(_WORKER_CONTROLLERS, cell, trials, episode_length_s, device)
+def _evaluate_in_worker(unit: tuple, trials: int, episode_length_s: float, device: str) -> list[dict]:
+    return _evaluate_with(_WORKER_CONTROLLERS, unit, trials, episode_length_s, device)
 
 
-def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None, jobs: int = 1) -> str:
+def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None, jobs: int = 1,
+        batch: str = "cell") -> str:
     """``controllers``: names in :mod:`colf_mb.registry` (default ``CONTROLLERS``); ``trials``
     overrides the protocol's trials per cell (recorded in the provenance); ``jobs``: processes
-    evaluating cells in parallel (1: in this process)."""
+    evaluating work units in parallel (1: in this process); ``batch``: ``BATCHES`` (module docstring)."""
     from colf_mb.registry import CONTROLLERS as REGISTERED
 
     cfg = dict(QUICK if quick else FULL)
@@ -140,16 +211,20 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
     missing = [c for c in names if c not in REGISTERED]
     if missing:
         raise RuntimeError(f"rigid_vs_free needs controllers that are not registered: {', '.join(missing)}")
-    folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, "jobs": jobs, **cfg}, device)
     grid = cells(cfg, names)
+    units = work_units(grid, batch)
+    folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, "jobs": jobs, "batch": batch, **cfg}, device)
+    args = (cfg["trials"], cfg["episode_length_s"], device)
     if jobs == 1:
         built: dict = {}
-        rows = [_evaluate_with(built, cell, cfg["trials"], cfg["episode_length_s"], device) for cell in grid]
+        per_unit = [_evaluate_with(built, unit, *args) for unit in units]
     else:
         context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(jobs, len(grid)), mp_context=context, initializer=_init_worker) as pool:
-            futures = [pool.submit(_evaluate_in_worker, cell, cfg["trials"], cfg["episode_length_s"], device) for cell in grid]
-            rows = [f.result() for f in futures]
+        with ProcessPoolExecutor(max_workers=min(jobs, len(units)), mp_context=context, initializer=_init_worker) as pool:
+            per_unit = [f.result() for f in [pool.submit(_evaluate_in_worker, unit, *args) for unit in units]]
+    order = {cell: i for i, cell in enumerate(grid)}
+    rows = sorted((r for unit_rows in per_unit for r in unit_rows),
+                  key=lambda r: order[(r["controller"], r["contact"], r["friction"], r["mass"], r["scenario"])])
     folder.write_rows("rigid_vs_free", rows)
     plot(rows, folder.path / "rigid_vs_free.png")
     by = {(r["controller"], r["contact"]): [] for r in rows}

@@ -127,6 +127,51 @@ def test_rigid_vs_free_runs_its_cells_in_parallel_processes_with_the_serial_rows
     assert (folder / "rigid_vs_free.png").stat().st_size > 1000 and (folder / "rigid_vs_free.md").exists()
 
 
+def test_rigid_vs_free_batched_group_gives_each_condition_its_single_cell_rows():
+    """Two conditions (friction and mass both differ) in one environment of 2 x trials envs: each
+    condition's block starts from the single-cell run's initial states and gets its own box
+    parameters, so its row equals that condition's row evaluated alone."""
+    import torch
+
+    from colf_mb.registry import make_controller
+    from physics import EnvConfig, TransportEnv
+    from studies import rigid_vs_free
+
+    conditions, trials = [(0.3, 5.0), (0.8, 20.0)], 2
+    env = rigid_vs_free.batched_env("free", "one_goal", conditions, trials, 3.0, "cpu")
+    single = TransportEnv(EnvConfig(num_envs=trials, scenario="one_goal", seed=0))
+    single.reset()
+    for block in (slice(0, trials), slice(trials, 2 * trials)):
+        assert torch.equal(env.goal_pos[block], single.goal_pos)
+        assert torch.allclose(env.object_pose[block], single.object_pose, atol=1e-6)
+        assert torch.allclose(env.robot_pose[block], single.robot_pose, atol=1e-6)
+    assert env.box_mass.tolist() == [5.0, 5.0, 20.0, 20.0] and env.box_friction.tolist() == pytest.approx([0.3, 0.3, 0.8, 0.8])
+    colf = make_controller("colf", "cpu")
+    batched = rigid_vs_free.evaluate_cells(colf, "colf", "free", "one_goal", conditions, trials, 3.0, "cpu")
+    alone = [row for c in conditions for row in rigid_vs_free.evaluate_cells(colf, "colf", "free", "one_goal", [c], trials, 3.0, "cpu")]
+    assert batched == alone
+    assert [r["mass"] for r in batched] == [5.0, 20.0] and batched[0]["ogd_mean"] != batched[1]["ogd_mean"]  # the conditions matter
+
+
+def test_rigid_vs_free_batch_option_keeps_the_table(tmp_path, monkeypatch):
+    """batch="group" writes the same CSV as batch="cell" (rows in the grid's order, which
+    interleaves the groups' scenarios), records the batch; unknown values are refused."""
+    from studies import rigid_vs_free
+
+    grid = {"contacts": ["free"], "frictions": [0.3, 0.8], "masses": [11.0], "scenarios": ["one_goal", "side_goal"], "episode_length_s": 0.5}
+    for key, value in grid.items():
+        monkeypatch.setitem(rigid_vs_free.QUICK, key, value)
+    for batch in rigid_vs_free.BATCHES:
+        rigid_vs_free.run(str(tmp_path / batch), quick=True, controllers=["colf"], trials=2, batch=batch)
+    cell, group = ((tmp_path / b / "rigid_vs_free" / "rigid_vs_free.csv").read_text() for b in ("cell", "group"))
+    assert group == cell and len(cell.strip().splitlines()) == 1 + 4
+    assert json.loads((tmp_path / "group" / "rigid_vs_free" / "provenance.json").read_text())["config"]["batch"] == "group"
+    assert [len(u[3]) for u in rigid_vs_free.work_units(rigid_vs_free.cells(rigid_vs_free.QUICK, ["colf"]), "group")] == [2, 2]
+    with pytest.raises(ValueError, match="cell, group"):
+        rigid_vs_free.run(str(tmp_path / "bad"), quick=True, controllers=["colf"], batch="per_env")
+    assert not (tmp_path / "bad").exists()
+
+
 def test_study_cli_parallel_options_are_checked():
     from typer.testing import CliRunner
 
@@ -135,5 +180,8 @@ def test_study_cli_parallel_options_are_checked():
     cli = CliRunner()
     assert cli.invoke(app, ["study", "scaling", "--jobs", "2"]).exit_code != 0
     assert cli.invoke(app, ["study", "rigid_vs_free", "--jobs", "0"]).exit_code != 0
+    assert cli.invoke(app, ["study", "scaling", "--batch", "group"]).exit_code != 0
+    out = cli.invoke(app, ["study", "rigid_vs_free", "--batch", "per_env"])
+    assert out.exit_code != 0 and "cell, group" in str(out.exception or out.output)
     out = cli.invoke(app, ["study", "rigid_vs_free", "--controllers", "no_such_controller"])
     assert out.exit_code != 0 and "no_such_controller" in str(out.exception or out.output)

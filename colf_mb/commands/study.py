@@ -21,8 +21,10 @@ def register(groups: dict) -> None:
         execution: str = typer.Option("both", help="paper only: ground_truth, perception or both."),
         methods: str = typer.Option("", help="paper only: comma-separated subset of mappo, mappo_aac, colf_no_aac, colf_no_ce, colf (default: all)."),
         controllers: str = typer.Option("", help="rigid_vs_free only: comma-separated registry names (default: the study's list)."),
-        jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's cells in parallel (1 torch thread each)."),
+        jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's work units (cells or groups, see --batch) in parallel (1 torch thread each)."),
         trials: int = typer.Option(0, help="rigid_vs_free only: trials per cell instead of the protocol's (0: the protocol's)."),
+        batch: str = typer.Option("cell", help="rigid_vs_free only: cell (one environment per cell; CPU) or group (one environment "
+                                  "per controller, contact and scenario, all frictions and masses batched; GPU)."),
     ) -> None:
         """Run a study; writes CSV, Markdown tables, PNG figures and provenance, prints a one-line summary."""
         if name not in STUDIES:
@@ -41,9 +43,9 @@ def register(groups: dict) -> None:
             unknown = [m for m in paper["methods"] if m not in module.METHODS]
             if unknown:
                 raise typer.BadParameter(f"unknown methods {unknown}; valid choices: {', '.join(module.METHODS)}")
-        rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None}
-        if name != "rigid_vs_free" and (controllers or jobs != 1 or trials):
-            raise typer.BadParameter("--controllers, --jobs and --trials apply to rigid_vs_free only")
+        rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None, "batch": batch}
+        if name != "rigid_vs_free" and (controllers or jobs != 1 or trials or batch != "cell"):
+            raise typer.BadParameter("--controllers, --jobs, --trials and --batch apply to rigid_vs_free only")
         if jobs < 1:
             raise typer.BadParameter(f"--jobs must be at least 1, got {jobs}")
         kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid}.get(name, {})
