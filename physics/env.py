@@ -146,6 +146,8 @@ class TransportEnv:
         self._robot_box_body = ints(np.repeat(self.layout.box_bodies(), 2))
         self._box_body = ints(self.layout.box_bodies())
         self._param_shapes = [ints(self.layout.shape_index(name)) for name in ("ground", "box", "robot0", "robot1")]
+        # landmarks' and props' shapes follow the robots' in each world (SceneLayout)
+        self._scenery_shapes = (ints(self.layout.shape_index("robot1") + 1), self.layout.shapes_per_world - 4)
         box0 = int(self.layout.box_bodies()[0])
         self._box_inertia_per_kg = wp.mat33(self.model.body_inertia.numpy()[box0] / self.model.body_mass.numpy()[box0])
         self._commands = wp.zeros(n * 2, dtype=wp.vec3, device=self.device)
@@ -252,7 +254,8 @@ class TransportEnv:
         """Set the box mass [kg] and the box-ground and robot-box friction [-] per environment.
 
         Each argument is a scalar or a tensor [N]; None keeps the current value. The box's inertia
-        scales with its mass (uniform density). Takes effect at the next step.
+        scales with its mass (uniform density). The box-ground friction is also the landmarks' and
+        props' friction, as when the scene is built. Takes effect at the next step.
         """
         mass = self.box_mass if mass is None else self._per_env("mass", mass, positive=True)
         friction = self.box_friction if friction is None else self._per_env("friction", friction)
@@ -270,7 +273,7 @@ class TransportEnv:
         wp.launch(
             kernels.write_box_params,
             dim=self.num_envs,
-            inputs=[mass, friction, robot_box_friction, self._box_body, *self._param_shapes, self._box_inertia_per_kg,
+            inputs=[mass, friction, robot_box_friction, self._box_body, *self._param_shapes, *self._scenery_shapes, self._box_inertia_per_kg,
                     FRICTION_GAIN_PER_KG, CONTACT_STIFFNESS_PER_KG, CONTACT_DAMPING_PER_KG],
             outputs=[m.body_mass, m.body_inv_mass, m.body_inertia, m.body_inv_inertia, m.shape_material_kf,
                      m.shape_material_mu, m.shape_material_ke, m.shape_material_kd],

@@ -254,6 +254,8 @@ def write_box_params(
     box_shape: wp.array[wp.int32],
     robot0_shape: wp.array[wp.int32],
     robot1_shape: wp.array[wp.int32],
+    scenery_shape: wp.array[wp.int32],
+    scenery_count: int,
     inertia_per_kg: wp.mat33,
     friction_gain_per_kg: float,
     stiffness_per_kg: float,
@@ -272,7 +274,9 @@ def write_box_params(
     One thread per environment. The inertia is inertia_per_kg [m^2] times the mass (uniform
     density); the ground's and box's friction gain kf, stiffness ke and damping kd are their per-kg
     constants times the mass (see ``physics.scene``). Newton averages a pair's per-shape values, so the
-    ground and the box get ``friction`` and the robots 2 robot_box_friction - friction. Written as
+    ground and the box get ``friction`` and the robots 2 robot_box_friction - friction. The
+    scenery (``scenery_count`` shapes from ``scenery_shape[e]``: landmarks and props) gets
+    ``friction`` too, as :func:`physics.scene.build_scene` builds it. Written as
     a kernel so that a ``wp.Tape`` carries gradients from the model arrays back to mass and friction.
     """
     e = wp.tid()
@@ -296,6 +300,8 @@ def write_box_params(
     shape_mu[box_shape[e]] = mu
     shape_mu[robot0_shape[e]] = mu_robot
     shape_mu[robot1_shape[e]] = mu_robot
+    for k in range(scenery_count):
+        shape_mu[scenery_shape[e] + k] = mu
 
 
 # ---------------------------------------------------------------------------------- task layer

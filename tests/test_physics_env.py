@@ -272,3 +272,16 @@ def test_contact_pairs_each_have_a_movable_shape(scenario):
     if env.scenario.landmarks_collide:
         assert ("box", "landmark") in named
     assert ("box", "ground") in named and ("robot0_envelope", "robot1_envelope") in named
+
+
+def test_set_box_params_gives_the_model_a_scene_built_with_those_params():
+    """Per-environment parameters (as a batched study sets them) must give every shape the
+    friction a scene built with them has: ground, box, robots, and the landmarks and props."""
+    built = make_env(scenario="one_goal", box_friction=0.8, robot_box_friction=0.6, box_mass=20.0)
+    changed = make_env(scenario="one_goal")
+    changed.set_box_params(mass=20.0, friction=0.8, robot_box_friction=0.6)
+    m0, m1 = built.model, changed.model
+    assert torch.allclose(torch.as_tensor(m1.shape_material_mu.numpy()), torch.as_tensor(m0.shape_material_mu.numpy()), atol=1e-6)
+    for name in ("shape_material_ke", "shape_material_kd", "shape_material_kf", "body_mass"):
+        a, b = (torch.as_tensor(getattr(m, name).numpy()) for m in (m0, m1))
+        assert torch.allclose(b, a, rtol=1e-5), name
