@@ -70,9 +70,10 @@ def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: in
     ``[i * trials, (i + 1) * trials)``, each block at the same :func:`initial_states`.
 
     Built at EnvConfig's default mass and friction, then every env gets its condition's through
-    ``set_box_params``, whether it holds one condition or many: what ``set_box_params`` does not
-    write (the landmarks' friction, which the scene takes from the build's box friction) is then
-    the same in every run, so a cell's numbers do not depend on the batch it ran in."""
+    ``set_box_params`` (which also sets the landmarks' friction to the box-ground friction, as a
+    build does), whether it holds one condition or many, so a cell's numbers do not depend on the
+    batch it ran in: a build stores the mass as density x volume (10.999999 kg for 11 kg), which
+    alone moves single trials' outcomes."""
     import torch
 
     from physics import EnvConfig, TransportEnv
