@@ -59,6 +59,16 @@ class EnvConfig:
     """Control (environment step) rate [Hz]."""
     substeps: int = 4
     """Physics substeps per control step."""
+    collision_interval: int = 4
+    """Substeps per Newton collision detection, from 1 (every substep) to ``substeps`` (once per
+    control step, the default). The contacts found at a detection (body-frame points, normals,
+    margins) serve the following substeps of the interval, whose solver steps recompute each
+    contact's depth and velocity from the moved bodies; PhysX likewise generates contacts once per
+    step for all its substeps. Sound while bodies move less than the shapes' contact gap (0.1 m)
+    relative to each other in one interval: at most about 4 cm in 20 ms here, so no contact starts
+    undetected. Contact flags and attachment latching are evaluated at detections. Collision
+    detection was about two thirds of the GPU step (README, Performance); once per step instead of
+    every substep moved a pushed box's trajectory by at most 4 mm over 1.5 s (tests)."""
     fall_tilt_rad: float = 0.8
     """A robot whose up axis tilts beyond this angle [rad] from vertical has fallen (terminates)."""
     cuda_graph: bool = True
@@ -83,6 +93,8 @@ class EnvConfig:
             raise ValueError(f"nan_check_interval must be a positive integer, got {self.nan_check_interval!r}")
         if not isinstance(self.substeps, int) or self.substeps < 1:
             raise ValueError(f"substeps must be a positive integer, got {self.substeps!r}")
+        if not isinstance(self.collision_interval, int) or not 1 <= self.collision_interval <= self.substeps:
+            raise ValueError(f"collision_interval must be an integer from 1 to substeps={self.substeps}, got {self.collision_interval!r}")
         from physics.robots import ROBOT_MODELS
         from physics.scenarios import scenario_names
 

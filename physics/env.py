@@ -16,9 +16,9 @@ Episode end: ``terminated`` [N] when a robot tilts beyond ``fall_tilt_rad`` or t
 other; ``truncated`` [N] at the time-out only (never both). Ended environments are reset inside
 ``step`` by mask; ``info["final_obs"]`` holds the observations before that reset.
 
-Each step runs ``substeps`` physics substeps of Newton: collision detection, contact flags, (in
-``attached`` mode) latching and the 6-DoF attachment constraint, the robots' locomotion forces, and
-the solver step. The task layer around the physics is five Warp kernels, one thread per
+Each step runs ``substeps`` physics substeps of Newton: collision detection, contact flags and (in
+``attached`` mode) latching, every ``collision_interval`` substeps (default: once per step); then,
+every substep, the 6-DoF attachment constraint, the robots' locomotion forces and the solver step. The task layer around the physics is five Warp kernels, one thread per
 environment (``kernels.prepare_commands``, ``kernels.evaluate_step``, ``observations.observe_envs``
 twice, ``kernels.write_reset_state``), plus the scenario's torch sampler for the masked resets.
 """
@@ -334,7 +334,8 @@ class TransportEnv:
                 device=self.device,
             )
 
-    def substep(self, state_in, state_out, commands=None, contacts=None, drive_in=None, drive_out=None, latched=None) -> None:
+    def substep(self, state_in, state_out, commands=None, contacts=None, drive_in=None, drive_out=None, latched=None,
+                detect: bool = True) -> None:
         """One physics substep (``sim_dt``) from ``state_in`` to ``state_out``: clear forces, Newton
         collision detection, contact flags (and latching), locomotion and attachment forces, solver step.
 
@@ -342,12 +343,14 @@ class TransportEnv:
         ``contacts``, the locomotion layer's state ``drive_in`` / ``drive_out`` (updated in place) and
         ``latched`` [N*2] (int32). :mod:`physics.diff` passes one set per substep so that a
         ``wp.Tape`` can replay the rollout. Contact flags accumulate until ``_flags`` is zeroed
-        (once per control period).
+        (once per control period). ``detect`` False skips collision detection, flags and latching:
+        ``contacts`` then holds the last detection's (``EnvConfig.collision_interval``).
         """
         contacts = self.contacts if contacts is None else contacts
         latched = self._latched if latched is None else latched
         state_in.clear_forces()
-        self._detect_contacts(state_in, contacts, latched)
+        if detect:
+            self._detect_contacts(state_in, contacts, latched)
         self._apply_forces(state_in, self._commands if commands is None else commands, drive_in, drive_out, latched)
         self.solver.step(state_in, state_out, self.control, contacts, self.sim_dt)
 
@@ -355,8 +358,8 @@ class TransportEnv:
         """One control step of physics: ``substeps`` Newton steps; the result is in ``state_0``."""
         self._flags.zero_()
         s0, s1 = self.state_0, self.state_1
-        for _ in range(self.cfg.substeps):
-            self.substep(s0, s1)
+        for k in range(self.cfg.substeps):
+            self.substep(s0, s1, detect=k % self.cfg.collision_interval == 0)
             s0, s1 = s1, s0
         if s0 is not self.state_0:  # odd substep count: bring the result into the viewed buffers
             self.state_0.assign(s0)

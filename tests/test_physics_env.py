@@ -155,6 +155,8 @@ def test_actions_are_clipped_to_the_command_limits():
         ({"solver": "euler"}, "valid choices"),
         ({"num_envs": 0}, "num_envs"),
         ({"box_friction": float("nan")}, "box_friction"),
+        ({"collision_interval": 0}, "collision_interval must be an integer from 1 to substeps=4"),
+        ({"collision_interval": 5}, "collision_interval must be an integer from 1 to substeps=4"),
     ],
 )
 def test_bad_config_gets_a_clear_error(kw, match):
@@ -285,3 +287,18 @@ def test_set_box_params_gives_the_model_a_scene_built_with_those_params():
     for name in ("shape_material_ke", "shape_material_kd", "shape_material_kf", "body_mass"):
         a, b = (torch.as_tensor(getattr(m, name).numpy()) for m in (m0, m1))
         assert torch.allclose(b, a, rtol=1e-5), name
+
+
+def test_detecting_collisions_once_per_step_keeps_the_pushed_trajectory():
+    """A robot drives into the box and pushes it for 1.5 s: the trajectory with one collision
+    detection per control step (the default) stays within 1 cm and 0.02 rad of detection at every
+    substep, and the box has moved (the check is not of a box at rest)."""
+    poses = []
+    for interval in (1, 4):
+        env = make_env(collision_interval=interval, episode_length_s=100.0)
+        place(env, [0.0, 0.0, 0.0], [[-0.9, 0.1, 0.0], [-FAR, FAR, 0.0]])
+        poses.append(run(env, [[0.6, 0.0, 0.1], [0.0, 0.0, 0.0]], 75))
+    every_substep, once_per_step = poses
+    assert every_substep[-1, 0, 0].item() > 0.4
+    assert (once_per_step[:, :, :2] - every_substep[:, :, :2]).abs().max().item() < 0.01
+    assert (once_per_step[:, :, 2] - every_substep[:, :, 2]).abs().max().item() < 0.02
