@@ -22,6 +22,20 @@ normalisation) on the QP at the nominal parameters (:func:`ruiz_equilibration`),
 x = D^-1 dw: ``P_s = D P D``, ``q_s = D q``, ``A_s = E A D``, ``l_s = E l``, ``u_s = E u`` (infinite
 bounds stay +-1e30), with OSQP's scaling off. The cost is not normalised (OSQP's c = 1), so OSQP's
 dual tolerance stays in the cost's units; dw = D x and the duals are y = E y_s.
+
+Per-solve path (``LinearMPCSolver.solve``; 2026-12-13, 2-core CPU shared with other jobs): from
+the QP data's evaluation to OSQP's solve a warm solve allocates nothing of 1 KB or more. The warm start
+(``(w - w_bar) / D``), the shifted primal and dual solutions and the recovery of w are numpy
+ufuncs with ``out=`` into work arrays of the environment's state. This matters because of glibc's
+malloc. The torch work of ``act()`` before the solve (approach step, sensing) frees about 5,300
+small chunks into the fastbins, and the first allocation of 1 KB or more consolidates them. Before
+this change that allocation was the warm start's temporaries, inside the timed region (0.15-0.19
+ms). Now it is the copies of OSQP's solution that the Python wrapper makes (``solution.x``,
+``solution.y``, after the timer; 0.06-0.07 ms at low load). So that part of the gain is
+relocation: the cost is still paid inside ``solve()`` (controllers/README.md has the
+whole-``solve()``, ``act()`` and ``env.step`` times). ``check_termination`` is 10: the solves
+converge at about 20 ADMM iterations, and checking every 5 costs two extra residual evaluations
+(0.29-0.30 -> 0.26 ms median QP in the bench, with the same error against the exact QP solution).
 """
 
 from __future__ import annotations
@@ -52,7 +66,7 @@ class OSQPSettings(StrictOptions):
     max_iter: int = 4000
     adaptive_rho_interval: int = 100  # each rho update refactorises the KKT system: 25 gave a 0.46 ms median QP, 100 0.27 ms
     polishing: bool = False
-    check_termination: int = 5  # check convergence every 5 ADMM iterations (25: 0.34 ms, 5: 0.27 ms median QP here)
+    check_termination: int = 10  # convergence checked every 10 ADMM iterations: 5 gave a 0.29-0.30 ms median QP, 10 0.26 ms (module docstring)
     option_noun = "OSQP setting"
 
     def as_dict(self) -> dict:
@@ -144,14 +158,30 @@ def build_qp_data(nmpc: RigidTransportNMPC, scaling_iterations: int = SCALING_IT
     upper = _bound(E, upper, no_upper, OSQP_INF)
     outs = [w_bar, hess, grad, a_mat, lower, upper]
     outs = [o if i in (1, 3) else ca.densify(o) for i, o in enumerate(outs)]  # vectors dense
-    entries = ca.vertcat(*[ca.vertcat(*o.nonzeros()) if i in (1, 3) else o for i, o in enumerate(outs)])
     # evaluated with the data, so that checking it costs no separate pass: a NaN or inf entry makes
-    # the sum non-finite (so would entries near the float limit, which OSQP could not use either)
-    check = ca.vertcat(ca.sum1(entries), ca.mmin(upper - lower))
+    # the sum non-finite (so would entries near the float limit, which OSQP could not use either).
+    # Constant entries are left out (finite by construction), and both reductions are pairwise
+    # trees: CasADi's sum1 / mmin are chains of dependent operations. The chain of 5,900 dependent
+    # additions was most of the compiled qp_data's time: 7.6 us warm (22 us after a 32 MB cache
+    # sweep) before, 2.5 us (15 us) with the trees, 14,763 -> 8,829 instructions (CSE shares the
+    # trees' identical subtrees across the stages), 2026-12-13
+    entries = [e for o in outs for e in o.nonzeros() if not e.is_constant()]
+    margin = [e for e in (upper - lower).nonzeros()]
+    check = ca.vertcat(_tree(entries, lambda a, b: a + b), _tree(margin, ca.fmin))
     outs += [ca.SX(ca.DM(D)), ca.SX(ca.DM(E)), check]
     # cse: the stages, linearised at the same point, share most of their expressions (38k -> 15k
     # instructions for horizon 20, the same values)
     return ca.Function("qp_data", [nmpc._P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u", "D", "E", "check"], {"cse": True})
+
+
+def _tree(terms: list, op):
+    """``op`` reduced over ``terms`` (SX scalars) as a balanced binary tree: depth log2(n), so the
+    compiled code's operations are independent of each other, not one chain of n."""
+    terms = list(terms) or [ca.SX(0.0)]
+    while len(terms) > 1:
+        pairs = [op(terms[i], terms[i + 1]) for i in range(0, len(terms) - 1, 2)]
+        terms = pairs + ([terms[-1]] if len(terms) % 2 else [])
+    return terms[0]
 
 
 def _bound(scale: np.ndarray, expr, infinite: np.ndarray, inf: float):
@@ -165,8 +195,9 @@ COMPILE_FLAGS = ("-O2",)
 def compiled_function(function: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS) -> ca.Function:
     """``function`` as CasADi-generated C, compiled with the system C compiler (as
     :mod:`controllers.export` does) and loaded with ``casadi.external``: the same outputs, evaluated
-    about 3x faster than CasADi's SX virtual machine (0.008 vs 0.027 ms for ``qp_data`` here, warm;
-    0.06-0.08 vs 0.08-0.09 ms inside the closed-loop bench, whose physics step evicts the caches).
+    about 4x faster than CasADi's SX virtual machine (0.0026 vs 0.012 ms for ``qp_data`` here, warm,
+    2026-12-13; 0.04-0.06 ms inside the closed-loop bench, whose physics step and the controller's
+    torch work evict the caches).
 
     The library is cached by a hash of the source and the flags, in ``$COLF_MB_CACHE`` (default
     ``~/.cache/colf-mb``)/casadi: compiling the horizon-20 QP takes about 6 s, once per distinct
@@ -198,23 +229,27 @@ def compiled_function(function: ca.Function, flags: tuple[str, ...] = COMPILE_FL
 
 
 class _EvaluationBuffer:
-    """A CasADi function evaluated into preallocated numpy arrays (CasADi's ``Function.buffer``):
-    about 0.05 ms per call here instead of 0.3 ms through DM outputs and their conversion. The
-    outputs are consecutive views of one array, ``flat``."""
+    """A CasADi function (one input) evaluated into preallocated numpy arrays (CasADi's
+    ``Function.buffer``): about 0.05 ms per call here instead of 0.3 ms through DM outputs and their
+    conversion. The outputs are consecutive views of one array, ``flat``; the input is ``arg``."""
 
     def __init__(self, function: ca.Function):
-        self._arg = np.zeros(function.nnz_in(0))
+        self.arg = np.zeros(function.nnz_in(0))  # the input, read by every evaluation
         sizes = [function.nnz_out(i) for i in range(function.n_out())]
         self.flat = np.zeros(sum(sizes))
         ends = np.cumsum(sizes)
         self._res = {name: self.flat[end - size : end] for name, size, end in zip(function.name_out(), sizes, ends)}
         self._buf, self._eval = function.buffer()
-        self._buf.set_arg(0, memoryview(self._arg))
+        self._buf.set_arg(0, memoryview(self.arg))
         for i, out in enumerate(self._res.values()):
             self._buf.set_res(i, memoryview(out))
 
     def __call__(self, p: np.ndarray) -> dict:
-        self._arg[:] = np.ravel(p)
+        self.arg[:] = np.ravel(p)
+        return self.evaluate()
+
+    def evaluate(self) -> dict:
+        """The outputs at the current ``arg`` (views of ``flat``, valid until the next evaluation)."""
         self._eval()
         return self._res
 
@@ -258,6 +293,7 @@ class LinearMPCSolver:
         if row_scale.shape != self._dual_shift.shape:
             raise ValueError(f"qp_data has {row_scale.size} constraint rows, the NMPC's bounds give {self._dual_shift.size}")
         self._dual_ratio = row_scale[self._dual_shift] / row_scale  # scaled duals moved between rows
+        self._zero_x, self._zero_y = np.zeros(function.nnz_out("w_bar")), np.zeros(row_scale.size)  # cold start (OSQP copies them)
 
     def _dual_shift_index(self) -> np.ndarray:
         """Row index [m]: row r of the next QP takes its dual warm start from row ``index[r]`` of
@@ -315,19 +351,29 @@ class LinearMPCSolver:
         if solver is None or not all(hasattr(solver, name) for name in ("update_data_vec", "update_data_mat", "warm_start", "solve")):
             raise RuntimeError(f"osqp {getattr(__import__('osqp'), '__version__', '?')}: OSQP._solver lacks the update/solve "
                                "methods of osqp 1.x that the linear MPC calls")
-        return {"prob": prob, "solver": solver, "w": None, "y": None}
+        # work arrays of the warm start (w, y: the shifted previous solution; x_warm: its scaled
+        # step), written in place by every solve: see ``solve``
+        return {"prob": prob, "solver": solver, "w": None, "y": None,
+                "w_buf": np.empty(self.n_w), "y_buf": np.empty(self._dual_shift.size), "x_warm": np.empty(self.n_w)}
 
     def solve(self, x_init, composite_vec, follower_dir, target, twist_prev, warm_start=None) -> SolveResult:
         """Linearise, update OSQP, warm-start, solve, check the status.
 
         A cold solve (``warm_start`` None, or after a failure) updates a fresh instance, resets rho
         to ``RHO_COLD`` and starts from zero: the exact sequence of the exported ``lmpc_solve``.
+        The returned ``warm_start`` is the environment's state, whose arrays ``w`` and ``y`` are
+        overwritten in place by its next solve (copy them to keep them).
         """
-        p = self.nmpc.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev)
+        buffer = self._buffer
+        p = self.nmpc.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev, out=buffer.arg)
         start = time.perf_counter()
-        # a new problem first: setting it up evaluates the nominal data into the same buffer
-        state = warm_start if warm_start is not None else self._new_state()
-        data = self._buffer(p)  # views of the buffer, valid until the next evaluation
+        if warm_start is None:  # setting a new problem up evaluates the nominal data in the same buffer
+            p = p.copy()
+            state = self._new_state()
+            buffer.arg[:] = p
+        else:
+            state = warm_start
+        data = buffer.evaluate()  # views of the buffer, valid until the next evaluation
         invalid = self._invalid(data)
         if invalid:  # OSQP's update would reject the data, print an error and keep the old problem
             nan = np.full(self.nmpc._c_index.shape, np.nan)
@@ -340,18 +386,21 @@ class LinearMPCSolver:
         solver.update_data_mat(P_x=data["P"], P_i=None, A_x=data["A"], A_i=None)
         if state["w"] is None:
             solver.update_rho(self.RHO_COLD)
-            solver.warm_start(np.zeros(self.n_w), np.zeros(data["l"].size))
-        else:  # previous solution, shifted, as a (scaled) step from the new w_bar
-            solver.warm_start((state["w"] - data["w_bar"]) / data["D"], state["y"])
+            solver.warm_start(self._zero_x, self._zero_y)
+        else:  # previous solution, shifted, as a (scaled) step from the new w_bar, into a work array
+            x_warm = np.subtract(state["w"], data["w_bar"], out=state["x_warm"])
+            solver.warm_start(np.divide(x_warm, data["D"], out=x_warm), state["y"])
         qp_start = time.perf_counter()
         solver.solve()
         end = time.perf_counter()
         info, solution = solver.info, solver.solution
-        w = data["w_bar"] + data["D"] * solution.x
+        w = solution.x  # a fresh copy of OSQP's solution (the wrapper allocates it): becomes w in place
+        w = np.add(data["w_bar"], np.multiply(data["D"], w, out=w), out=w)
         success = info.status_val == self._solved and bool(np.all(np.isfinite(w)))
         if success:
-            state["w"] = self._shift(w)
-            state["y"] = solution.y[self._dual_shift] * self._dual_ratio
+            state["w"] = self._shift(w, state["w_buf"])
+            y = np.take(solution.y, self._dual_shift, out=state["y_buf"], mode="clip")  # "raise" would buffer
+            state["y"] = np.multiply(y, self._dual_ratio, out=y)
         else:
             state["w"] = state["y"] = None
         twists = w[self.nmpc._c_index]
@@ -371,18 +420,20 @@ class LinearMPCSolver:
     def _invalid(data: dict) -> str:
         """Why the QP data cannot be solved ('' when it can): non-finite entries or l > u (from
         ``data["check"]``, computed by ``qp_data`` itself)."""
-        total, margin = data["check"]
+        total, margin = data["check"].tolist()
         if not math.isfinite(total):
             return "non-finite QP data"
         if not margin >= 0.0:
             return "infeasible bounds (l > u)"
         return ""
 
-    def _shift(self, w: np.ndarray) -> np.ndarray:
-        """The solution shifted by one interval (nodes move one step earlier, the last repeated)."""
+    def _shift(self, w: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """The solution shifted by one interval (nodes move one step earlier, the last repeated),
+        into ``out`` (default: a new array)."""
         stride = self.nmpc._c_index[1, 0] - self.nmpc._c_index[0, 0]
-        shifted = w.copy()
+        shifted = np.empty_like(w) if out is None else out
         shifted[:-stride] = w[stride:]
+        shifted[-stride:] = w[-stride:]
         return shifted
 
 

@@ -338,19 +338,24 @@ class RigidTransportNMPC:
         """Variable and constraint bounds (lbx, ubx, lbg, ubg) of the NLP."""
         return {"lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
 
-    def pack_parameters(self, x_init, composite_vec, follower_dir, target, twist_prev) -> np.ndarray:
-        """Parameter vector [n_p] (see the module docstring); shapes are checked."""
+    def pack_parameters(self, x_init, composite_vec, follower_dir, target, twist_prev, out: np.ndarray | None = None) -> np.ndarray:
+        """Parameter vector [n_p] (see the module docstring), written into ``out`` if given (the
+        linear MPC's evaluation buffer); shapes are checked, and so is finiteness (one pass over the
+        whole vector; the offending part is looked for only when it fails)."""
         parts = {"x_init": (x_init, PLAN_STATE_DIM), "composite": (composite_vec, COMPOSITE_PARAM_DIM),
                  "follower_dir": (follower_dir, 2), "target": (target, 3), "twist_prev": (twist_prev, TWIST_DIM)}
-        out = []
+        arrays = []
         for name, (value, size) in parts.items():
             arr = np.asarray(value, dtype=float).ravel()
             if arr.shape != (size,):
                 raise ValueError(f"{name} must have {size} entries, got shape {arr.shape}")
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name} contains NaN or inf: {arr}")
-            out.append(arr)
-        return np.concatenate(out)
+            arrays.append(arr)
+        p = np.concatenate(arrays, out=out)
+        if not np.isfinite(p).all():
+            for name, arr in zip(parts, arrays):
+                if not np.all(np.isfinite(arr)):
+                    raise ValueError(f"{name} contains NaN or inf: {arr}")
+        return p
 
     def initial_guess(self, x_init, twist=None) -> np.ndarray:
         """Every node at x_init, every interval's twist command at ``twist`` (None: zero), no slack."""
