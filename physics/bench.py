@@ -64,6 +64,7 @@ def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, 
         "mode": "bare_newton_step" if bare else "full_env_step",
         "solver": env.cfg.solver,
         "substeps": env.cfg.substeps,
+        "collision_interval": env.cfg.collision_interval,
         "contact": env.cfg.contact,
         # what one CUDA graph replays: the whole step, or (bare) the physics substeps
         "cuda_graph": ("physics" if bare else "step") if env.cfg.cuda_graph and device.startswith("cuda") else "none",

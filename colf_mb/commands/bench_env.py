@@ -21,6 +21,7 @@ def _register_env(groups: dict) -> None:
         contact: str = typer.Option("free", help="free or attached."),
         solver: str = typer.Option("semi_implicit", help="semi_implicit or xpbd."),
         bare: bool = typer.Option(False, help="Time only the Newton substeps (no observations, rewards, resets)."),
+        collision_interval: int = typer.Option(0, help="Substeps per collision detection, 1 (every substep) to 4 (once per step); 0: EnvConfig's default."),
         cuda_graph: bool = typer.Option(True, help="On CUDA, replay the step (with --bare: the physics substeps) from a captured CUDA graph."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
         plot: str = typer.Option("", help="Write a PNG of env-steps/s against the number of environments here."),
@@ -31,12 +32,13 @@ def _register_env(groups: dict) -> None:
         from physics.bench import bench_env, kernel_profile
 
         sizes = [int(s) for s in num_envs.split(",")]
+        physics = {"contact": contact, "solver": solver, **({"collision_interval": collision_interval} if collision_interval else {})}
         if peer not in ("", "vmas"):
             raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
         if profile:
             if not device.startswith("cuda"):
                 raise typer.BadParameter(f"--profile needs a CUDA device (Warp's CUDA activity timing), got {device!r}")
-            profiles = [kernel_profile(n, steps, device, contact=contact, solver=solver) for n in sizes]
+            profiles = [kernel_profile(n, steps, device, **physics) for n in sizes]
             if as_json:
                 typer.echo(dumps(profiles[0] if len(profiles) == 1 else profiles))
                 return
@@ -48,7 +50,7 @@ def _register_env(groups: dict) -> None:
             return
         results = []
         for n in sizes:
-            r = bench_env(n, steps, device=device, bare=bare, contact=contact, solver=solver, cuda_graph=cuda_graph)
+            r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, **physics)
             results.append(r)
             if peer:
                 from physics.peers import bench_vmas_transport
