@@ -16,7 +16,8 @@ seeded initial states (paired cells), so the rows do not depend on ``batch``. ``
 (``--jobs N``) evaluates the units in a pool of N processes (spawned, 1 torch thread each; one
 controller per name per process); the rows come back in the grid's order and go to the same CSV,
 Markdown and figure writers as a serial run, so the outputs do not depend on N either.
-``controllers`` (``--controllers a,b``) runs a subset.
+``controllers`` (``--controllers a,b``) runs a subset. Each finished unit's rows are appended to
+``rows_done.jsonl`` at once (and its progress printed), so a run cut short keeps what it finished.
 """
 
 from __future__ import annotations
@@ -24,7 +25,10 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import os
-from concurrent.futures import ProcessPoolExecutor
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 import multiprocessing
 
 import numpy as np
@@ -194,6 +198,24 @@ def _evaluate_in_worker(unit: tuple, trials: int, episode_length_s: float, devic
     return _evaluate_with(_WORKER_CONTROLLERS, unit, trials, episode_length_s, device)
 
 
+class _UnitLog:
+    """Appends each finished work unit's rows to ``path`` (JSON lines) and prints its progress to
+    stderr, so that a run cut short (a device's time limit) keeps what it finished."""
+
+    def __init__(self, path, total: int):
+        self.path, self.total, self.count, self.start = path, total, 0, time.perf_counter()
+        self.path.write_text("")
+
+    def done(self, rows: list[dict]) -> list[dict]:
+        self.count += 1
+        with open(self.path, "a") as f:
+            f.writelines(json.dumps(r) + "\n" for r in rows)
+        first = rows[0]
+        print(f"rigid_vs_free: unit {self.count}/{self.total} ({first['controller']}, {first['contact']}, "
+              f"{first['scenario']}, {len(rows)} cells) done at {time.perf_counter() - self.start:.0f} s", file=sys.stderr, flush=True)
+        return rows
+
+
 def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None, jobs: int = 1,
         batch: str = "cell") -> str:
     """``controllers``: names in :mod:`colf_mb.registry` (default ``CONTROLLERS``); ``trials``
@@ -216,13 +238,15 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
     units = work_units(grid, batch)
     folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, "jobs": jobs, "batch": batch, **cfg}, device)
     args = (cfg["trials"], cfg["episode_length_s"], device)
+    log = _UnitLog(folder.path / "rows_done.jsonl", len(units))
     if jobs == 1:
         built: dict = {}
-        per_unit = [_evaluate_with(built, unit, *args) for unit in units]
+        per_unit = [log.done(_evaluate_with(built, unit, *args)) for unit in units]
     else:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(jobs, len(units)), mp_context=context, initializer=_init_worker) as pool:
-            per_unit = [f.result() for f in [pool.submit(_evaluate_in_worker, unit, *args) for unit in units]]
+            futures = [pool.submit(_evaluate_in_worker, unit, *args) for unit in units]
+            per_unit = [log.done(f.result()) for f in as_completed(futures)]
     order = {cell: i for i, cell in enumerate(grid)}
     rows = sorted((r for unit_rows in per_unit for r in unit_rows),
                   key=lambda r: order[(r["controller"], r["contact"], r["friction"], r["mass"], r["scenario"])])

@@ -1,6 +1,7 @@
 """Study infrastructure and the quick studies' outputs (files exist, numbers finite and in range)."""
 
 import csv
+import io
 import json
 import math
 
@@ -166,6 +167,10 @@ def test_rigid_vs_free_batch_option_keeps_the_table(tmp_path, monkeypatch):
     cell, group = ((tmp_path / b / "rigid_vs_free" / "rigid_vs_free.csv").read_text() for b in ("cell", "group"))
     assert group == cell and len(cell.strip().splitlines()) == 1 + 4
     assert json.loads((tmp_path / "group" / "rigid_vs_free" / "provenance.json").read_text())["config"]["batch"] == "group"
+    # each finished unit's rows were appended as it finished (2 groups of 2 cells): the same 4 rows
+    done = [json.loads(line) for line in (tmp_path / "group" / "rigid_vs_free" / "rows_done.jsonl").read_text().splitlines()]
+    assert len(done) == 4 and {(r["scenario"], r["friction"], r["sr_065"]) for r in done} == {
+        (r["scenario"], float(r["friction"]), float(r["sr_065"])) for r in csv.DictReader(io.StringIO(group))}
     assert [len(u[3]) for u in rigid_vs_free.work_units(rigid_vs_free.cells(rigid_vs_free.QUICK, ["colf"]), "group")] == [2, 2]
     with pytest.raises(ValueError, match="cell, group"):
         rigid_vs_free.run(str(tmp_path / "bad"), quick=True, controllers=["colf"], batch="per_env")
