@@ -115,6 +115,11 @@ class EnvConfig:
             # sort scratch memory while the stream is capturing (CUDA error 900), which invalidates the graph.
             raise ValueError("deterministic=True cannot be captured in a CUDA graph on this Warp/Newton; set cuda_graph=False")
 
+    def detects_at(self, substep: int) -> bool:
+        """Whether substep ``substep`` (0 to substeps - 1) of a control step runs collision detection
+        (see ``collision_interval``)."""
+        return substep % self.collision_interval == 0
+
     @property
     def dt(self) -> float:
         """Control period [s]."""

@@ -160,8 +160,7 @@ class DiffSim:
         # one Contacts per detection; the substeps after it (EnvConfig.collision_interval) share its
         self.contacts = []
         for i in range(count):
-            detects = i % cfg.substeps % cfg.collision_interval == 0
-            self.contacts.append(env.collision.contacts() if detects else self.contacts[-1])
+            self.contacts.append(env.collision.contacts() if cfg.detects_at(i % cfg.substeps) else self.contacts[-1])
         self.drive = [env.robot_model.new_drive_state(num_envs * 2, device, requires_grad=grad) for _ in range(count + 1)]
         attached = contact == "attached"
         self.latched = [wp.zeros(num_envs * 2, dtype=wp.int32, device=device) for _ in range(count + 1)] if attached else None
@@ -233,7 +232,7 @@ class DiffSim:
                     wp.copy(self.latched[i + 1], self.latched[i])
                     latched = self.latched[i + 1]
                 env.substep(self.states[i], self.states[i + 1], self.commands[t], self.contacts[i],
-                            self.drive[i], self.drive[i + 1], latched, detect=k % env.cfg.collision_interval == 0)
+                            self.drive[i], self.drive[i + 1], latched, detect=env.cfg.detects_at(k))
             if not self.differentiable:  # the next substep may overwrite its input state (XPBD)
                 self._snapshots[t + 1] = self._control_state(t + 1)
     def _control_state(self, t: int) -> tuple[torch.Tensor, torch.Tensor]:

@@ -18,9 +18,10 @@ other; ``truncated`` [N] at the time-out only (never both). Ended environments a
 
 Each step runs ``substeps`` physics substeps of Newton: collision detection, contact flags and (in
 ``attached`` mode) latching, every ``collision_interval`` substeps (default: once per step); then,
-every substep, the 6-DoF attachment constraint, the robots' locomotion forces and the solver step. The task layer around the physics is five Warp kernels, one thread per
-environment (``kernels.prepare_commands``, ``kernels.evaluate_step``, ``observations.observe_envs``
-twice, ``kernels.write_reset_state``), plus the scenario's torch sampler for the masked resets.
+every substep, the 6-DoF attachment constraint, the robots' locomotion forces and the solver step.
+The task layer around the physics is five Warp kernels, one thread per environment
+(``kernels.prepare_commands``, ``kernels.evaluate_step``, ``observations.observe_envs`` twice,
+``kernels.write_reset_state``), plus the scenario's torch sampler for the masked resets.
 """
 
 from __future__ import annotations
@@ -145,9 +146,9 @@ class TransportEnv:
         self._robot_body = ints(self.layout.robot_bodies())
         self._robot_box_body = ints(np.repeat(self.layout.box_bodies(), 2))
         self._box_body = ints(self.layout.box_bodies())
-        self._param_shapes = [ints(self.layout.shape_index(name)) for name in ("ground", "box", "robot0", "robot1")]
-        # landmarks' and props' shapes follow the robots' in each world (SceneLayout)
-        self._scenery_shapes = (ints(self.layout.shape_index("robot1") + 1), self.layout.shapes_per_world - 4)
+        self._param_shapes = [ints(self.layout.shape_index(name)) for name in self.layout.CORE_SHAPES]
+        first_scenery, scenery_count = self.layout.scenery_shapes()
+        self._scenery_shapes = (ints(first_scenery), scenery_count)
         box0 = int(self.layout.box_bodies()[0])
         self._box_inertia_per_kg = wp.mat33(self.model.body_inertia.numpy()[box0] / self.model.body_mass.numpy()[box0])
         self._commands = wp.zeros(n * 2, dtype=wp.vec3, device=self.device)
@@ -359,7 +360,7 @@ class TransportEnv:
         self._flags.zero_()
         s0, s1 = self.state_0, self.state_1
         for k in range(self.cfg.substeps):
-            self.substep(s0, s1, detect=k % self.cfg.collision_interval == 0)
+            self.substep(s0, s1, detect=self.cfg.detects_at(k))
             s0, s1 = s1, s0
         if s0 is not self.state_0:  # odd substep count: bring the result into the viewed buffers
             self.state_0.assign(s0)

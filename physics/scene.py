@@ -133,12 +133,19 @@ class SceneLayout:
 
     @property
     def shapes_per_world(self) -> int:
-        return 4 + self.num_landmarks + self.extra_shapes
+        return len(self.CORE_SHAPES) + self.num_landmarks + self.extra_shapes
+
+    CORE_SHAPES = ("ground", "box", "robot0", "robot1")
+    """The first shapes of every world, in build order; the scenery (landmarks' shapes, props) follows."""
 
     def shape_index(self, name: str) -> np.ndarray:
         """Shape indices [num_envs] of ``ground``, ``box``, ``robot0`` or ``robot1`` (build order)."""
-        local = ("ground", "box", "robot0", "robot1").index(name)
-        return np.arange(self.num_envs) * self.shapes_per_world + local
+        return np.arange(self.num_envs) * self.shapes_per_world + self.CORE_SHAPES.index(name)
+
+    def scenery_shapes(self) -> tuple[np.ndarray, int]:
+        """First scenery shape index [num_envs] of each world and the scenery shapes per world."""
+        core = len(self.CORE_SHAPES)
+        return np.arange(self.num_envs) * self.shapes_per_world + core, self.shapes_per_world - core
 
     def landmark_bodies(self) -> np.ndarray:
         """[num_envs, num_landmarks]"""
