@@ -9,6 +9,8 @@ error of the normalised value against the normalised target R_hat.
 
 from __future__ import annotations
 
+import contextlib
+
 import torch
 from torch import nn
 
@@ -42,6 +44,12 @@ def cross_entropy_loss(aux_mean: torch.Tensor, aux_log_std: torch.Tensor,
     return -gaussian_log_prob(leader_actions.detach(), aux_mean, aux_log_std).mean()
 
 
+def _as_float32(x: torch.Tensor | None) -> torch.Tensor | None:
+    """Network outputs back to float32, so that log-probabilities, ratios and losses are computed
+    in float32 whatever precision the network pass ran in."""
+    return None if x is None else x.float()
+
+
 class MAPPO:
     """PPO trainer of an :class:`ActorCritic`; ``ce_coef`` is the method's lambda."""
 
@@ -50,7 +58,9 @@ class MAPPO:
             raise ValueError("ce_coef > 0 needs a follower with the auxiliary leader-action head")
         self.model, self.cfg, self.ce_coef = model, cfg, ce_coef
         self.learning_rate = cfg.learning_rate
-        self.optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate)
+        # fused: one kernel over all parameters (on the CPU the default per-parameter loop costs
+        # about 1 ms a minibatch, 5 % of a 256-environment iteration)
+        self.optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, fused=True)
 
     # --- acting --------------------------------------------------------------------------------
     @torch.no_grad()
@@ -83,9 +93,13 @@ class MAPPO:
         """
         cfg = self.cfg
         obs = {"leader": batch["obs/leader"], "follower": batch["obs/follower"]}
+        with self._network_precision():  # one autocast region: each weight is cast once per minibatch
+            heads = [actor.heads(obs[robot]) for robot, actor in zip(ROBOTS, self.model.actors)]
+            values = self.model.critic(batch["obs/critic"])
+        values = _as_float32(values)
         out: dict[str, torch.Tensor] = {}
         for i, (robot, actor) in enumerate(zip(ROBOTS, self.model.actors)):
-            mean, aux_mean = actor.heads(obs[robot])
+            mean, aux_mean = (_as_float32(h) for h in heads[i])
             log_probs = gaussian_log_prob(batch["actions"][:, i], mean, actor.log_std)
             log_ratio = log_probs - batch["log_probs"][:, i]
             out[f"surrogate_{robot}"] = clipped_surrogate_loss(log_probs, batch["log_probs"][:, i],
@@ -96,10 +110,16 @@ class MAPPO:
                 out[f"clip_fraction_{robot}"] = ((torch.exp(log_ratio) - 1.0).abs() > cfg.clip_param).float().mean()
             if aux_mean is not None:
                 out["cross_entropy"] = cross_entropy_loss(aux_mean, actor.aux_log_std, batch["actions"][:, 0])
-        values = self.model.critic(batch["obs/critic"])
         targets = self.model.value_normalizer.normalize(batch["returns"])
         out["value"] = clipped_value_loss(values, batch["values_normalized"], targets, cfg.clip_param)
         return out
+
+    def _network_precision(self):
+        """Autocast context of the update's network passes (``TrainConfig.update_precision``)."""
+        if self.cfg.update_precision == "float32":
+            return contextlib.nullcontext()
+        device_type = next(self.model.parameters()).device.type
+        return torch.autocast(device_type, dtype=torch.bfloat16)
 
     def total_loss(self, losses: dict[str, torch.Tensor]) -> torch.Tensor:
         cfg = self.cfg

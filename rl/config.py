@@ -17,6 +17,10 @@ from dataclasses import dataclass
 from physics.config import check_choice
 
 
+UPDATE_PRECISIONS = ("float32", "bfloat16")
+"""Valid ``TrainConfig.update_precision`` values."""
+
+
 @dataclass
 class TrainConfig:
     """Everything that defines a training run; saved as ``config.json`` beside its checkpoints."""
@@ -90,6 +94,8 @@ class TrainConfig:
     """Per-iteration decay of the running mean/std used to normalise the critic's value target."""
     obs_norm: bool = True
     """Normalise actor and critic inputs with running mean/std (statistics frozen at export)."""
+    update_precision: str = "float32"
+    """Precision of the PPO update's network passes: float32, or bfloat16 (torch autocast on CPU or CUDA: the matmuls run in bfloat16, on AMX / AVX-512-BF16 CPUs about twice as fast; parameters, optimiser, losses and the rollout's acting stay float32)."""
 
     # --- networks ----------------------------------------------------------------------------
     hidden_dims: tuple[int, ...] = (256, 256, 128)
@@ -116,6 +122,7 @@ class TrainConfig:
         check_choice("method", self.method, sorted(METHODS))
         check_choice("schedule", self.schedule, ["adaptive", "fixed"])
         check_choice("env_check_nan", self.env_check_nan, ["auto", "on", "off"])
+        check_choice("update_precision", self.update_precision, list(UPDATE_PRECISIONS))
         for name in ("num_envs", "total_steps", "num_steps_per_env", "num_learning_epochs",
                      "num_mini_batches", "log_interval", "save_interval"):
             if getattr(self, name) <= 0:
@@ -169,4 +176,4 @@ def field_docs(cls: type = TrainConfig) -> dict[str, str]:
     return docs
 
 
-__all__ = ["TrainConfig", "field_docs"]
+__all__ = ["TrainConfig", "UPDATE_PRECISIONS", "field_docs"]

@@ -32,9 +32,10 @@ def test_cross_entropy_is_batch_mean_and_matches_torch_normal():
     torch.testing.assert_close(cross_entropy_loss(mean, log_std, action), reference)
 
 
-def _algorithm_and_batch(method="colf", samples=32):
+def _algorithm_and_batch(method="colf", samples=32, update_precision="float32"):
     torch.manual_seed(0)
-    cfg = TrainConfig(method=method, num_envs=samples, num_steps_per_env=1, num_mini_batches=1)
+    cfg = TrainConfig(method=method, num_envs=samples, num_steps_per_env=1, num_mini_batches=1,
+                      update_precision=update_precision)
     model = ckpt.build_model(cfg, DIMS)
     alg = MAPPO(model, cfg, ce_coef=0.03 if method == "colf" else 0.0)
     storage = RolloutStorage(1, samples, DIMS)
@@ -100,3 +101,24 @@ def test_clipped_surrogate_and_value_loss_by_hand():
     assert loss.item() == pytest.approx(math.exp(0.5))
     # value 1.0 from old 0.0 with clip 0.2 -> clipped 0.2; target 1.0: max(0, 0.64) = 0.64
     assert clipped_value_loss(torch.tensor([1.0]), torch.zeros(1), torch.ones(1), 0.2).item() == pytest.approx(0.64)
+
+
+def test_bfloat16_update_gives_float32_losses_near_the_float32_ones():
+    """update_precision=bfloat16 runs the network passes in bfloat16 (autocast); the losses and
+    their gradients stay float32 and within bfloat16's rounding of the float32 ones."""
+    reference, batch = _algorithm_and_batch()
+    mixed, _ = _algorithm_and_batch(update_precision="bfloat16")
+    mixed.model.load_state_dict(reference.model.state_dict())
+    exact = reference.compute_losses(batch, batch["advantages"])
+    rounded = mixed.compute_losses(batch, batch["advantages"])
+    for name in ("surrogate_leader", "surrogate_follower", "cross_entropy", "value"):
+        assert rounded[name].dtype == torch.float32, name
+        assert rounded[name].item() == pytest.approx(exact[name].item(), rel=0.05, abs=0.02), name
+    mixed.total_loss(rounded).backward()
+    reference.total_loss(exact).backward()
+    for a, b in zip(mixed.model.parameters(), reference.model.parameters()):
+        assert a.dtype == torch.float32 and a.grad.dtype == torch.float32
+    cosine = torch.nn.functional.cosine_similarity(
+        torch.cat([p.grad.flatten() for p in mixed.model.critic.parameters()]),
+        torch.cat([p.grad.flatten() for p in reference.model.critic.parameters()]), dim=0)
+    assert cosine > 0.99

@@ -155,12 +155,14 @@ def bench_train(
     torch_threads: Annotated[int, typer.Option(help="torch.set_num_threads; 0 leaves torch's default.")] = 0,
     num_learning_epochs: Annotated[int, typer.Option(help="PPO epochs per iteration.")] = 5,
     num_mini_batches: Annotated[int, typer.Option(help="Minibatches per epoch.")] = 4,
+    update_precision: Annotated[str, typer.Option(help="PPO update's network passes: float32 or bfloat16 (see colf-mb train --help).")] = "float32",
     plot: Annotated[str, typer.Option(help="Write a PNG of env-steps/s against the number of environments here.")] = "",
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (a list when sweeping).")] = False,
 ) -> None:
     """Training throughput: env-steps/s of whole iterations (rollout collection plus PPO update)."""
     sizes = [int(n) for n in num_envs.split(",")]
-    results = [_bench_train_once(method, n, iterations, device, torch_threads, num_learning_epochs, num_mini_batches) for n in sizes]
+    results = [_bench_train_once(method, n, iterations, device, torch_threads, num_learning_epochs, num_mini_batches, update_precision)
+               for n in sizes]
     if plot:
         from colf_mb.plots import save_scaling_plot
 
@@ -172,7 +174,8 @@ def bench_train(
             typer.echo(" ".join(f"{k}={v}" for k, v in r.items()))
 
 
-def _bench_train_once(method, num_envs, iterations, device, torch_threads, num_learning_epochs, num_mini_batches) -> dict:
+def _bench_train_once(method, num_envs, iterations, device, torch_threads, num_learning_epochs, num_mini_batches,
+                      update_precision="float32") -> dict:
     import tempfile
     import time
     from datetime import datetime, timezone
@@ -184,7 +187,7 @@ def _bench_train_once(method, num_envs, iterations, device, torch_threads, num_l
     with tempfile.TemporaryDirectory() as out:
         cfg = TrainConfig(method=method, num_envs=num_envs, device=device, torch_threads=torch_threads,
                           num_learning_epochs=num_learning_epochs, num_mini_batches=num_mini_batches,
-                          out=out, run_name="bench", progress=False, save_interval=10**9, log_interval=10**9)
+                          update_precision=update_precision, out=out, run_name="bench", progress=False, save_interval=10**9, log_interval=10**9)
         cfg.total_steps = num_envs * cfg.num_steps_per_env  # one warm-up iteration
         runner = Runner(cfg)
         runner.learn()
@@ -196,6 +199,7 @@ def _bench_train_once(method, num_envs, iterations, device, torch_threads, num_l
             "device": device, "device_name": device_name(device), "mode": f"training {method}", "method": method,
             "iterations": iterations, "wall_s": wall, "num_steps_per_env": cfg.num_steps_per_env,
             "num_learning_epochs": num_learning_epochs, "num_mini_batches": num_mini_batches, "torch_threads": torch_threads,
+            "update_precision": update_precision,
             "date": datetime.now(timezone.utc).strftime("%Y-%m-%d")}
 
 
