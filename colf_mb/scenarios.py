@@ -29,7 +29,7 @@ import torch
 
 from colf_mb.perception import objects as ob
 from colf_mb.perception.tasks import Task, register_task
-from physics.scenarios import Scenario, get_scenario, register_scenario, scenario_names
+from physics.scenarios import Scenario, fixed_goals, get_scenario, register_scenario, scenario_names
 from physics.scene import BOX_SIZE
 
 SUCCESS_MARGIN = 0.20
@@ -47,16 +47,6 @@ class RealWorldScenario:
     task: Task
     min_distance: float
     """[m] smallest box-centre to landmark-centre distance the collision geometry allows."""
-
-
-def _start_sampler(goals):
-    one_goal = get_scenario("one_goal")
-
-    def sample(n, gen, device):
-        obj, robots, _ = one_goal.sample(n, gen, device)
-        return obj, robots, torch.tensor(goals, dtype=torch.float32, device=device).expand(n, -1, -1).clone()
-
-    return sample
 
 
 def _chair_row(names, xys, yaw=math.pi):
@@ -110,7 +100,7 @@ REAL_WORLD: dict[str, RealWorldScenario] = {}
 def _register() -> None:
     for sc in _definitions():
         if sc.name not in scenario_names():
-            register_scenario(Scenario(sc.name, len(sc.goals), True, _start_sampler(sc.goals), sc.title,
+            register_scenario(Scenario(sc.name, len(sc.goals), True, fixed_goals(sc.goals), sc.title,
                                        landmark_shapes=sc.landmark_shapes, props=sc.props))
         register_task(sc.name, sc.task)
         REAL_WORLD[sc.name] = sc

@@ -105,8 +105,30 @@ def kernel_profile(num_envs: int, steps: int, device: str, warmup: int = 20, see
         "num_envs": num_envs, "steps": steps, "device_name": device_name(device),
         "warp_kernel_ms_per_step": total / steps, "wall_ms_per_step_uncaptured": 1e3 * wall / steps,
         "warp_launches_per_step": sum(len(v) for v in per_name.values()) / steps, "kernels": kernels,
+        "all_cuda_kernels": _cupti_kernels(env, actions, steps),
         "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
     }
+
+
+def _cupti_kernels(env, actions, steps: int) -> dict:
+    """Every CUDA kernel of ``steps`` uncaptured steps, Warp's and torch's alike (torch's profiler
+    records the process's kernels through CUPTI): device ms per step and launches per step by name,
+    largest first, and their total. This is what shows the torch side (the scenario's sampler)."""
+    from torch.profiler import ProfilerActivity, profile
+
+    with profile(activities=[ProfilerActivity.CUDA]) as prof:
+        for i in range(steps):
+            env.step(actions[i % 8])
+        torch.cuda.synchronize(env.device)
+    per_name: dict[str, list[float]] = {}
+    for e in prof.events():
+        if getattr(e, "device_type", None) is not None and str(e.device_type).endswith("CUDA") and e.device_time > 0:
+            per_name.setdefault(e.name, []).append(e.device_time / 1e3)  # us -> ms
+    total = sum(sum(v) for v in per_name.values())
+    kernels = sorted(({"kernel": name[:120], "ms_per_step": sum(v) / steps, "launches_per_step": len(v) / steps}
+                      for name, v in per_name.items()), key=lambda k: -k["ms_per_step"])
+    return {"ms_per_step": total / steps, "launches_per_step": sum(len(v) for v in per_name.values()) / steps,
+            "kernels": kernels}
 
 
 def _placed_env(solver: str, **cfg) -> TransportEnv:

@@ -491,7 +491,7 @@ class TransportEnv:
         kernel into ``buffers`` (a dict of the ``GROUP_SHAPES`` tensors; fresh ones when None)."""
         buffers = buffers if buffers is not None else _carve(self.num_envs, self.device, torch.float32, GROUP_SHAPES)
         t = self._task
-        self._launch(observations.observe_envs, self.num_envs,
+        self._launch(observations.observe_envs, (self.num_envs, 2),
                      [t.body_q, t.body_qd, t.goal_pos, t.goal_index, *(_wp(buffers[k]) for k in GROUP_SHAPES)])
         return observations.groups_from_buffers(buffers)
 

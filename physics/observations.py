@@ -15,7 +15,7 @@ robot 1 (11, no goal information); ``symmetric`` [N, 2, 13] = [o_obj, o_goal, o_
 vx, vy, wz (6), object x, y, cos(yaw), sin(yaw) (4), leader's goal x, y (2); ``critic_aac`` (23) =
 critic plus object vx, vy [m/s] and wz [rad/s].
 
-The kernel :func:`observe_envs` writes every group in one launch (one thread per environment), so
+The kernel :func:`observe_envs` writes every group in one launch (one thread per environment and robot), so
 that the CUDA graph of the step holds one node for the observations instead of about a hundred small
 torch kernels. The torch helpers below serve the code outside the step (perception, properties).
 """
@@ -93,6 +93,13 @@ def goal_of(goal_pos: wp.array2d[wp.vec2], goal_index: wp.array2d[wp.int64], env
     return goal_pos[env, int(goal_index[env, robot])]
 
 
+@wp.func
+def write_critic_pair(critic: wp.array2d[wp.float32], critic_aac: wp.array2d[wp.float32], env: int, k: int, value: float):
+    """Critic entry ``k`` of ``env``, which critic_aac repeats (its first 20 entries are the critic's)."""
+    critic[env, k] = value
+    critic_aac[env, k] = value
+
+
 @wp.kernel
 def observe_envs(
     body_q: wp.array2d[wp.transform],
@@ -104,60 +111,66 @@ def observe_envs(
     critic: wp.array2d[wp.float32],
     critic_aac: wp.array2d[wp.float32],
 ):
-    """Observation groups (module table) of every environment.
+    """Observation groups (module table) of every environment; one thread per (environment, robot).
 
     body_q [N, B] poses, body_qd [N, B] (linear [m/s], angular [rad/s]) world-frame velocities,
     goal_pos [N, G] landmark positions [m], goal_index [N, 2] the landmark each robot refers to.
-    Outputs: symmetric [N, 2, 13], follower [N, 11], critic [N, 20], critic_aac [N, 23].
+    Outputs: symmetric [N, 2, 13], follower [N, 11], critic [N, 20], critic_aac [N, 23]. Robot i's
+    thread writes its own entries; robot 0's also writes the object's and the goal's. Every value
+    is written from registers (no read-back of the outputs): at 65,536 environments one thread
+    per environment left most of the GPU idle behind 80 strided stores each.
     """
-    env = wp.tid()
+    env, i = wp.tid()
     obj_xy = planar(wp.transform_get_translation(body_q[env, BOX]))
-    obj_yaw = yaw_of(wp.transform_get_rotation(body_q[env, BOX]))
-    for i in range(2):
-        X = body_q[env, ROBOT0 + i]
-        other = body_q[env, ROBOT0 + 1 - i]
-        q = wp.transform_get_rotation(X)
-        xy = planar(wp.transform_get_translation(X))
-        yaw = yaw_of(q)
-        o_obj = to_frame(obj_xy - xy, yaw)
-        o_goal = to_frame(goal_of(goal_pos, goal_index, env, i) - xy, yaw)
-        v_base = wp.quat_rotate_inv(q, wp.spatial_top(body_qd[env, ROBOT0 + i]))
-        g_base = wp.quat_rotate_inv(q, wp.vec3(0.0, 0.0, -1.0))
-        other_rel = to_frame(planar(wp.transform_get_translation(other)) - xy, yaw)
-        other_yaw = wrap_to_pi(yaw_of(wp.transform_get_rotation(other)) - yaw)
-        symmetric[env, i, 0] = o_obj[0]
-        symmetric[env, i, 1] = o_obj[1]
-        symmetric[env, i, 2] = o_goal[0]
-        symmetric[env, i, 3] = o_goal[1]
+    X = body_q[env, ROBOT0 + i]
+    other = body_q[env, ROBOT0 + 1 - i]
+    q = wp.transform_get_rotation(X)
+    xy = planar(wp.transform_get_translation(X))
+    yaw = yaw_of(q)
+    o_obj = to_frame(obj_xy - xy, yaw)
+    o_goal = to_frame(goal_of(goal_pos, goal_index, env, i) - xy, yaw)
+    qd = body_qd[env, ROBOT0 + i]
+    v_base = wp.quat_rotate_inv(q, wp.spatial_top(qd))
+    g_base = wp.quat_rotate_inv(q, wp.vec3(0.0, 0.0, -1.0))
+    other_rel = to_frame(planar(wp.transform_get_translation(other)) - xy, yaw)
+    other_yaw = wrap_to_pi(yaw_of(wp.transform_get_rotation(other)) - yaw)
+    symmetric[env, i, 0] = o_obj[0]
+    symmetric[env, i, 1] = o_obj[1]
+    symmetric[env, i, 2] = o_goal[0]
+    symmetric[env, i, 3] = o_goal[1]
+    for k in range(3):
+        symmetric[env, i, 4 + k] = v_base[k]
+        symmetric[env, i, 7 + k] = g_base[k]
+    symmetric[env, i, 10] = other_rel[0]
+    symmetric[env, i, 11] = other_rel[1]
+    symmetric[env, i, 12] = other_yaw
+    if i == 1:  # the follower's group leaves out o_goal
+        follower[env, 0] = o_obj[0]
+        follower[env, 1] = o_obj[1]
         for k in range(3):
-            symmetric[env, i, 4 + k] = v_base[k]
-            symmetric[env, i, 7 + k] = g_base[k]
-        symmetric[env, i, 10] = other_rel[0]
-        symmetric[env, i, 11] = other_rel[1]
-        symmetric[env, i, 12] = other_yaw
-        if i == 1:  # the follower's groups leave out o_goal
-            follower[env, 0] = o_obj[0]
-            follower[env, 1] = o_obj[1]
-            for k in range(9):
-                follower[env, 2 + k] = symmetric[env, i, 4 + k]
-        # critic: per robot x, y, cos(yaw), sin(yaw), then per robot vx, vy, wz
-        critic[env, 4 * i + 0] = xy[0]
-        critic[env, 4 * i + 1] = xy[1]
-        critic[env, 4 * i + 2] = wp.cos(yaw)
-        critic[env, 4 * i + 3] = wp.sin(yaw)
-        qd = body_qd[env, ROBOT0 + i]
-        critic[env, 8 + 3 * i + 0] = qd[0]
-        critic[env, 8 + 3 * i + 1] = qd[1]
-        critic[env, 8 + 3 * i + 2] = qd[5]
+            follower[env, 2 + k] = v_base[k]
+            follower[env, 5 + k] = g_base[k]
+        follower[env, 8] = other_rel[0]
+        follower[env, 9] = other_rel[1]
+        follower[env, 10] = other_yaw
+    # critic: per robot x, y, cos(yaw), sin(yaw), then per robot vx, vy, wz
+    write_critic_pair(critic, critic_aac, env, 4 * i + 0, xy[0])
+    write_critic_pair(critic, critic_aac, env, 4 * i + 1, xy[1])
+    write_critic_pair(critic, critic_aac, env, 4 * i + 2, wp.cos(yaw))
+    write_critic_pair(critic, critic_aac, env, 4 * i + 3, wp.sin(yaw))
+    write_critic_pair(critic, critic_aac, env, 8 + 3 * i + 0, qd[0])
+    write_critic_pair(critic, critic_aac, env, 8 + 3 * i + 1, qd[1])
+    write_critic_pair(critic, critic_aac, env, 8 + 3 * i + 2, qd[5])
+    if i == 1:
+        return
+    obj_yaw = yaw_of(wp.transform_get_rotation(body_q[env, BOX]))
     goal = goal_of(goal_pos, goal_index, env, 0)
-    critic[env, 14] = obj_xy[0]
-    critic[env, 15] = obj_xy[1]
-    critic[env, 16] = wp.cos(obj_yaw)
-    critic[env, 17] = wp.sin(obj_yaw)
-    critic[env, 18] = goal[0]
-    critic[env, 19] = goal[1]
-    for k in range(20):
-        critic_aac[env, k] = critic[env, k]
+    write_critic_pair(critic, critic_aac, env, 14, obj_xy[0])
+    write_critic_pair(critic, critic_aac, env, 15, obj_xy[1])
+    write_critic_pair(critic, critic_aac, env, 16, wp.cos(obj_yaw))
+    write_critic_pair(critic, critic_aac, env, 17, wp.sin(obj_yaw))
+    write_critic_pair(critic, critic_aac, env, 18, goal[0])
+    write_critic_pair(critic, critic_aac, env, 19, goal[1])
     box_qd = body_qd[env, BOX]
     critic_aac[env, 20] = box_qd[0]
     critic_aac[env, 21] = box_qd[1]

@@ -97,7 +97,11 @@ def _sample_paper_start(n, gen, device):
     return obj, torch.stack([leader, follower], 1)
 
 
-def _fixed_goals(points: list[tuple[float, float]]) -> Sampler:
+def fixed_goals(points) -> Sampler:
+    """Sampler of the paper's one- and two-goal start with the landmarks at ``points`` [(x, y) m].
+    The goals are a cached device constant: a fresh host tensor in the step would be a blocking
+    copy (and cannot be captured in the step's CUDA graph)."""
+
     def sample(n, gen, device):
         obj, robots = _sample_paper_start(n, gen, device)
         goals = device_constant(tuple(map(tuple, points)), str(device)).expand(n, -1, -1).clone()
@@ -107,16 +111,16 @@ def _fixed_goals(points: list[tuple[float, float]]) -> Sampler:
 
 
 register_scenario(Scenario("train", 1, False, _sample_train, "randomised robots, object and point goal"))
-register_scenario(Scenario("one_goal", 1, True, _fixed_goals([(0.5, 0.0)]), "paper's one-goal scenario"))
+register_scenario(Scenario("one_goal", 1, True, fixed_goals([(0.5, 0.0)]), "paper's one-goal scenario"))
 register_scenario(
-    Scenario("two_goal", 2, True, _fixed_goals([(0.5, -1.5), (0.5, 1.5)]), "paper's two-goal scenario")
+    Scenario("two_goal", 2, True, fixed_goals([(0.5, -1.5), (0.5, 1.5)]), "paper's two-goal scenario")
 )
 register_scenario(
     Scenario(
         "side_goal",
         1,
         True,
-        _fixed_goals([(0.0, 2.5)]),
+        fixed_goals([(0.0, 2.5)]),
         "one-goal start with the landmark at (0, 2.5): the box must travel about 65 deg off the robots' approach (a turn)",
     )
 )

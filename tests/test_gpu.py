@@ -78,3 +78,25 @@ def test_kernel_profile_lists_the_task_kernels_and_the_physics():
     assert p["warp_kernel_ms_per_step"] > 0 and abs(sum(k["share"] for k in p["kernels"]) - 1.0) < 1e-6
     observe = next(k for k in p["kernels"] if "observe_envs" in k["kernel"])
     assert observe["launches_per_step"] == 2.0  # final and post-reset observations
+    # CUPTI's list holds the Warp kernels too, and the torch ones (the sampler) besides
+    every = p["all_cuda_kernels"]
+    every_names = " ".join(k["kernel"] for k in every["kernels"])
+    assert "observe_envs" in every_names and every["launches_per_step"] > p["warp_launches_per_step"]
+    assert "at::native" in every_names and every["ms_per_step"] > 0  # torch's own kernels are listed
+
+
+def test_every_registered_scenario_resets_inside_the_captured_step():
+    """A sampler that makes a host tensor in the step cannot be captured (it would also be a
+    blocking copy every step): each registered scenario, the real-world counterparts included,
+    steps through time-outs and resets inside the step's CUDA graph."""
+    import colf_mb.scenarios  # noqa: F401 (registers the real-world counterpart scenarios)
+    from physics.scenarios import scenario_names
+
+    for name in scenario_names():
+        env = TransportEnv(EnvConfig(num_envs=8, device="cuda:0", scenario=name, episode_length_s=0.06))
+        env.reset()
+        zeros = torch.zeros(8, 2, 3, device="cuda:0")
+        for _ in range(5):  # 3 steps an episode: the graph is captured and replays resets
+            _, _, _, truncated, _ = env.step(zeros)
+        assert env._graph_step is not None, name
+        assert torch.isfinite(env.body_q).all(), name
