@@ -8,9 +8,12 @@
 #   bash studies/gpu_session.sh train "$OUT"  # SEEDS x 5 methods side by side (studies/gpu_train.sh)
 #   bash studies/gpu_session.sh paper "$OUT"  # the paper study's perception-based execution of the runs
 #                                             # carried in runs/paper (this session's runs fill gaps only)
+#   bash studies/gpu_session.sh profile "$OUT" # kernel profiles (Warp and CUPTI), full/bare step and VMAS at
+#                                             # PROFILE_SIZES, training throughput in float32 and bfloat16
+#   bash studies/gpu_session.sh studies "$OUT" # full misalignment and real_scenarios (perception) runs
 # Phases that find the wheels not yet installed install them first.
 set -uo pipefail
-phase=${1:?phase: env, check, bench, train or paper}
+phase=${1:?phase: env, check, bench, train, paper, profile or studies}
 out=${2:?output folder}
 keep=/tmp/colf-gpu/$phase
 mkdir -p "$out" "$keep"
@@ -74,7 +77,34 @@ paper)
   timeout 580 python3 -m colf_mb study paper --execution "${EXECUTION:-perception}" --device cuda:0 --runs $runs --out "$keep" 2>&1 | tail -5
   stamp "paper study done"
   ;;
-*) echo "unknown phase $phase; valid: env, check, bench, train, paper"; exit 2 ;;
+profile)
+  nvidia-smi --query-gpu=name,driver_version --format=csv,noheader | tee "$keep/gpu.txt"
+  for n in ${PROFILE_SIZES:-16384 65536}; do
+    timeout 150 python3 -m colf_mb bench env --device cuda:0 --num-envs $n --steps 50 --profile --json > "$keep/profile_$n.json" 2> "$keep/profile_$n.err" \
+      || tail -3 "$keep/profile_$n.err"
+    cp "$keep/profile_$n.json" "$out/" 2>/dev/null
+    stamp "profile $n done"
+  done
+  sizes=$(echo ${PROFILE_SIZES:-16384 65536} | tr ' ' ,)
+  timeout 120 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --peer vmas --json > "$keep/env_full.json" 2> "$keep/env_full.err" || tail -3 "$keep/env_full.err"
+  timeout 90 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --bare --json > "$keep/env_bare.json" 2> "$keep/env_bare.err" || tail -3 "$keep/env_bare.err"
+  cp "$keep"/env_*.json "$out/" 2>/dev/null
+  stamp "env bench done"
+  for precision in float32 bfloat16; do
+    timeout 150 python3 -m colf_mb bench train --method colf --num-envs ${TRAIN_SIZES:-4096,16384} --iterations 10 --device cuda:0 \
+      --update-precision $precision --json > "$keep/train_$precision.json" 2> "$keep/train_$precision.err" || tail -3 "$keep/train_$precision.err"
+    cp "$keep/train_$precision.json" "$out/" 2>/dev/null
+    stamp "train bench $precision done"
+  done
+  ;;
+studies)
+  for study in ${STUDIES:-misalignment real_scenarios}; do
+    timeout ${STUDY_LIMIT_S:-280} python3 -m colf_mb study $study --device cuda:0 --out "$out/studies" > "$keep/$study.txt" 2>&1
+    tail -3 "$keep/$study.txt"
+    stamp "$study done"
+  done
+  ;;
+*) echo "unknown phase $phase; valid: env, check, bench, train, paper, profile, studies"; exit 2 ;;
 esac
 (cd /tmp/colf-gpu && tar czf "$out/$phase.tgz" --exclude='*.tgz' --exclude='checkpoints' --exclude='events.*' "$phase")
 ls -la "$out"

@@ -2,8 +2,11 @@
 
 MAPPO (AAC) versus CoLF with onboard perception (built-in grounder), success = final
 object-landmark distance at most 0.20 m above the minimum achievable, over the paper's five fixed
-initial configurations per scenario (the first five starts of seed 0) and over ``random_trials``
-random ones.
+initial configurations per scenario and over ``random_trials`` random ones. Both come from one
+seeded reset (seed 0) of ``fixed + random_trials`` environments, evaluated side by side: the fixed
+configurations are its first ``fixed`` starts, the random ones the rest. ``methods`` (``--methods``)
+runs a subset of ``METHODS``. Full protocol: 2 methods x 5 scenarios x 105 perceiving episodes of
+20 s; about 8 min on an H200 (one process per method halves that).
 """
 
 from __future__ import annotations
@@ -15,31 +18,42 @@ FULL = {"fixed": 5, "random_trials": 100, "every": 5, "episode_length_s": 20.0}
 QUICK = {"fixed": 2, "random_trials": 0, "every": 10, "episode_length_s": 4.0}
 
 
-def run(out: str, quick: bool = False, device: str = "cpu") -> str:
+def run(out: str, quick: bool = False, device: str = "cpu", methods: tuple[str, ...] = METHODS,
+        scenarios: tuple[str, ...] | None = None) -> str:
+    """``scenarios``: names of a subset of :data:`colf_mb.scenarios.REAL_WORLD` (default: all five)."""
     from colf_mb.evaluation import evaluate
     from colf_mb.perception.pipeline import PerceptionConfig
     from colf_mb.registry import make_controller
-    from colf_mb.scenarios import REAL_WORLD
+    from colf_mb.scenarios import REAL_WORLD, success_rate
 
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise ValueError(f"methods must be a non-empty subset of {', '.join(METHODS)}, got {list(methods)}")
+    chosen = list(REAL_WORLD) if scenarios is None else list(scenarios)
+    unknown = [s for s in chosen if s not in REAL_WORLD]
+    if unknown or not chosen:
+        raise ValueError(f"scenarios must be a non-empty subset of {', '.join(REAL_WORLD)}, got {chosen}")
     cfg = dict(QUICK if quick else FULL)
-    folder = ResultsFolder.create(out, "real_scenarios", {"quick": quick, "methods": METHODS, **cfg}, device)
+    folder = ResultsFolder.create(out, "real_scenarios", {"quick": quick, "methods": list(methods), "scenarios": chosen, **cfg}, device)
     perception = PerceptionConfig(grounder="builtin", every=cfg["every"])
+    fixed = cfg["fixed"]
     rows = []
-    for scenario, sc in REAL_WORLD.items():
-        for method in METHODS:
+    for scenario in chosen:
+        sc = REAL_WORLD[scenario]
+        for method in methods:
             controller = make_controller(method, device)
-            # the fixed configurations: the first ``fixed`` starts of seed 0, run side by side
-            fixed = evaluate(controller, scenario=scenario, trials=cfg["fixed"], seed=0, device=device, perception=perception,
-                             episode_length_s=cfg["episode_length_s"])["sr_min_plus_020"]
-            row = {"scenario": sc.title, "method": method, "fixed_successes": int(round(fixed * cfg["fixed"])), "fixed_trials": cfg["fixed"]}
+            result = evaluate(controller, scenario=scenario, trials=fixed + cfg["random_trials"], seed=0, device=device,
+                              perception=perception, episode_length_s=cfg["episode_length_s"], record=True)
+            distance = result["rollout"].final_distance.cpu()
+            row = {"scenario": sc.title, "method": method, "fixed_trials": fixed,
+                   "fixed_successes": int(round(success_rate(scenario, distance[:fixed]) * fixed))}
             if cfg["random_trials"]:
-                out_random = evaluate(controller, scenario=scenario, trials=cfg["random_trials"], seed=1000, device=device,
-                                      perception=perception, episode_length_s=cfg["episode_length_s"])
-                row.update(random_sr=out_random["sr_min_plus_020"], random_trials=cfg["random_trials"])
+                row.update(random_sr=success_rate(scenario, distance[fixed:]), random_trials=cfg["random_trials"])
             rows.append(row)
-    folder.write_rows("real_scenarios", rows)
+            folder.write_rows("real_scenarios", rows)  # after each evaluation: a run cut short keeps its rows
     plot(rows, folder.path / "real_scenarios.png")
-    parts = [f"{m}: {sum(r['fixed_successes'] for r in rows if r['method'] == m)}/{sum(r['fixed_trials'] for r in rows if r['method'] == m)} fixed" for m in METHODS]
+    parts = [f"{m}: {sum(r['fixed_successes'] for r in rows if r['method'] == m)}/{sum(r['fixed_trials'] for r in rows if r['method'] == m)} fixed"
+             for m in methods]
     return folder.write_summary("real_scenarios: " + "; ".join(parts))
 
 
@@ -53,9 +67,11 @@ def plot(rows, path) -> None:
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
     x = np.arange(len(scenarios))
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    for k, method in enumerate(METHODS):
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    width = 0.7 / len(methods)
+    for k, method in enumerate(methods):
         vals = [next(r["fixed_successes"] / r["fixed_trials"] for r in rows if r["scenario"] == s and r["method"] == method) for s in scenarios]
-        ax.bar(x + (k - 0.5) * 0.35, vals, 0.35, label=method)
+        ax.bar(x + (k - 0.5 * (len(methods) - 1)) * width, vals, width, label=method)
     ax.set_xticks(x, scenarios, fontsize=7, rotation=15)
     ax.set_ylabel("success (fixed starts)")
     ax.set_ylim(0, 1.05)

@@ -18,6 +18,8 @@ controller per name per process); the rows come back in the grid's order and go 
 Markdown and figure writers as a serial run, so the outputs do not depend on N either.
 ``controllers`` (``--controllers a,b``) runs a subset. Each finished unit's rows are appended to
 ``rows_done.jsonl`` at once (and its progress printed), so a run cut short keeps what it finished.
+:func:`merge` (``--merge A,B``) writes one table and figure from the rows of several runs (say,
+controllers run with different trials), each source's provenance kept beside them.
 """
 
 from __future__ import annotations
@@ -216,6 +218,60 @@ class _UnitLog:
         return rows
 
 
+def _summary(rows: list[dict]) -> str:
+    by = {(r["controller"], r["contact"]): [] for r in rows}
+    for r in rows:
+        by[(r["controller"], r["contact"])].append(r["sr_065"])
+    return "rigid_vs_free: " + "; ".join(f"{c}/{k}: SR {np.mean(v):.2f}" for (c, k), v in by.items())
+
+
+def _table_order(rows: list[dict]) -> list[dict]:
+    """Rows sorted as the grid lists them: controllers in ``CONTROLLERS`` order (others after),
+    then contact, friction, mass and goal as :func:`cells` enumerates them."""
+    names = [c for c in CONTROLLERS if any(r["controller"] == c for r in rows)]
+    names += sorted({r["controller"] for r in rows} - set(names))
+    axes = {"contact": "contacts", "friction": "frictions", "mass": "masses", "scenario": "scenarios"}
+
+    def rank(axis: str, value):
+        known = FULL[axes[axis]]
+        return (known.index(value) if value in known else len(known), value)
+
+    grid = cells({plural: sorted({r[axis] for r in rows}, key=lambda v, a=axis: rank(a, v)) for axis, plural in axes.items()}, names)
+    order = {cell: i for i, cell in enumerate(grid)}
+    return sorted(rows, key=lambda r: order[(r["controller"], r["contact"], r["friction"], r["mass"], r["scenario"])])
+
+
+def merge(sources: list[str], out: str) -> str:
+    """One ``rigid_vs_free`` results folder in ``out`` from the ``rows_done.jsonl`` of the study
+    folders ``sources``: the table, the figure and a provenance that lists each source's. A cell
+    present in two sources is an error (which one to keep is the caller's decision)."""
+    from pathlib import Path
+
+    rows, provenances, seen = [], [], {}
+    for source in sources:
+        path = Path(source)
+        done = path / "rows_done.jsonl"
+        if not done.is_file():
+            raise FileNotFoundError(f"{done} not found: merge reads the rows_done.jsonl of rigid_vs_free folders")
+        for line in done.read_text().splitlines():
+            row = json.loads(line)
+            cell = (row["controller"], row["contact"], row["friction"], row["mass"], row["scenario"])
+            if cell in seen:
+                raise ValueError(f"cell {cell} is in both {seen[cell]} and {source}")
+            seen[cell] = source
+            rows.append(row)
+        provenance = path / "provenance.json"
+        provenances.append({"source": str(source), **(json.loads(provenance.read_text()) if provenance.is_file() else {})})
+    if not rows:
+        raise ValueError(f"no rows in {sources}")
+    rows = _table_order(rows)
+    folder = ResultsFolder.create(out, "rigid_vs_free", {"merged_from": provenances}, "cpu")
+    (folder.path / "rows_done.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    folder.write_rows("rigid_vs_free", rows)
+    plot(rows, folder.path / "rigid_vs_free.png")
+    return folder.write_summary(_summary(rows))
+
+
 def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None, jobs: int = 1,
         batch: str = "cell") -> str:
     """``controllers``: names in :mod:`colf_mb.registry` (default ``CONTROLLERS``); ``trials``
@@ -252,8 +308,4 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
                   key=lambda r: order[(r["controller"], r["contact"], r["friction"], r["mass"], r["scenario"])])
     folder.write_rows("rigid_vs_free", rows)
     plot(rows, folder.path / "rigid_vs_free.png")
-    by = {(r["controller"], r["contact"]): [] for r in rows}
-    for r in rows:
-        by[(r["controller"], r["contact"])].append(r["sr_065"])
-    parts = [f"{c}/{k}: SR {np.mean(v):.2f}" for (c, k), v in by.items()]
-    return folder.write_summary("rigid_vs_free: " + "; ".join(parts))
+    return folder.write_summary(_summary(rows))

@@ -128,6 +128,39 @@ def test_rigid_vs_free_runs_its_cells_in_parallel_processes_with_the_serial_rows
     assert (folder / "rigid_vs_free.png").stat().st_size > 1000 and (folder / "rigid_vs_free.md").exists()
 
 
+def _rigid_rows(controller, contact, trials):
+    return [{"controller": controller, "contact": contact, "friction": f, "mass": m, "scenario": sc, "trials": trials,
+             "sr_065": 0.5, "sr_065_lo": 0.25, "sr_065_hi": 0.75, "ogd_mean": 0.7, "ogd_lo": 0.6, "ogd_hi": 0.8,
+             "contact_losses_mean": 1.0, "terminated": 0.0}
+            for sc in ("side_goal", "one_goal") for f in (0.8, 0.3) for m in (20.0, 5.0)]
+
+
+def test_rigid_vs_free_merge_orders_the_rows_of_several_runs_and_refuses_a_cell_twice(tmp_path):
+    from studies import rigid_vs_free
+
+    for name, rows in (("mpc", _rigid_rows("lf_mpc", "free", 20)), ("learned", _rigid_rows("colf", "attached", 100))):
+        folder = tmp_path / name / "rigid_vs_free"
+        folder.mkdir(parents=True)
+        (folder / "rows_done.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+        (folder / "provenance.json").write_text(json.dumps({"config": {"trials": rows[0]["trials"]}}))
+    sources = [str(tmp_path / n / "rigid_vs_free") for n in ("mpc", "learned")]
+    summary = rigid_vs_free.merge(sources, str(tmp_path / "merged"))
+    merged = tmp_path / "merged" / "rigid_vs_free"
+    rows = list(csv.DictReader(open(merged / "rigid_vs_free.csv")))
+    # CONTROLLERS order (colf before lf_mpc), then contact, friction, mass and goal as the grid lists them
+    assert [r["controller"] for r in rows] == ["colf"] * 8 + ["lf_mpc"] * 8
+    assert [(float(r["friction"]), float(r["mass"]), r["scenario"]) for r in rows[:4]] == [
+        (0.3, 5.0, "one_goal"), (0.3, 5.0, "side_goal"), (0.3, 20.0, "one_goal"), (0.3, 20.0, "side_goal")]
+    assert {r["trials"] for r in rows[:8]} == {"100"} and {r["trials"] for r in rows[8:]} == {"20"}
+    provenance = json.loads((merged / "provenance.json").read_text())
+    assert [p["config"]["trials"] for p in provenance["config"]["merged_from"]] == [20, 100]
+    assert summary.startswith("rigid_vs_free: colf/attached: SR 0.50") and (merged / "rigid_vs_free.png").stat().st_size > 1000
+    with pytest.raises(ValueError, match="is in both"):
+        rigid_vs_free.merge([sources[0], sources[0]], str(tmp_path / "twice"))
+    with pytest.raises(FileNotFoundError, match="rows_done.jsonl"):
+        rigid_vs_free.merge([str(tmp_path)], str(tmp_path / "none"))
+
+
 def test_rigid_vs_free_batched_group_gives_each_condition_its_single_cell_rows():
     """Two conditions (friction and mass both differ) in one environment of 2 x trials envs: each
     condition's block starts from the single-cell run's initial states and gets its own box
@@ -190,3 +223,9 @@ def test_study_cli_parallel_options_are_checked():
     assert out.exit_code != 0 and "cell, group" in str(out.exception or out.output)
     out = cli.invoke(app, ["study", "rigid_vs_free", "--controllers", "no_such_controller"])
     assert out.exit_code != 0 and "no_such_controller" in str(out.exception or out.output)
+    assert cli.invoke(app, ["study", "scaling", "--merge", "a,b"]).exit_code != 0
+    assert cli.invoke(app, ["study", "misalignment", "--scenarios", "single_fridge"]).exit_code != 0
+    out = cli.invoke(app, ["study", "real_scenarios", "--methods", "ppo"])
+    assert out.exit_code != 0 and "mappo_aac, colf" in str(out.exception or out.output)
+    out = cli.invoke(app, ["study", "real_scenarios", "--scenarios", "garage"])
+    assert out.exit_code != 0 and "single_fridge" in str(out.exception or out.output)

@@ -19,10 +19,14 @@ def register(groups: dict) -> None:
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
         execution: str = typer.Option("both", help="paper only: ground_truth, perception or both."),
-        methods: str = typer.Option("", help="paper only: comma-separated subset of mappo, mappo_aac, colf_no_aac, colf_no_ce, colf (default: all)."),
+        methods: str = typer.Option("", help="paper, real_scenarios and misalignment: comma-separated subset of the study's methods "
+                                    "(paper: mappo, mappo_aac, colf_no_aac, colf_no_ce, colf; default: all)."),
         controllers: str = typer.Option("", help="rigid_vs_free only: comma-separated registry names (default: the study's list)."),
         jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's work units (cells or groups, see --batch) in parallel (1 torch thread each)."),
         trials: int = typer.Option(0, help="rigid_vs_free only: trials per cell instead of the protocol's (0: the protocol's)."),
+        scenarios: str = typer.Option("", help="real_scenarios only: comma-separated subset of the five counterpart scenarios (default: all)."),
+        merge: str = typer.Option("", help="rigid_vs_free only: comma-separated rigid_vs_free folders whose rows_done.jsonl "
+                                  "to merge into one table and figure in --out (runs nothing)."),
         batch: str = typer.Option("cell", help="rigid_vs_free only: cell (one environment per cell; CPU) or group (one environment "
                                   "per controller, contact and scenario, all frictions and masses batched; GPU)."),
     ) -> None:
@@ -36,17 +40,27 @@ def register(groups: dict) -> None:
                 raise
             raise typer.BadParameter(f"study {name!r} is not implemented yet") from err
         paper = {"runs": runs, "execution": execution}
+        subset = {}
         if methods:
-            if name != "paper":
-                raise typer.BadParameter("--methods applies to paper only")
-            paper["methods"] = tuple(m.strip() for m in methods.split(",") if m.strip())
-            unknown = [m for m in paper["methods"] if m not in module.METHODS]
-            if unknown:
+            if name not in ("paper", "real_scenarios", "misalignment"):
+                raise typer.BadParameter("--methods applies to paper, real_scenarios and misalignment only")
+            subset["methods"] = tuple(m.strip() for m in methods.split(",") if m.strip())
+            unknown = [m for m in subset["methods"] if m not in module.METHODS]
+            if unknown or not subset["methods"]:
                 raise typer.BadParameter(f"unknown methods {unknown}; valid choices: {', '.join(module.METHODS)}")
+        if merge:
+            if name != "rigid_vs_free":
+                raise typer.BadParameter("--merge applies to rigid_vs_free only")
+            typer.echo(module.merge([m.strip() for m in merge.split(",") if m.strip()], out))
+            return
+        if scenarios:
+            if name != "real_scenarios":
+                raise typer.BadParameter("--scenarios applies to real_scenarios only")
+            subset["scenarios"] = tuple(x.strip() for x in scenarios.split(",") if x.strip())
         rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None, "batch": batch}
         if name != "rigid_vs_free" and (controllers or jobs != 1 or trials or batch != "cell"):
             raise typer.BadParameter("--controllers, --jobs, --trials and --batch apply to rigid_vs_free only")
         if jobs < 1:
             raise typer.BadParameter(f"--jobs must be at least 1, got {jobs}")
-        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid}.get(name, {})
+        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid}.get(name, {}) | subset
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))
