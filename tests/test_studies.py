@@ -226,6 +226,6 @@ def test_study_cli_parallel_options_are_checked():
     assert cli.invoke(app, ["study", "scaling", "--merge", "a,b"]).exit_code != 0
     assert cli.invoke(app, ["study", "misalignment", "--scenarios", "single_fridge"]).exit_code != 0
     out = cli.invoke(app, ["study", "real_scenarios", "--methods", "ppo"])
-    assert out.exit_code != 0 and "mappo_aac, colf" in str(out.exception or out.output)
+    assert out.exit_code != 0 and "mappo_aac, colf" in out.output
     out = cli.invoke(app, ["study", "real_scenarios", "--scenarios", "garage"])
-    assert out.exit_code != 0 and "single_fridge" in str(out.exception or out.output)
+    assert out.exit_code != 0 and "single_fridge" in str(out.exception) + out.output
