@@ -41,6 +41,15 @@ def test_quick_scaling_study_writes_its_table_figure_and_provenance(tmp_path):
         assert math.isfinite(rate) and 10 < rate < 1e9
     prov = json.loads((folder / "provenance.json").read_text())
     assert prov["device"] == "cpu" and prov["code_version"]
+    training = list(csv.DictReader(open(folder / "train_scaling.csv")))
+    assert [int(r["num_envs"]) for r in training] == scaling.QUICK["train_sizes"]
+    assert all(10 < float(r["env_steps_per_s"]) < 1e9 for r in training)
+    horizon = list(csv.DictReader(open(folder / "mpc_horizon.csv")))
+    assert [(r["controller"], int(r["horizon"])) for r in horizon] == [
+        (c, h) for c in scaling.QUICK["mpc_controllers"] for h in scaling.QUICK["horizons"]]
+    for r in horizon:
+        assert 0 < float(r["median_ms"]) <= float(r["p95_ms"]) < 1e4 and int(r["solves"]) > 0 and int(r["failures"]) == 0
+    assert (folder / "train_scaling.png").stat().st_size > 1000 and (folder / "mpc_horizon.png").stat().st_size > 1000
 
 
 def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):

@@ -161,7 +161,9 @@ def bench_train(
 ) -> None:
     """Training throughput: env-steps/s of whole iterations (rollout collection plus PPO update)."""
     sizes = [int(n) for n in num_envs.split(",")]
-    results = [_bench_train_once(method, n, iterations, device, torch_threads, num_learning_epochs, num_mini_batches, update_precision)
+    from rl.bench import bench_training
+
+    results = [bench_training(method, n, iterations, device, torch_threads, num_learning_epochs, num_mini_batches, update_precision)
                for n in sizes]
     if plot:
         from colf_mb.plots import save_scaling_plot
@@ -172,35 +174,6 @@ def bench_train(
     else:
         for r in results:
             typer.echo(" ".join(f"{k}={v}" for k, v in r.items()))
-
-
-def _bench_train_once(method, num_envs, iterations, device, torch_threads, num_learning_epochs, num_mini_batches,
-                      update_precision="float32") -> dict:
-    import tempfile
-    import time
-    from datetime import datetime, timezone
-
-    from physics.bench import device_name
-    from rl.config import TrainConfig
-    from rl.runner import Runner
-
-    with tempfile.TemporaryDirectory() as out:
-        cfg = TrainConfig(method=method, num_envs=num_envs, device=device, torch_threads=torch_threads,
-                          num_learning_epochs=num_learning_epochs, num_mini_batches=num_mini_batches,
-                          update_precision=update_precision, out=out, run_name="bench", progress=False, save_interval=10**9, log_interval=10**9)
-        cfg.total_steps = num_envs * cfg.num_steps_per_env  # one warm-up iteration
-        runner = Runner(cfg)
-        runner.learn()
-        cfg.total_steps = (1 + iterations) * runner.steps_per_iteration
-        start = time.perf_counter()
-        runner.learn()
-        wall = time.perf_counter() - start
-    return {"env_steps_per_s": iterations * runner.steps_per_iteration / wall, "num_envs": num_envs,
-            "device": device, "device_name": device_name(device), "mode": f"training {method}", "method": method,
-            "iterations": iterations, "wall_s": wall, "num_steps_per_env": cfg.num_steps_per_env,
-            "num_learning_epochs": num_learning_epochs, "num_mini_batches": num_mini_batches, "torch_threads": torch_threads,
-            "update_precision": update_precision,
-            "date": datetime.now(timezone.utc).strftime("%Y-%m-%d")}
 
 
 def register(groups: dict) -> None:
