@@ -6,7 +6,8 @@ initial configurations per scenario and over ``random_trials`` random ones. Both
 seeded reset (seed 0) of ``fixed + random_trials`` environments, evaluated side by side: the fixed
 configurations are its first ``fixed`` starts, the random ones the rest. ``methods`` (``--methods``)
 runs a subset of ``METHODS``. Full protocol: 2 methods x 5 scenarios x 105 perceiving episodes of
-20 s; about 8 min on an H200 (one process per method halves that).
+20 s: measured 2026-12-13, about 33 min on the 2-core CPU with one process per method (1 torch
+thread each); on an H200, two processes side by side covered 2 of the 5 scenarios in 255 s.
 """
 
 from __future__ import annotations

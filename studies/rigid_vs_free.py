@@ -20,6 +20,10 @@ Markdown and figure writers as a serial run, so the outputs do not depend on N e
 ``rows_done.jsonl`` at once (and its progress printed), so a run cut short keeps what it finished.
 :func:`merge` (``--merge A,B``) writes one table and figure from the rows of several runs (say,
 controllers run with different trials), each source's provenance kept beside them.
+
+Expected run time of the full grid on the 2-core CPU with ``--batch group --jobs 2`` (measured
+2026-12-13): CoLF, MAPPO (AAC) and the gradient planner at 100 trials about 24 min; the three
+MPCs (which solve per environment) 32 min at 20 trials, so about 2.7 h at the default 100.
 """
 
 from __future__ import annotations
