@@ -68,6 +68,14 @@ class ResultsFolder:
         return line
 
 
+def checked_subset(name: str, chosen, valid) -> list:
+    """``chosen`` as a list, or ValueError unless it is a non-empty subset of ``valid`` (named ``name``)."""
+    chosen, valid = list(chosen), list(valid)
+    if not chosen or any(c not in valid for c in chosen):
+        raise ValueError(f"{name} must be a non-empty subset of {', '.join(valid)}, got {chosen}")
+    return chosen
+
+
 def _fmt(v) -> str:
     if isinstance(v, float):
         return f"{v:,.0f}" if abs(v) >= 1000 else f"{v:.3g}"

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import torch
 
-from studies.common import ResultsFolder
+from studies.common import ResultsFolder, checked_subset
 
 METHODS = ("colf", "colf_no_ce", "mappo_aac", "mappo")
 DISAGREE_M = 1.0
@@ -77,11 +77,9 @@ def evaluate_method(method: str, cfg: dict, device: str) -> dict:
 def run(out: str, quick: bool = False, device: str = "cpu", methods: tuple[str, ...] = METHODS) -> str:
     """``methods`` (``--methods``): a subset of ``METHODS``. Full protocol: 4 methods x 100
     perceiving two-goal episodes of 20 s, about 3.5 min on an H200."""
-    unknown = [m for m in methods if m not in METHODS]
-    if unknown or not methods:
-        raise ValueError(f"methods must be a non-empty subset of {', '.join(METHODS)}, got {list(methods)}")
+    methods = checked_subset("methods", methods, METHODS)
     cfg = dict(QUICK if quick else FULL)
-    folder = ResultsFolder.create(out, "misalignment", {"quick": quick, "methods": list(methods), "disagree_m": DISAGREE_M, **cfg}, device)
+    folder = ResultsFolder.create(out, "misalignment", {"quick": quick, "methods": methods, "disagree_m": DISAGREE_M, **cfg}, device)
     rows = [evaluate_method(m, cfg, device) for m in methods]
     folder.write_rows("misalignment", rows)
     plot(rows, folder.path / "misalignment.png")

@@ -12,7 +12,7 @@ thread each); on an H200, two processes side by side covered 2 of the 5 scenario
 
 from __future__ import annotations
 
-from studies.common import ResultsFolder
+from studies.common import ResultsFolder, checked_subset
 
 METHODS = ("mappo_aac", "colf")
 FULL = {"fixed": 5, "random_trials": 100, "every": 5, "episode_length_s": 20.0}
@@ -27,15 +27,10 @@ def run(out: str, quick: bool = False, device: str = "cpu", methods: tuple[str, 
     from colf_mb.registry import make_controller
     from colf_mb.scenarios import REAL_WORLD, success_rate
 
-    unknown = [m for m in methods if m not in METHODS]
-    if unknown or not methods:
-        raise ValueError(f"methods must be a non-empty subset of {', '.join(METHODS)}, got {list(methods)}")
-    chosen = list(REAL_WORLD) if scenarios is None else list(scenarios)
-    unknown = [s for s in chosen if s not in REAL_WORLD]
-    if unknown or not chosen:
-        raise ValueError(f"scenarios must be a non-empty subset of {', '.join(REAL_WORLD)}, got {chosen}")
+    methods = checked_subset("methods", methods, METHODS)
+    chosen = checked_subset("scenarios", REAL_WORLD if scenarios is None else scenarios, REAL_WORLD)
     cfg = dict(QUICK if quick else FULL)
-    folder = ResultsFolder.create(out, "real_scenarios", {"quick": quick, "methods": list(methods), "scenarios": chosen, **cfg}, device)
+    folder = ResultsFolder.create(out, "real_scenarios", {"quick": quick, "methods": methods, "scenarios": chosen, **cfg}, device)
     perception = PerceptionConfig(grounder="builtin", every=cfg["every"])
     fixed = cfg["fixed"]
     rows = []

@@ -70,44 +70,38 @@ def gpu_rows(folder: Path, names=("env_gpu.json", "env_gpu_bare.json"), keys=ENV
     return rows
 
 
-def plot_horizon(rows: list[dict], path: Path) -> None:
-    import matplotlib
+def _log_axes_figure(draw, xlabel: str, ylabel: str, path: Path, figsize=(5.5, 4)) -> None:
+    """One log-scale figure: ``draw(ax)`` plots the series, then labels, grid, legend and
+    :func:`colf_mb.plots.save_figure`."""
+    from colf_mb.plots import plt, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    for kind in dict.fromkeys(r["controller"] for r in rows):
-        pts = [(r["horizon"], r["median_ms"], r["p95_ms"]) for r in rows if r["controller"] == kind]
-        h, med, p95 = zip(*pts)
-        ax.semilogy(h, med, "o-", label=f"{kind} ({next(r['solver'] for r in rows if r['controller'] == kind)}), median")
-        ax.semilogy(h, p95, "x:", color=ax.lines[-1].get_color(), label=f"{kind}, p95")
-    ax.set_xlabel("horizon [intervals of 0.1 s]")
-    ax.set_ylabel("solve time [ms]")
+    fig, ax = plt.subplots(figsize=figsize)
+    draw(ax)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
+
+
+def plot_horizon(rows: list[dict], path: Path) -> None:
+    def draw(ax):
+        for kind in dict.fromkeys(r["controller"] for r in rows):
+            pts = [(r["horizon"], r["median_ms"], r["p95_ms"]) for r in rows if r["controller"] == kind]
+            h, med, p95 = zip(*pts)
+            ax.semilogy(h, med, "o-", label=f"{kind} ({next(r['solver'] for r in rows if r['controller'] == kind)}), median")
+            ax.semilogy(h, p95, "x:", color=ax.lines[-1].get_color(), label=f"{kind}, p95")
+
+    _log_axes_figure(draw, "horizon [intervals of 0.1 s]", "solve time [ms]", path)
 
 
 def plot(rows: list[dict], path: Path) -> None:
-    import matplotlib
+    def draw(ax):
+        for key in sorted({(r["device_name"], r["mode"]) for r in rows}):
+            pts = sorted((r["num_envs"], r["env_steps_per_s"]) for r in rows if (r["device_name"], r["mode"]) == key)
+            ax.loglog(*zip(*pts), "o-", label=f"{key[1]} on {key[0]}")
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for key in sorted({(r["device_name"], r["mode"]) for r in rows}):
-        pts = sorted((r["num_envs"], r["env_steps_per_s"]) for r in rows if (r["device_name"], r["mode"]) == key)
-        ax.loglog(*zip(*pts), "o-", label=f"{key[1]} on {key[0]}")
-    ax.set_xlabel("number of environments")
-    ax.set_ylabel("env-steps/s")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _log_axes_figure(draw, "number of environments", "env-steps/s", path, figsize=(6, 4))
 
 
 def run(out: str, quick: bool = False, device: str = "cpu", gpu_results: str = "") -> str:
