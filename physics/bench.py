@@ -65,6 +65,7 @@ def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, 
         "solver": env.cfg.solver,
         "substeps": env.cfg.substeps,
         "collision_interval": env.cfg.collision_interval,
+        "contact_capacity_per_env": env.contacts.rigid_contact_max / num_envs,
         "contact": env.cfg.contact,
         # what one CUDA graph replays: the whole step, or (bare) the physics substeps
         "cuda_graph": ("physics" if bare else "step") if env.cfg.cuda_graph and device.startswith("cuda") else "none",
@@ -105,6 +106,7 @@ def kernel_profile(num_envs: int, steps: int, device: str, warmup: int = 20, see
         "num_envs": num_envs, "steps": steps, "device_name": device_name(device),
         "warp_kernel_ms_per_step": total / steps, "wall_ms_per_step_uncaptured": 1e3 * wall / steps,
         "warp_launches_per_step": sum(len(v) for v in per_name.values()) / steps, "kernels": kernels,
+        "contact_capacity_per_env": env.contacts.rigid_contact_max / num_envs,
         "all_cuda_kernels": _cupti_kernels(env, actions, steps),
         "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
     }

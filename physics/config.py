@@ -19,6 +19,12 @@ SOLVERS = ("semi_implicit", "xpbd")
 """Newton solvers that the scene supports; ``semi_implicit`` is the default (see README, "Solver choice")."""
 
 
+AUTO_CONTACTS_PER_WORLD = 16
+"""Rigid-contact slots per environment of ``EnvConfig.contacts_per_world = 0`` (see there)."""
+AUTO_CONTACT_SPARE = 256
+"""Spare slots of the automatic contact capacity, for the busiest worlds of a small batch."""
+
+
 def check_choice(name: str, value: str, valid) -> None:
     """Raise ``ValueError`` naming the valid choices when ``value`` is not one of ``valid``."""
     if value not in valid:
@@ -64,11 +70,22 @@ class EnvConfig:
     control step, the default). The contacts found at a detection (body-frame points, normals,
     margins) serve the following substeps of the interval, whose solver steps recompute each
     contact's depth and velocity from the moved bodies; PhysX likewise generates contacts once per
-    step for all its substeps. Sound while bodies move less than the shapes' contact gap (0.1 m)
-    relative to each other in one interval: at most about 4 cm in 20 ms here, so no contact starts
-    undetected. Contact flags and attachment latching are evaluated at detections. Collision
+    step for all its substeps. Sound while shapes approach each other by less than their pair's
+    contact gap (``physics.scene.CONTACT_GAP``) in one interval: planar approach is at most about
+    4 cm in 20 ms here (robots and box at 1 m/s) against gaps of 6-20 cm between moving shapes, and
+    a standing robot's envelope (3 cm gap to the ground) moves vertically only on its stiff stance
+    spring, so no contact starts undetected. Contact flags and attachment latching are evaluated at detections. Collision
     detection was about two thirds of the GPU step (README, Performance); once per step instead of
     every substep moved a pushed box's trajectory by at most 4 mm over 1.5 s (tests)."""
+    contacts_per_world: int = 0
+    """Slots of Newton's rigid-contact buffer per environment; 0 (auto): ``AUTO_CONTACTS_PER_WORLD``
+    per environment plus ``AUTO_CONTACT_SPARE`` slots in all. The buffer is shared by all
+    environments, so it must hold their total, not each one's peak. A world holds 4 contacts at rest
+    (box-ground) and about 14 while both robots push (each touching robot adds 4 with the box);
+    Newton's own estimate from the shape pairs is 30 per world for ``train`` and 75 for
+    ``two_goal``, and each solver substep runs one thread per slot, used or not. A detection that
+    finds more contacts than the buffer holds drops the rest, and the next health check
+    (``check_nan``) raises with the count found."""
     fall_tilt_rad: float = 0.8
     """A robot whose up axis tilts beyond this angle [rad] from vertical has fallen (terminates)."""
     cuda_graph: bool = True
@@ -93,6 +110,8 @@ class EnvConfig:
             raise ValueError(f"nan_check_interval must be a positive integer, got {self.nan_check_interval!r}")
         if not isinstance(self.substeps, int) or self.substeps < 1:
             raise ValueError(f"substeps must be a positive integer, got {self.substeps!r}")
+        if not isinstance(self.contacts_per_world, int) or self.contacts_per_world < 0:
+            raise ValueError(f"contacts_per_world must be a non-negative integer (0: Newton's estimate), got {self.contacts_per_world!r}")
         if not isinstance(self.collision_interval, int) or not 1 <= self.collision_interval <= self.substeps:
             raise ValueError(f"collision_interval must be an integer from 1 to substeps={self.substeps}, got {self.collision_interval!r}")
         from physics.robots import ROBOT_MODELS
@@ -114,6 +133,13 @@ class EnvConfig:
             # Measured on an H200 (Warp 1.19, Newton 1.8): the deterministic contact path releases
             # sort scratch memory while the stream is capturing (CUDA error 900), which invalidates the graph.
             raise ValueError("deterministic=True cannot be captured in a CUDA graph on this Warp/Newton; set cuda_graph=False")
+
+    @property
+    def contact_capacity(self) -> int:
+        """Slots of the rigid-contact buffer for all environments (see ``contacts_per_world``)."""
+        if self.contacts_per_world:
+            return self.num_envs * self.contacts_per_world
+        return self.num_envs * AUTO_CONTACTS_PER_WORLD + AUTO_CONTACT_SPARE
 
     def detects_at(self, substep: int) -> bool:
         """Whether substep ``substep`` (0 to substeps - 1) of a control step runs collision detection

@@ -135,6 +135,7 @@ class TransportEnv:
         self.collision = newton.CollisionPipeline(
             self.model, broad_phase="explicit", shape_pairs_filtered=movable_contact_pairs(self.model),
             deterministic=cfg.deterministic, requires_grad=False,
+            rigid_contact_max=cfg.contact_capacity,
         )
         self.contacts = self.collision.contacts()
 
@@ -153,6 +154,8 @@ class TransportEnv:
         self._box_inertia_per_kg = wp.mat33(self.model.body_inertia.numpy()[box0] / self.model.body_mass.numpy()[box0])
         self._commands = wp.zeros(n * 2, dtype=wp.vec3, device=self.device)
         self._flags = wp.zeros(n * 3, dtype=wp.int32, device=self.device)
+        self._contact_overflow = wp.zeros(1, dtype=wp.int32, device=self.device)
+        self._contact_overflow_t = wp.to_torch(self._contact_overflow)
         self._latched = wp.zeros(n * 2, dtype=wp.int32, device=self.device)
         self._rel_pose = wp.zeros(n * 2, dtype=wp.transform, device=self.device)
         self.robot_model.allocate(n * 2, self.device)
@@ -303,9 +306,9 @@ class TransportEnv:
             inputs=[
                 c.rigid_contact_count, c.rigid_contact_shape0, c.rigid_contact_shape1, c.rigid_contact_point0,
                 c.rigid_contact_point1, c.rigid_contact_normal, c.rigid_contact_margin0, c.rigid_contact_margin1,
-                state.body_q, self.model.shape_body, self._shape_role, self._shape_env, TOUCH_DISTANCE,
+                state.body_q, self.model.shape_body, self._shape_role, self._shape_env, TOUCH_DISTANCE, c.rigid_contact_max,
             ],
-            outputs=[self._flags],
+            outputs=[self._flags, self._contact_overflow],
             device=self.device,
             record_tape=False,  # integer flags: nothing to differentiate
         )
@@ -514,8 +517,17 @@ class TransportEnv:
         environment is reset. With ``check_nan`` the step calls this every step, or with the CUDA-graph
         step every ``nan_check_interval`` steps."""
         bad_actions, bad_state = self._bad_actions.clone(), self._bad_state.clone()
+        overflow = int(self._contact_overflow_t[0])
         self._bad_actions.zero_()
         self._bad_state.zero_()
+        if overflow:
+            self._contact_overflow_t.zero_()
+            capacity = self.contacts.rigid_contact_max
+            raise RuntimeError(
+                f"Newton's contact buffer overflowed: {overflow} contacts for a capacity of {capacity} "
+                f"({capacity / self.num_envs:g} per environment); the contacts beyond it were dropped. "
+                f"Raise EnvConfig.contacts_per_world (now {self.cfg.contacts_per_world}; 0 is automatic)"
+            )
         if bad_state.any():
             raise FloatingPointError(
                 f"physics produced NaN/inf in environments {bad_state.nonzero().flatten()[:10].tolist()} (Newton {self.cfg.solver} state)"

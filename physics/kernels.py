@@ -133,14 +133,20 @@ def contact_flags(
     shape_role: wp.array[wp.int32],
     shape_env: wp.array[wp.int32],
     touch_distance: float,
+    contact_capacity: wp.int32,
     flags: wp.array[wp.int32],
+    overflow: wp.array[wp.int32],
 ):
     """Mark robot-box and robot-robot pairs whose Newton contact gap is below touch_distance [m].
 
     The signed gap is computed as Newton's SemiImplicit contact kernel does (contact points in the
-    bodies' frames, shifted by the shapes' margins along the normal).
+    bodies' frames, shifted by the shapes' margins along the normal). ``overflow[0]`` keeps the
+    largest contact count seen above ``contact_capacity`` (Newton counts the contacts it could not
+    store, and drops them).
     """
     tid = wp.tid()
+    if tid == 0 and contact_count[0] > contact_capacity:
+        wp.atomic_max(overflow, 0, contact_count[0])
     if tid >= contact_count[0]:
         return
     sa = contact_shape0[tid]

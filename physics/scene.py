@@ -46,6 +46,17 @@ mu = 0.5). Known limitation: a push below the Coulomb limit creeps the box at F 
 instead of not moving it."""
 
 
+CONTACT_GAP = {"ground": 0.0, "box": 0.1, "robot": 0.03, "landmark": 0.1, "prop": 0.1}
+"""[m] Newton contact-detection gap per shape kind; a pair's gap is the sum of its two shapes' gaps
+(box-ground 0.1, robot-box 0.13, robot-robot 0.06, robot-ground 0.03, landmark-box 0.2). A contact
+found within the gap but not touching carries no force (SemiImplicit returns for a positive
+separation), so the gaps only decide which pairs are detected early enough: with detection once per
+control step (``EnvConfig.collision_interval``) each pair's gap exceeds how far its shapes can
+approach in 20 ms (robots and box at most 1 m/s each: 4 cm). Newton's default, 0.1 per shape, made
+each standing robot, whose envelope floats 5 cm above the ground, keep four inert contacts with the
+ground in every world and step: 8 of a resting world's 12 contacts, each evaluated at every substep."""
+
+
 @dataclass(frozen=True)
 class ContactMaterial:
     """Penalty-contact constants of Newton's SemiImplicit contact model (per shape; Newton averages
@@ -189,22 +200,22 @@ def build_scene(
     arrays used to interpret Newton's contacts. ``requires_grad`` gives the model's and its states'
     float arrays gradient buffers (differentiable rollouts, :mod:`physics.diff`).
     """
-    def shape_cfg(mu: float, density: float = 0.0, kf: float = material.kf, ke: float = material.ke,
+    def shape_cfg(mu: float, kind: str, density: float = 0.0, kf: float = material.kf, ke: float = material.ke,
                   kd: float = material.kd) -> newton.ModelBuilder.ShapeConfig:
-        return newton.ModelBuilder.ShapeConfig(ke=ke, kd=kd, kf=kf, mu=mu, density=density)
+        return newton.ModelBuilder.ShapeConfig(ke=ke, kd=kd, kf=kf, mu=mu, density=density, gap=CONTACT_GAP[kind])
 
     box_contact = {"kf": FRICTION_GAIN_PER_KG * box_mass, "ke": CONTACT_STIFFNESS_PER_KG * box_mass,
                    "kd": CONTACT_DAMPING_PER_KG * box_mass}
     world = newton.ModelBuilder()
-    world.add_ground_plane(cfg=shape_cfg(box_friction, **box_contact), label="ground")
+    world.add_ground_plane(cfg=shape_cfg(box_friction, "ground", **box_contact), label="ground")
     hx, hy, hz = (0.5 * s for s in BOX_SIZE)
     box = world.add_link(xform=wp.transform((0.0, 0.0, hz), wp.quat_identity()), label="box")
     world.add_shape_box(
-        box, hx=hx, hy=hy, hz=hz, cfg=shape_cfg(box_friction, density=float(box_mass / np.prod(BOX_SIZE)), **box_contact), label="box"
+        box, hx=hx, hy=hy, hz=hz, cfg=shape_cfg(box_friction, "box", density=float(box_mass / np.prod(BOX_SIZE)), **box_contact), label="box"
     )
     mu_robot = robot_shape_mu(box_friction, robot_box_friction)
     for i, y in enumerate((-1.5, 1.5)):
-        robot.add_to_builder(world, -2.0, y, f"robot{i}", shape_cfg(mu_robot))
+        robot.add_to_builder(world, -2.0, y, f"robot{i}", shape_cfg(mu_robot, "robot"))
     if landmark_shapes and (len(landmark_shapes) != num_landmarks or not all(landmark_shapes)):
         raise ValueError(f"landmark_shapes must give at least one shape for each of the {num_landmarks} landmarks")
     for k in range(num_landmarks):
@@ -215,9 +226,9 @@ def build_scene(
         for spec in landmark_shapes[k] if landmark_shapes else default:
             # the landmark's body origin sits LANDMARK_HEIGHT / 2 above the ground (see TransportEnv._write_state)
             spec = dataclasses.replace(spec, collide=spec.collide and landmarks_collide)
-            add_shape_spec(world, mark, spec, shape_cfg(box_friction), z_offset=-0.5 * LANDMARK_HEIGHT)
+            add_shape_spec(world, mark, spec, shape_cfg(box_friction, "landmark"), z_offset=-0.5 * LANDMARK_HEIGHT)
     for spec in props:
-        add_shape_spec(world, -1, spec, shape_cfg(box_friction))
+        add_shape_spec(world, -1, spec, shape_cfg(box_friction, "prop"))
 
     builder = newton.ModelBuilder()
     builder.replicate(world, num_envs)

@@ -11,9 +11,11 @@
 #   bash studies/gpu_session.sh profile "$OUT" # kernel profiles (Warp and CUPTI), full/bare step and VMAS at
 #                                             # PROFILE_SIZES, training throughput in float32 and bfloat16
 #   bash studies/gpu_session.sh studies "$OUT" # full misalignment and real_scenarios (perception) runs
+#   bash studies/gpu_session.sh perf "$OUT"    # GPU tests, kernel profile at two contact capacities, REPEATS
+#                                             # sweeps of the full step beside VMAS, the bare step
 # Phases that find the wheels not yet installed install them first.
 set -uo pipefail
-phase=${1:?phase: env, check, bench, train, paper, profile or studies}
+phase=${1:?phase: env, check, bench, train, paper, profile, perf or studies}
 out=${2:?output folder}
 keep=/tmp/colf-gpu/$phase
 mkdir -p "$out" "$keep"
@@ -97,6 +99,32 @@ profile)
     stamp "train bench $precision done"
   done
   ;;
+perf)
+  # GPU tests, the kernel profile at the automatic contact capacity and at Newton's estimate (30 per
+  # world), then REPEATS alternating sweeps of the full step with VMAS beside it, and the bare step
+  nvidia-smi --query-gpu=name,driver_version --format=csv,noheader | tee "$keep/gpu.txt"
+  timeout 240 python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
+  grep -E "PASSED|FAILED|passed|failed|^E  " "$keep/gpu_tests.txt" | tail -8
+  mkdir -p /tmp/colf-gpu/env && cp "$keep/gpu_tests.txt" "$out/" && cp "$keep/gpu_tests.txt" /tmp/colf-gpu/env/
+  stamp "tests done"
+  sizes=${PERF_SIZES:-16384,65536}
+  for cap in 0 30; do
+    timeout 120 python3 -m colf_mb bench env --device cuda:0 --num-envs 65536 --steps 50 --profile --contacts-per-world $cap --json \
+      > "$keep/profile_65536_cap$cap.json" 2> "$keep/profile_cap$cap.err" || tail -3 "$keep/profile_cap$cap.err"
+    cp "$keep/profile_65536_cap$cap.json" "$out/" 2>/dev/null
+    stamp "profile capacity $cap done"
+  done
+  for r in $(seq 1 ${REPEATS:-3}); do
+    timeout 120 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --peer vmas --json > "$keep/env_full_$r.json" 2> "$keep/env_full.err" || tail -3 "$keep/env_full.err"
+    cp "$keep/env_full_$r.json" "$out/" 2>/dev/null
+    stamp "full step and VMAS, repeat $r done"
+  done
+  timeout 90 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --contacts-per-world 30 --json > "$keep/env_full_cap30.json" 2> "$keep/env_cap30.err" || tail -3 "$keep/env_cap30.err"
+  timeout 90 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --bare --json > "$keep/env_bare.json" 2> "$keep/env_bare.err" || tail -3 "$keep/env_bare.err"
+  cp "$keep"/env_*.json "$out/" 2>/dev/null
+  stamp "env bench done"
+  [ -d /root/.cache/warp ] && tar czf "$out/warp_cache.tgz" -C /root/.cache warp
+  ;;
 studies)
   for study in ${STUDIES:-misalignment real_scenarios}; do
     timeout ${STUDY_LIMIT_S:-280} python3 -m colf_mb study $study --device cuda:0 --out "$out/studies" > "$keep/$study.txt" 2>&1
@@ -104,7 +132,7 @@ studies)
     stamp "$study done"
   done
   ;;
-*) echo "unknown phase $phase; valid: env, check, bench, train, paper, profile, studies"; exit 2 ;;
+*) echo "unknown phase $phase; valid: env, check, bench, train, paper, profile, perf, studies"; exit 2 ;;
 esac
 (cd /tmp/colf-gpu && tar czf "$out/$phase.tgz" --exclude='*.tgz' --exclude='checkpoints' --exclude='events.*' "$phase")
 ls -la "$out"

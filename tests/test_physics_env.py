@@ -212,6 +212,25 @@ def test_unchecked_nonfinite_actions_become_zero_commands_and_are_reported():
     env.check_health()  # the report clears the record
 
 
+def test_a_resting_world_holds_only_the_box_ground_contacts():
+    """Standing robots float 5 cm above the ground, beyond their 3 cm pair gap: the only contacts of
+    a world with the robots apart are the box's four corners on the ground."""
+    env = make_env(num_envs=3)
+    place(env, [0.0, 0.0, 0.0], [[-2.0, 0.0, 0.0], [-FAR, FAR, 0.0]])
+    run(env, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 3)
+    assert env.contacts.rigid_contact_count.numpy()[0] == 3 * 4
+    assert env.contacts.rigid_contact_max == 3 * 16 + 256  # the automatic capacity
+
+
+def test_contact_buffer_overflow_stops_with_the_count():
+    env = make_env(num_envs=2, contacts_per_world=1)
+    with pytest.raises(RuntimeError, match=r"contact buffer overflowed: 8 contacts for a capacity of 2 \(1 per environment\)"):
+        place(env, [0.0, 0.0, 0.0], [[-2.0, 0.0, 0.0], [-FAR, FAR, 0.0]])
+        env.step(torch.zeros(2, 2, 3))
+    with pytest.raises(ValueError, match="contacts_per_world must be a non-negative integer"):
+        EnvConfig(contacts_per_world=-1)
+
+
 def test_static_outputs_hand_out_copies_of_the_step_buffers():
     """The CUDA-graph step hands out its results by cloning each underlying buffer once; views
     (strided ones included) come back with their values, and later replays leave them unchanged."""

@@ -22,6 +22,7 @@ def _register_env(groups: dict) -> None:
         solver: str = typer.Option("semi_implicit", help="semi_implicit or xpbd."),
         bare: bool = typer.Option(False, help="Time only the Newton substeps (no observations, rewards, resets)."),
         collision_interval: int = typer.Option(0, help="Substeps per collision detection, 1 (every substep) to 4 (once per step); 0: EnvConfig's default."),
+        contacts_per_world: int = typer.Option(0, help="Rigid-contact buffer slots per environment; 0: automatic (EnvConfig.contacts_per_world)."),
         cuda_graph: bool = typer.Option(True, help="On CUDA, replay the step (with --bare: the physics substeps) from a captured CUDA graph."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
         plot: str = typer.Option("", help="Write a PNG of env-steps/s against the number of environments here."),
@@ -32,7 +33,8 @@ def _register_env(groups: dict) -> None:
         from physics.bench import bench_env, kernel_profile
 
         sizes = [int(s) for s in num_envs.split(",")]
-        physics = {"contact": contact, "solver": solver, **({"collision_interval": collision_interval} if collision_interval else {})}
+        physics = {"contact": contact, "solver": solver, "contacts_per_world": contacts_per_world,
+                   **({"collision_interval": collision_interval} if collision_interval else {})}
         if peer not in ("", "vmas"):
             raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
         if profile:
