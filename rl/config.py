@@ -61,7 +61,7 @@ class TrainConfig:
     cuda_graph: bool = True
     """On CUDA, replay the environment's physics substeps from a captured CUDA graph."""
     env_check_nan: str = "auto"
-    """Environment's own per-step NaN check (a host sync each step): on, off, or auto (on for cpu, off on a GPU; the learner still checks observations once per rollout)."""
+    """Environment's own per-step NaN check (a host sync each step): on, off, or auto (on for cpu, off on a GPU; the learner still checks observations, and reads the environment's record of non-finite states and contact overflows, once per rollout)."""
 
     # --- PPO ---------------------------------------------------------------------------------
     num_steps_per_env: int = 24

@@ -226,6 +226,14 @@ class Runner:
         counter.copy_(torch.randint(0, int(self.env.max_episode_steps), counter.shape, device=counter.device,
                                     generator=self.generator))
 
+    def _check_env_health(self) -> None:
+        """Read the environment's own record once per rollout (one host sync): a non-finite physics
+        state or a contact-buffer overflow. Its per-step check is off on a GPU (``env_check_nan``),
+        and the environment resets a non-finite state, so without this read nothing would report it."""
+        check = getattr(self.env, "check_health", None)
+        if check is not None:
+            check()
+
     def explained_variance(self) -> torch.Tensor:
         returns, values = self.storage.returns, self.storage.values
         return 1.0 - (returns - values).var() / returns.var().clamp(min=1e-8)
@@ -263,6 +271,7 @@ class Runner:
                 start = time.perf_counter()
                 obs = self.collect(obs)
                 self.monitor.raise_if_bad(self.iteration)
+                self._check_env_health()
                 explained_variance = self.explained_variance()
                 collected = time.perf_counter()
                 losses = self.algorithm.update(self.storage, self.generator)

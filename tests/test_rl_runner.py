@@ -86,6 +86,18 @@ def test_nan_observation_stops_training_naming_the_group(tmp_path):
     assert not (runner.run_dir / "checkpoints" / "final.pt").exists()
 
 
+def test_environment_health_is_read_after_each_rollout(tmp_path):
+    """With the environment's per-step check off (the GPU default) the runner still reads its health
+    record after each rollout: a contact-buffer overflow stops the first iteration, before an update."""
+    from physics import EnvConfig, TransportEnv
+
+    env = TransportEnv(EnvConfig(num_envs=NUM_ENVS, check_nan=False, contacts_per_world=1))
+    runner = Runner(_cfg(tmp_path), env=env)
+    with pytest.raises(RuntimeError, match=r"contact buffer overflowed: \d+ contacts for a capacity of 8"):
+        runner.learn()
+    assert runner.iteration == 0
+
+
 def test_nan_loss_stops_training_naming_the_loss(tmp_path):
     runner = Runner(_cfg(tmp_path), env=PointTransportEnv(NUM_ENVS))
     before = {k: v.clone() for k, v in runner.model.state_dict().items()}
