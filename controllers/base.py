@@ -43,11 +43,15 @@ radius (0.3 m) plus half the box (0.295 m): the box stops touching the landmark 
 
 @dataclass
 class SolveStats:
-    """Counters of one controller: solves, failures (not converged or not finite), fallbacks to the
-    shifted previous plan / to zero, non-finite commands replaced, solve times [ms]."""
+    """Counters of one controller: solves, failures (not converged or not finite), cold solves (NMPC
+    solves without a warm start) and cold retries among them (the first attempt did not converge;
+    ``NMPCOptions.cold_retry_solver`` solved again), fallbacks to the shifted previous plan / to
+    zero, non-finite commands replaced, solve times [ms]."""
 
     solves: int = 0
     failures: int = 0
+    cold_solves: int = 0
+    cold_retries: int = 0
     fallback_shifted: int = 0
     fallback_zero: int = 0
     nan_commands: int = 0
@@ -60,6 +64,8 @@ class SolveStats:
         out = {
             "solves": self.solves,
             "failures": self.failures,
+            "cold_solves": self.cold_solves,
+            "cold_retries": self.cold_retries,
             "fallback_shifted": self.fallback_shifted,
             "fallback_zero": self.fallback_zero,
             "nan_commands": self.nan_commands,
@@ -194,11 +200,14 @@ class PushController:
         try:
             result = planner.solve(state, plan.composite, plan.follower_dir, target, plan.twist, plan.warm)
         except Exception as err:  # a solver that raises counts as a failed solve, like one that returns failure
-            result = SolveResult(np.full(3, np.nan), np.full((1, 3), np.nan), state[None], False, f"exception: {str(err)[:80]}", 0.0)
+            result = SolveResult(np.full(3, np.nan), np.full((1, 3), np.nan), state[None], False, f"exception: {str(err)[:80]}", 0.0,
+                                 cold=plan.warm is None)
         st = self.stats_
         st.solves += 1
         st.solve_ms.append(result.solve_ms)
         st.qp_ms.append(result.qp_ms)
+        st.cold_solves += result.cold
+        st.cold_retries += result.cold_retry
         plan.warm = result.warm_start
         if result.success:
             plan.twist, plan.plan, plan.plan_age = result.twist0, result.twists, 0

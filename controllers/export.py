@@ -97,6 +97,7 @@ def export_nmpc(nmpc, out: Path) -> dict:
         "plugin": plugin,
         "options": _jsonable_options(options),
         "hess_lag_from_library": plugin == "sqpmethod",
+        "cold_retry": {"solver": nmpc.options.cold_retry_solver, "max_iter": nmpc.options.cold_retry_max_iter},
         "horizon": nmpc.options.horizon,
         "dt": nmpc.options.dt,
         "bounds": {k: [float(x) for x in v] for k, v in nmpc.bounds.items()},
@@ -293,7 +294,10 @@ w0: initial guess [{n_w}] (cold start: every state node at x_init, zero twists a
 ## Outputs
 twist0 (3) = w[{twist0_index}]: (vx, vy [m/s], wz [rad/s]) command of the composite, box frame.
 Check the solver's `stats()["success"]` before using it; on failure fall back (previous plan
-shifted, else zero), as controllers/base.py does.
+shifted, else zero), as controllers/base.py does. The artifact holds this one solver. The live
+controller solves a cold problem (no warm start) that this solver does not converge on once more,
+from the same w0, with `manifest["cold_retry"]` (solver, iteration limit; controllers/nmpc.py,
+`cold_retry_solver`); that second solver is not exported.
 """
 
 LINEAR_README = """# Exported {mode} linear MPC (OSQP)

@@ -63,6 +63,9 @@ QP_SOLVERS = ("qrqp", "proxqp", "qpoases")  # QP solvers of sqpmethod (qrqp: Cas
 INTEGRATORS = ("rk4", "trapezoidal")
 DEFAULT_SOLVER = "sqpmethod"  # picked by measurement: see controllers/README.md (bench mpc)
 DEFAULT_QP_SOLVER = "proxqp"
+COLD_RETRY_SOLVERS = (*SOLVERS, "none")
+DEFAULT_COLD_RETRY_SOLVER = "ipopt"  # picked by measurement: see controllers/README.md ("Cold solves")
+DEFAULT_COLD_RETRY_MAX_ITER = 100
 TWIST_DIM = 3
 
 
@@ -72,6 +75,13 @@ class NMPCOptions(StrictOptions):
 
     horizon [intervals] of dt [s]; integrator (``rk4`` with ``substeps``, or ``trapezoidal``);
     solver (one of ``SOLVERS``); qp_solver (sqpmethod's QP solver, one of ``QP_SOLVERS``); max_iter;
+    cold_retry_solver (one of ``COLD_RETRY_SOLVERS``) and cold_retry_max_iter: a cold solve (no
+    warm start: an environment's first solve, and the solve after a failed one) that ``solver``
+    does not converge within ``max_iter`` is solved again, from the same initial guess, by this
+    solver with this iteration limit (``"none"``: no second attempt). Both attempts' statuses are
+    checked and reported. IPOPT by default: from the cold guess sqpmethod's Gauss-Newton iteration
+    can need more than 100 iterations (horizon 10) or stall on a QP that proxqp reports infeasible
+    (controllers/README.md, "Cold solves");
     tol (convergence tolerance: IPOPT's and fatrop's overall tolerance, sqpmethod's primal one);
     dual_tol (sqpmethod's stationarity tolerance: the Gauss-Newton iteration converges linearly, so
     an absolute 1e-3 on a cost of order 10-100 is already converged to 5-6 digits);
@@ -87,6 +97,8 @@ class NMPCOptions(StrictOptions):
     solver: str = DEFAULT_SOLVER
     qp_solver: str = DEFAULT_QP_SOLVER
     max_iter: int = 30
+    cold_retry_solver: str = DEFAULT_COLD_RETRY_SOLVER
+    cold_retry_max_iter: int = DEFAULT_COLD_RETRY_MAX_ITER
     tol: float = 1e-5
     dual_tol: float = 1e-3
     box_speed_limit: float = 0.8
@@ -103,19 +115,27 @@ class NMPCOptions(StrictOptions):
     option_noun = "NMPC option"
 
     def __post_init__(self) -> None:
-        ints = {"horizon": self.horizon, "substeps": self.substeps, "max_iter": self.max_iter}
+        ints = {"horizon": self.horizon, "substeps": self.substeps, "max_iter": self.max_iter,
+                "cold_retry_max_iter": self.cold_retry_max_iter}
         for name, value in ints.items():
             if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
                 raise ValueError(f"{name} must be an int >= 1, got {value!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"unknown solver {self.solver!r}; valid: {list(SOLVERS)}")
+        if self.cold_retry_solver not in COLD_RETRY_SOLVERS:
+            raise ValueError(f"unknown cold_retry_solver {self.cold_retry_solver!r}; valid: {list(COLD_RETRY_SOLVERS)}")
+        if self.cold_retry_solver == self.solver and self.cold_retry_max_iter <= self.max_iter:
+            raise ValueError(f"cold_retry_max_iter must be > max_iter ({self.max_iter}) when cold_retry_solver is the solver "
+                             f"itself ({self.solver!r}): the retry would repeat the first attempt; got {self.cold_retry_max_iter!r} "
+                             f"(raise it, or set cold_retry_solver to another of {list(COLD_RETRY_SOLVERS)})")
         if self.qp_solver not in QP_SOLVERS:
             raise ValueError(f"unknown qp_solver {self.qp_solver!r} (used by sqpmethod); valid: {list(QP_SOLVERS)}")
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator {self.integrator!r}; valid: {list(INTEGRATORS)}")
-        if self.solver == "fatrop" and self.integrator != "rk4":
+        if "fatrop" in (self.solver, self.cold_retry_solver) and self.integrator != "rk4":
             raise ValueError("fatrop needs explicit dynamics: use integrator 'rk4' with solver 'fatrop'")
-        numbers = [f.name for f in fields(self) if f.name not in ints and f.name not in ("solver", "qp_solver", "integrator")]
+        words = ("solver", "qp_solver", "cold_retry_solver", "integrator")
+        numbers = [f.name for f in fields(self) if f.name not in ints and f.name not in words]
         check_nonnegative(self, numbers, strictly=("dt", "tol", "dual_tol", "box_speed_limit"))
 
 
@@ -125,9 +145,11 @@ class SolveResult:
     """One solve: the first interval's twist command, the plan, and the solver's verdict.
 
     twist0 [3] (vx, vy [m/s], wz [rad/s] in the box frame), twists [H, 3], states [H+1, 6],
-    success (converged and finite), status (the solver's return status), solve_ms [ms] wall time,
-    iterations, warm_start (for the next solve of this environment), qp_ms [ms] (linear MPC: the
-    OSQP solve alone).
+    success (converged and finite), status (the solver's return status; after a cold retry both
+    attempts', ``"<solver>: <status>; <retry solver>: <status>"``), solve_ms [ms] wall time (both
+    attempts), iterations (both), warm_start (for the next solve of this environment), qp_ms [ms]
+    (linear MPC: the OSQP solve alone), cold (NMPC: solved without a warm start), cold_retry (NMPC:
+    the first, cold attempt did not converge and ``cold_retry_solver`` solved again).
     """
 
     twist0: np.ndarray
@@ -139,16 +161,20 @@ class SolveResult:
     iterations: int = -1
     warm_start: dict | None = field(default=None, repr=False)
     qp_ms: float = float("nan")
+    cold: bool = False
+    cold_retry: bool = False
 
 
-def _solver_options(opts: NMPCOptions) -> tuple[str, dict]:
-    """Plugin name and (quiet) options for ``ca.nlpsol``."""
-    if opts.solver == "ipopt":
+def _solver_options(opts: NMPCOptions, retry: bool = False) -> tuple[str, dict]:
+    """Plugin name and (quiet) options for ``ca.nlpsol``: ``solver``'s, or with ``retry`` those of
+    the cold retry (``cold_retry_solver``, ``cold_retry_max_iter``)."""
+    solver, max_iter = (opts.cold_retry_solver, opts.cold_retry_max_iter) if retry else (opts.solver, opts.max_iter)
+    if solver == "ipopt":
         return "ipopt", {
             "print_time": False,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
-            "ipopt.max_iter": opts.max_iter,
+            "ipopt.max_iter": max_iter,
             "ipopt.max_cpu_time": 1.0,  # [s] a failing solve ends (and falls back) within a second
             "ipopt.tol": opts.tol,
             "ipopt.mu_init": 1e-3,
@@ -157,12 +183,12 @@ def _solver_options(opts: NMPCOptions) -> tuple[str, dict]:
             "ipopt.warm_start_mult_bound_push": 1e-6,
             "ipopt.mu_strategy": "adaptive",
         }
-    if opts.solver == "fatrop":
+    if solver == "fatrop":
         return "fatrop", {
             "structure_detection": "auto",
             "print_time": False,
             "fatrop.print_level": 0,
-            "fatrop.max_iter": opts.max_iter,
+            "fatrop.max_iter": max_iter,
             "fatrop.tol": opts.tol,
             "fatrop.mu_init": 1e-2,
         }
@@ -178,7 +204,7 @@ def _solver_options(opts: NMPCOptions) -> tuple[str, dict]:
         "print_iteration": False,
         "print_status": False,
         "print_time": False,
-        "max_iter": opts.max_iter,
+        "max_iter": max_iter,
         "tol_pr": opts.tol,
         "tol_du": opts.dual_tol,
         "error_on_fail": False,
@@ -191,6 +217,8 @@ class RigidTransportNMPC:
     ``solve(x_init [6], composite [63], follower_dir [2], target [3], twist_prev [3], warm_start)``
     returns a :class:`SolveResult`. The NLP is built once and shared by all environments; each
     environment keeps its own warm start (the previous solution shifted by one interval).
+    ``solver`` solves every problem first; ``retry_solver`` (the same NLP, ``cold_retry_solver``,
+    built on first use) solves a cold problem again when ``solver`` did not converge on it.
     """
 
     def __init__(
@@ -312,17 +340,29 @@ class RigidTransportNMPC:
         self._lbw, self._ubw = np.array(lbw, dtype=float), np.array(ubw, dtype=float)
         self._lbg, self._ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
         self._n_w = self._w.shape[0]
-        plugin, plugin_opts = _solver_options(opts)
-        if plugin == "sqpmethod":
-            plugin_opts["hess_lag"] = self._gauss_newton_hessian(residual, P)
-        if plugin == "fatrop":
-            plugin_opts["equality"] = [bool(lo == hi) for lo, hi in zip(self._lbg, self._ubg)]
         self.nlp = {"x": self._w, "p": P, "f": ca.sumsqr(residual), "g": self._g}
-        self.solver = ca.nlpsol(f"nmpc_{self.mode}", plugin, self.nlp, plugin_opts)
+        self.solver = self._nlpsol(retry=False)
+        self._retry_solver = None
         stride = nx + nc
         self._x_index = np.array([[k * stride + i for i in range(nx)] for k in range(H + 1)])
         self._c_index = np.array([[k * stride + nx + i for i in range(TWIST_DIM)] for k in range(H)])
         self._slack_index = np.array([k * stride + nx + TWIST_DIM for k in range(H)])
+
+    def _nlpsol(self, retry: bool) -> ca.Function:
+        """The NLP's solver with the plugin and options of ``solver`` (or of the cold retry)."""
+        plugin, plugin_opts = _solver_options(self.options, retry)
+        if plugin == "sqpmethod":
+            plugin_opts["hess_lag"] = self._gauss_newton_hessian(self._residual, self._P)
+        if plugin == "fatrop":
+            plugin_opts["equality"] = [bool(lo == hi) for lo, hi in zip(self._lbg, self._ubg)]
+        return ca.nlpsol(f"nmpc_{self.mode}" + ("_cold_retry" if retry else ""), plugin, self.nlp, plugin_opts)
+
+    @property
+    def retry_solver(self) -> ca.Function | None:
+        """The cold retry's solver (None with ``cold_retry_solver="none"``), built on first use."""
+        if self._retry_solver is None and self.options.cold_retry_solver != "none":
+            self._retry_solver = self._nlpsol(retry=True)
+        return self._retry_solver
 
     def _gauss_newton_hessian(self, residual, P) -> ca.Function:
         """``(x, p, lam_f, lam_g) -> lam_f * 2 J_r^T J_r``: the constraints' curvature is ignored."""
@@ -377,34 +417,50 @@ class RigidTransportNMPC:
         return ca.vertcat(*blocks)
 
     def solve(self, x_init, composite_vec, follower_dir, target, twist_prev, warm_start: dict | None = None) -> SolveResult:
-        """Solve once from ``warm_start`` (a previous result's ``warm_start``; None: cold start).
+        """Solve once from ``warm_start`` (a previous result's ``warm_start``; None: cold start from
+        :meth:`initial_guess`, solved again by ``retry_solver`` if ``solver`` does not converge).
 
-        ``success`` only when the solver reports convergence and the result is finite; the
+        ``success`` only when the (last) solver reports convergence and the result is finite; the
         returned ``warm_start`` (the solution shifted by one interval) is None after a failure.
         """
         p = self.pack_parameters(x_init, composite_vec, follower_dir, target, twist_prev)
         args = {"p": p, **self.bounds}
-        if warm_start is not None:
-            args.update(warm_start)
-        else:
+        cold = warm_start is None
+        if cold:
             args["x0"] = self.initial_guess(x_init)
-        start = time.perf_counter()
-        sol = self.solver(**args)
-        solve_ms = 1e3 * (time.perf_counter() - start)
-        stats = self.solver.stats()
+        else:
+            args.update(warm_start)
+        sol, success, status, iterations, solve_ms = self._attempt(self.solver, args)
+        retried = cold and not success and self.retry_solver is not None
+        if retried:  # the retry solver is built (once) outside the timed attempts
+            sol, success, retry_status, retry_iterations, retry_ms = self._attempt(self.retry_solver, args)
+            status = f"{self.options.solver}: {status}; {self.options.cold_retry_solver}: {retry_status}"
+            iterations += retry_iterations
+            solve_ms += retry_ms
         w = np.asarray(sol["x"]).ravel()
-        success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(w)))
         twists = w[self._c_index]
         return SolveResult(
             twist0=twists[0].copy(),
             twists=twists,
             states=w[self._x_index],
             success=success,
-            status=str(stats.get("return_status", "unknown")),
+            status=status,
             solve_ms=solve_ms,
-            iterations=int(stats.get("iter_count", -1)),
+            iterations=iterations,
             warm_start=self._shifted_warm_start(w, sol) if success else None,
+            cold=cold,
+            cold_retry=retried,
         )
+
+    @staticmethod
+    def _attempt(solver, args) -> tuple[dict, bool, str, int, float]:
+        """One call of ``solver``: (solution, success (converged and finite), status, iterations, ms)."""
+        start = time.perf_counter()
+        sol = solver(**args)
+        solve_ms = 1e3 * (time.perf_counter() - start)
+        stats = solver.stats()
+        success = bool(stats.get("success", False)) and bool(np.all(np.isfinite(np.asarray(sol["x"]))))
+        return sol, success, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", -1)), solve_ms
 
     def _shifted_warm_start(self, w, sol) -> dict:
         """Primal guess shifted by one interval (last interval repeated); duals as they are."""

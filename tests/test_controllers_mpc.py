@@ -30,6 +30,14 @@ def test_bad_options_give_clear_errors():
         NMPCOptions(qp_solver="gurobi")
     with pytest.raises(ValueError, match="fatrop needs explicit dynamics"):
         NMPCOptions(solver="fatrop", integrator="trapezoidal")
+    with pytest.raises(ValueError, match=r"unknown cold_retry_solver 'snopt'; valid: \['sqpmethod', 'ipopt', 'fatrop', 'none'\]"):
+        NMPCOptions(cold_retry_solver="snopt")
+    with pytest.raises(ValueError, match=r"cold_retry_max_iter must be > max_iter \(30\) when cold_retry_solver is the solver"):
+        NMPCOptions(solver="sqpmethod", cold_retry_solver="sqpmethod", cold_retry_max_iter=30)
+    with pytest.raises(ValueError, match="cold_retry_max_iter must be an int >= 1"):
+        NMPCOptions(cold_retry_max_iter=0)
+    with pytest.raises(ValueError, match="fatrop needs explicit dynamics"):
+        NMPCOptions(cold_retry_solver="fatrop", integrator="trapezoidal")
     with pytest.raises(ValueError, match="unknown NMPC option.*valid:.*horizon"):
         NMPCOptions.create(horizn=20)
     with pytest.raises(ValueError, match="unknown NMPC mode 'swarm'; valid"):
@@ -68,6 +76,43 @@ def test_nmpc_solvers_agree_on_the_centralised_problem():
     first = [_solve(RigidTransportNMPC("centralised", PARAMS, NMPCOptions(solver=s)), [-1.0, 0.1, 0.1, 0.0, 0.0, 0.0]).twist0
              for s in ("sqpmethod", "ipopt")]
     np.testing.assert_allclose(first[0], first[1], atol=2e-3)
+
+
+def test_cold_solve_that_does_not_converge_is_retried():
+    """Horizon 10, box 1.25 m short of its target: from the cold guess sqpmethod does not converge
+    in 30 Gauss-Newton iterations. The cold retry (IPOPT) solves the same problem from the same
+    guess; both statuses are reported, and its plan is the optimum that sqpmethod reaches when
+    given 200 iterations. Without the retry the cold solve fails; warm solves are never retried."""
+    x0, target = [-1.35, 0.08, 0.0, 0.0, 0.0, 0.0], (-0.1, 0.03, -0.04)
+    plain = RigidTransportNMPC("centralised", PARAMS, NMPCOptions(horizon=10, cold_retry_solver="none"))
+    p = nominal_parameters(plain, x0, target)
+    first = _solve_p(plain, p)
+    assert not first.success and first.status == "Maximum_Iterations_Exceeded" and first.cold and not first.cold_retry
+    assert plain.retry_solver is None
+    nmpc = RigidTransportNMPC("centralised", PARAMS, NMPCOptions(horizon=10))
+    result = _solve_p(nmpc, p)
+    assert result.success and result.cold and result.cold_retry, result.status
+    assert result.status == "sqpmethod: Maximum_Iterations_Exceeded; ipopt: Solve_Succeeded"
+    assert result.iterations > 30 and result.warm_start is not None
+    long = RigidTransportNMPC("centralised", PARAMS, NMPCOptions(horizon=10, cold_retry_solver="sqpmethod", cold_retry_max_iter=200))
+    converged = _solve_p(long, p)
+    assert converged.success and converged.cold_retry, converged.status
+    np.testing.assert_allclose(result.twists, converged.twists, atol=5e-3)  # a flat optimum: both stop within 3e-3
+    warm = _solve_p(nmpc, p, result.warm_start)
+    assert warm.success and not warm.cold and not warm.cold_retry
+
+
+def test_centralised_horizon_10_closed_loop_has_no_failed_solves():
+    """The default centralised NMPC at horizon 10, one seeded one_goal episode (8 s, 30 solves):
+    every solve converges and the box reaches the goal. Before the cold retry the first, cold solve
+    hit sqpmethod's 30-iteration limit, left no warm start, and so did every later solve (30 of
+    30 failed; zero-twist fallback, box 1.85 m from the goal)."""
+    from controllers.bench import bench_mpc
+
+    out = bench_mpc("centralised", horizon=10, episode_s=8.0, seed=0)
+    assert out["solves"] == 30 and out["failures"] == 0, out
+    assert out["cold_solves"] == 1 and out["fallback_zero"] == 0 and out["nan_commands"] == 0
+    assert out["final_distance_m"] < 0.65
 
 
 def test_linear_mpc_matches_nmpc_near_the_linearisation_point(centralised_nmpc):
