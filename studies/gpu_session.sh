@@ -100,30 +100,33 @@ profile)
   done
   ;;
 perf)
-  # GPU tests, the kernel profile at the automatic contact capacity and at Newton's estimate (30 per
-  # world), then REPEATS alternating sweeps of the full step with VMAS beside it, and the bare step
+  # GPU tests, the kernel profile, REPEATS sweeps of the full step with VMAS beside it, the bare step,
+  # then the same at Newton's own contact-buffer estimate (30 per world) for comparison; most
+  # important first, each result copied to OUT as it is written
   nvidia-smi --query-gpu=name,driver_version --format=csv,noheader | tee "$keep/gpu.txt"
   timeout 240 python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
   grep -E "PASSED|FAILED|passed|failed|^E  " "$keep/gpu_tests.txt" | tail -8
   mkdir -p /tmp/colf-gpu/env && cp "$keep/gpu_tests.txt" "$out/" && cp "$keep/gpu_tests.txt" /tmp/colf-gpu/env/
   stamp "tests done"
   sizes=${PERF_SIZES:-16384,65536}
-  for cap in 0 30; do
-    timeout 120 python3 -m colf_mb bench env --device cuda:0 --num-envs 65536 --steps 50 --profile --contacts-per-world $cap --json \
-      > "$keep/profile_65536_cap$cap.json" 2> "$keep/profile_cap$cap.err" || tail -3 "$keep/profile_cap$cap.err"
-    cp "$keep/profile_65536_cap$cap.json" "$out/" 2>/dev/null
-    stamp "profile capacity $cap done"
-  done
-  for r in $(seq 1 ${REPEATS:-3}); do
-    timeout 120 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --peer vmas --json > "$keep/env_full_$r.json" 2> "$keep/env_full.err" || tail -3 "$keep/env_full.err"
-    cp "$keep/env_full_$r.json" "$out/" 2>/dev/null
-    stamp "full step and VMAS, repeat $r done"
-  done
-  timeout 90 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --contacts-per-world 30 --json > "$keep/env_full_cap30.json" 2> "$keep/env_cap30.err" || tail -3 "$keep/env_cap30.err"
-  timeout 90 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --bare --json > "$keep/env_bare.json" 2> "$keep/env_bare.err" || tail -3 "$keep/env_bare.err"
-  cp "$keep"/env_*.json "$out/" 2>/dev/null
-  stamp "env bench done"
-  [ -d /root/.cache/warp ] && tar czf "$out/warp_cache.tgz" -C /root/.cache warp
+  profile() {  # $1: contacts per world (0: automatic)
+    timeout 120 python3 -m colf_mb bench env --device cuda:0 --num-envs 65536 --steps 50 --profile --contacts-per-world $1 --json \
+      > "$keep/profile_65536_cap$1.json" 2> "$keep/profile_cap$1.err" || tail -3 "$keep/profile_cap$1.err"
+    cp "$keep/profile_65536_cap$1.json" "$out/" 2>/dev/null
+    stamp "profile, contacts per world $1, done"
+  }
+  sweep() {  # $1: output name, then bench env flags
+    name=$1; shift
+    timeout 120 python3 -m colf_mb bench env --device cuda:0 --num-envs $sizes --steps 200 --json "$@" > "$keep/$name.json" 2> "$keep/$name.err" || tail -3 "$keep/$name.err"
+    cp "$keep/$name.json" "$out/" 2>/dev/null
+    stamp "$name done"
+  }
+  profile 0
+  sweep env_full_1 --peer vmas
+  sweep env_bare --bare
+  for r in $(seq 2 ${REPEATS:-3}); do sweep env_full_$r --peer vmas; done
+  profile 30
+  sweep env_full_cap30 --contacts-per-world 30
   ;;
 studies)
   for study in ${STUDIES:-misalignment real_scenarios}; do
