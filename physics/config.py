@@ -111,7 +111,7 @@ class EnvConfig:
         if not isinstance(self.substeps, int) or self.substeps < 1:
             raise ValueError(f"substeps must be a positive integer, got {self.substeps!r}")
         if not isinstance(self.contacts_per_world, int) or self.contacts_per_world < 0:
-            raise ValueError(f"contacts_per_world must be a non-negative integer (0: Newton's estimate), got {self.contacts_per_world!r}")
+            raise ValueError(f"contacts_per_world must be a non-negative integer (0: automatic), got {self.contacts_per_world!r}")
         if not isinstance(self.collision_interval, int) or not 1 <= self.collision_interval <= self.substeps:
             raise ValueError(f"collision_interval must be an integer from 1 to substeps={self.substeps}, got {self.collision_interval!r}")
         from physics.robots import ROBOT_MODELS
