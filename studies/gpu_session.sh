@@ -13,11 +13,14 @@
 #   bash studies/gpu_session.sh studies "$OUT" # full misalignment and real_scenarios (perception) runs
 #   bash studies/gpu_session.sh perf "$OUT"    # GPU tests, kernel profile at two contact capacities, REPEATS
 #                                             # sweeps of the full step beside VMAS, the bare step
+#   bash studies/gpu_session.sh train-start "$OUT" # studies/gpu_train.sh in its own process session, so that
+#                                             # training longer than one command outlives it; waits WAIT_S
+#   bash studies/gpu_session.sh train-wait "$OUT"  # waits up to WAIT_S more, then returns the packed runs
 # Phases that find the wheels not yet installed install them first.
 set -uo pipefail
-phase=${1:?phase: env, check, bench, train, paper, profile, perf or studies}
+phase=${1:?phase: env, check, bench, train, train-start, train-wait, paper, profile, perf or studies}
 out=${2:?output folder}
-keep=/tmp/colf-gpu/$phase
+keep=/tmp/colf-gpu/${phase%-*}  # train-start and train-wait share train's folder
 mkdir -p "$out" "$keep"
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 t0=$(date +%s)
@@ -60,10 +63,27 @@ bench)
   done
   stamp "diff bench done"
   ;;
-train)
+train|train-start)
   flags=""
   grep -q "test_graph_captured_step_equals_uncaptured_step PASSED" /tmp/colf-gpu/env/gpu_tests.txt 2>/dev/null || flags="--no-cuda-graph"
   echo "train flags: ${flags:-none}"
+  ;;&
+train-start)
+  rm -f "$keep/done"
+  (TRAIN_FLAGS="$flags" SEEDS=${SEEDS:-"0 1 2"} TOTAL_STEPS=${TOTAL_STEPS:-4000000000} WALL=${WALL:-600} TRIALS=${TRIALS:-0} \
+    setsid bash -c "bash studies/gpu_train.sh $keep > $keep/driver.log 2>&1; echo \$? > $keep/done" < /dev/null > /dev/null 2>&1 &)
+  ;;&
+train-start|train-wait)
+  until [ -f "$keep/done" ] || [ $(( $(date +%s) - t0 )) -ge ${WAIT_S:-560} ]; do sleep 20; done
+  for log in "$keep"/runs/*.log; do echo "$(basename "$log"): $(tail -n 1 "$log" | cut -c1-160)"; done
+  if [ -f "$keep/done" ]; then
+    echo "training and packing finished, status $(cat "$keep/done")"; tail -12 "$keep/driver.log"
+    cp "$keep"/trained_*.tgz "$keep"/eval.json "$out"/ 2>/dev/null
+  else
+    stamp "still training"
+  fi
+  ;;
+train)
   TRAIN_FLAGS="$flags" SEEDS=${SEEDS:-"1 2"} TOTAL_STEPS=${TOTAL_STEPS:-23592960} WALL=${WALL:-400} TRIALS=${TRIALS:-100} \
     timeout 560 bash studies/gpu_train.sh "$keep" 2>&1 | tail -14
   stamp "train done"
@@ -135,7 +155,7 @@ studies)
     stamp "$study done"
   done
   ;;
-*) echo "unknown phase $phase; valid: env, check, bench, train, paper, profile, perf, studies"; exit 2 ;;
+*) echo "unknown phase $phase; valid: env, check, bench, train, train-start, train-wait, paper, profile, perf, studies"; exit 2 ;;
 esac
-(cd /tmp/colf-gpu && tar czf "$out/$phase.tgz" --exclude='*.tgz' --exclude='checkpoints' --exclude='events.*' "$phase")
+(cd /tmp/colf-gpu && tar czf "$out/${phase%-*}.tgz" --exclude='*.tgz' --exclude='checkpoints' --exclude='events.*' "${phase%-*}")
 ls -la "$out"

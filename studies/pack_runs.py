@@ -1,7 +1,7 @@
 """Evaluate trained runs with ground-truth positions and pack them for shipping.
 
 For each run folder in RUNS: evaluate its latest checkpoint on ``one_goal`` and ``two_goal``
-(``--trials`` episodes each) and write ``eval.json``; then write ``trained_<method>.tgz`` with, per run,
+(``--trials`` episodes each; 0 skips the evaluation, to run it elsewhere) and write ``eval.json``; then write ``trained_<method>.tgz`` with, per run,
 a weights-only checkpoint (``<run>.pt``: no optimiser or RNG state), ``config.json``,
 ``scalars.jsonl`` (learning curves) and the evaluation.
 """
@@ -39,12 +39,14 @@ def main() -> None:
     runs = sorted(p for p in Path(args.runs).iterdir() if (p / "checkpoints").is_dir())
     results = {}
     for run in runs:
-        policy = LearnedPolicy(run, device=args.device)
         results[run.name] = {
-            "env_steps": torch.load(ckpt.latest_checkpoint(run), map_location="cpu", weights_only=False)["env_steps"],
-            **{s: {k: v for k, v in evaluate(policy, scenario=s, trials=args.trials, device=args.device).items()}
-               for s in ("one_goal", "two_goal")},
-        }
+            "env_steps": torch.load(ckpt.latest_checkpoint(run), map_location="cpu", weights_only=False)["env_steps"]}
+        if args.trials == 0:
+            print(run.name, "env_steps", results[run.name]["env_steps"], flush=True)
+            continue
+        policy = LearnedPolicy(run, device=args.device)
+        for scenario in ("one_goal", "two_goal"):
+            results[run.name][scenario] = dict(evaluate(policy, scenario=scenario, trials=args.trials, device=args.device))
         print(run.name, json.dumps({s: {k: results[run.name][s][k] for k in ("sr_065", "sr_075", "ogd_mean")} for s in ("one_goal", "two_goal")}), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
