@@ -13,6 +13,7 @@
 #   bash studies/gpu_session.sh studies "$OUT" # full misalignment and real_scenarios (perception) runs
 #   bash studies/gpu_session.sh perf "$OUT"    # GPU tests, kernel profile at two contact capacities, REPEATS
 #                                             # sweeps of the full step beside VMAS, the bare step
+#                                             # (CAP_COMPARE=0 skips the 30-per-world capacity)
 #   bash studies/gpu_session.sh train-start "$OUT" # studies/gpu_train.sh in its own process session, so that
 #                                             # training longer than one command outlives it; waits WAIT_S
 #   bash studies/gpu_session.sh train-wait "$OUT"  # waits up to WAIT_S more, then returns the packed runs
@@ -145,8 +146,10 @@ perf)
   sweep env_full_1 --peer vmas
   sweep env_bare --bare
   for r in $(seq 2 ${REPEATS:-3}); do sweep env_full_$r --peer vmas; done
-  profile 30
-  sweep env_full_cap30 --contacts-per-world 30
+  if [ "${CAP_COMPARE:-1}" = 1 ]; then
+    profile 30
+    sweep env_full_cap30 --contacts-per-world 30
+  fi
   ;;
 studies)
   for study in ${STUDIES:-misalignment real_scenarios}; do
