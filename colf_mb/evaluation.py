@@ -6,7 +6,9 @@ landmarks, to the nearer one):
 
 - ``sr_065``, ``sr_075``: success rates at a final object-goal distance below 0.65 m / 0.75 m;
 - ``ogd_mean``, ``ogd_std``: final object-goal distance [m];
-- ``terminated``: fraction of episodes ended by a fall or a robot-robot collision;
+- ``terminated``: fraction of episodes ended by a fall or a robot-robot collision, split into
+  ``fallen`` (a robot tilted over) and ``robots_collided`` (the two robots touched); an episode
+  can count in both when both happen in its last step;
 - ``contact_losses_mean``: robot-box contact losses per episode (a robot that touched the box
   stops touching it), the failure mode of the rigid-contact assumption.
 """
@@ -30,6 +32,8 @@ class Rollout:
 
     final_distance: torch.Tensor
     terminated: torch.Tensor
+    fallen: torch.Tensor
+    robots_collided: torch.Tensor
     contact_losses: torch.Tensor
     steps: int
     wall_s: float
@@ -51,6 +55,8 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     active = torch.ones(n, dtype=torch.bool, device=env.device)
     final_distance = torch.zeros(n, device=env.device)
     terminated_any = torch.zeros(n, dtype=torch.bool, device=env.device)
+    fallen_any = torch.zeros(n, dtype=torch.bool, device=env.device)
+    collided_any = torch.zeros(n, dtype=torch.bool, device=env.device)
     losses = torch.zeros(n, device=env.device)
     was_touching = torch.zeros(n, 2, dtype=torch.bool, device=env.device)
     goal_pos = env.goal_pos.clone()
@@ -72,6 +78,8 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
         done = (terminated | truncated) & active
         final_distance = torch.where(done, nearest_goal_distance(info["object_pose"][:, :2], goal_pos), final_distance)
         terminated_any |= terminated & active
+        fallen_any |= info["fallen"].any(-1) & active
+        collided_any |= info["robots_collided"] & active
         active &= ~done
     bar.close()
     if active.any():  # episodes cut by the step budget end where they are
@@ -79,6 +87,8 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     return Rollout(
         final_distance=final_distance,
         terminated=terminated_any,
+        fallen=fallen_any,
+        robots_collided=collided_any,
         contact_losses=losses,
         steps=steps,
         wall_s=time.perf_counter() - start,
@@ -97,6 +107,8 @@ def metrics(result: Rollout) -> dict:
         ogd_std=float(d.std(unbiased=False)),
         trials=int(d.numel()),
         terminated=float(result.terminated.float().mean()),
+        fallen=float(result.fallen.float().mean()),
+        robots_collided=float(result.robots_collided.float().mean()),
         contact_losses_mean=float(result.contact_losses.mean()),
         env_steps_per_s=float(d.numel() * result.steps / max(result.wall_s, 1e-9)),
     )

@@ -1,13 +1,14 @@
 """Evaluation metrics and the env benchmark's JSON."""
 
 import json
+import math
 import subprocess
 import sys
 
 import pytest
 import torch
 
-from colf_mb.evaluation import evaluate, nearest_goal_distance
+from colf_mb.evaluation import evaluate, metrics, nearest_goal_distance, rollout
 
 
 class StandStill:
@@ -32,6 +33,34 @@ def test_evaluation_of_a_robot_pair_that_never_moves_reports_the_start_distance(
     assert out["ogd_std"] == pytest.approx(start.std(unbiased=False).item(), abs=2e-3)
     assert out["sr_065"] == float((start < 0.65).float().mean()) == 0.0
     assert out["terminated"] == 0.0
+
+
+class DriveTogether:
+    """Environment 0's robots walk into each other (they face each other along x); the rest stand."""
+
+    name = "drive_together"
+
+    def reset(self, env, env_ids=None):
+        pass
+
+    def act(self, env, obs):
+        actions = torch.zeros(env.num_envs, 2, 3, device=env.device)
+        actions[0, :, 0] = 0.5
+        return actions
+
+
+def test_evaluation_splits_terminations_into_falls_and_robot_collisions():
+    from physics import EnvConfig, TransportEnv
+
+    env = TransportEnv(EnvConfig(num_envs=2, scenario="train", episode_length_s=0.4))
+    env.reset()
+    # env 0: robots 0.603 m apart, facing each other (collide within a step); env 1: 12 m apart
+    robots = torch.tensor([[[0.0, 0.0, 0.0], [0.603, 0.0, math.pi]], [[0.0, 0.0, 0.0], [12.0, 0.0, 0.0]]])
+    env.reset_to(torch.tensor([[6.0, 6.0, 0.0]] * 2), robots, torch.tensor([[[5.0, 5.0]]] * 2))
+    out = metrics(rollout(env, DriveTogether()))
+    assert out["terminated"] == 0.5
+    assert out["robots_collided"] == 0.5
+    assert out["fallen"] == 0.0
 
 
 def test_nearest_goal_distance_picks_the_nearer_landmark():
