@@ -1,9 +1,9 @@
 """Evaluate trained runs with ground-truth positions and pack them for shipping.
 
 For each run folder in RUNS: evaluate its latest checkpoint on ``one_goal`` and ``two_goal``
-(``--trials`` episodes each; 0 skips the evaluation, to run it elsewhere) and write ``eval.json``; then write ``trained_<method>.tgz`` with, per run,
-a weights-only checkpoint (``<run>.pt``: no optimiser or RNG state), ``config.json``,
-``scalars.jsonl`` (learning curves) and the evaluation.
+(``--trials`` episodes each; 0 skips the evaluation, to run it elsewhere) and write ``eval.json``;
+then write ``trained_<method>.tgz`` with, per run, a weights-only checkpoint (``<run>.pt``: no
+optimiser or RNG state), ``config.json``, ``scalars.jsonl`` (learning curves) and the evaluation.
 """
 
 from __future__ import annotations
