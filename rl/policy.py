@@ -40,6 +40,8 @@ class LearnedPolicy:
         self.action_limit = torch.tensor(payload["action_limit"], dtype=torch.float32, device=device)
         self.checkpoint_path = payload["path"]
         self.name = self.cfg.method
+        #: training budget behind these weights: env-steps taken, at cfg.num_envs environments
+        self.env_steps = int(payload.get("env_steps", 0))
 
     def reset(self, env, env_ids: torch.Tensor | None = None) -> None:
         """Stateless policies: nothing to reset."""

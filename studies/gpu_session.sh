@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # One GPU session in three commands, each under the device's 10-minute limit (the wheel parts must
-# already be in /tmp/gpu-parts, see ../shared/gpu/README.md). Results are kept in /tmp/colf-gpu on
+# already be in /tmp/gpu-parts, see ../shared/gpu/README.md; .gpu3 and the tracked tree together now
+# pass the device's 64 MiB carry limit, so move .gpu3's newton, pyglet and gym wheels into .gpu4/,
+# which git ignores, and send it in a fourth command before install.sh). Results are kept in /tmp/colf-gpu on
 # the host (the output folder is emptied between commands) and each phase copies its own archive
 # into OUT:
 #   bash studies/gpu_session.sh env   "$OUT"  # install, GPU tests, environment scaling sweep

@@ -75,9 +75,10 @@ def evaluate_method(method, seeds, runs, cfg, device, execution, scenario):
     from colf_mb.evaluation import evaluate
     from rl.policy import LearnedPolicy
 
-    per_seed = []
+    per_seed, budgets = [], []
     for seed in seeds:
         policy = LearnedPolicy(checkpoint_for(method, seed, runs, cfg["train_steps"], cfg["num_envs"], device), device)
+        budgets.append((policy.env_steps, policy.cfg.num_envs))
         kwargs = {} if execution == "ground_truth" else {"perception": _perception_config(cfg)}
         extra = {"episode_length_s": cfg["episode_length_s"]} if "episode_length_s" in cfg else {}
         per_seed.append(evaluate(policy, scenario=scenario, trials=cfg["trials"], seed=100 + seed, device=device, **kwargs, **extra))
@@ -85,6 +86,11 @@ def evaluate_method(method, seeds, runs, cfg, device, execution, scenario):
     for key in ("sr_065", "sr_075", "ogd_mean"):
         values = np.array([r[key] for r in per_seed])
         row[f"{key}_mean"], row[f"{key}_std"] = float(values.mean()), float(values.std())
+    # the spread between seeds and why trials failed are the findings here, so each row carries them
+    row["sr_075_per_seed"] = "/".join(f"{r['sr_075']:.2f}" for r in per_seed)
+    row["robots_collided_mean"] = float(np.mean([r["robots_collided"] for r in per_seed]))
+    row["env_steps_per_seed"] = "/".join(str(steps) for steps, _ in budgets)
+    row["num_envs"] = "/".join(sorted({str(n) for _, n in budgets}))
     return row
 
 

@@ -67,6 +67,10 @@ def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):
             assert 0.0 <= float(r[key]) <= 1.0
         assert float(r["sr_065_mean"]) <= float(r["sr_075_mean"])
         assert 0.55 < float(r["ogd_mean_mean"]) < 10.0  # the box centre cannot come nearer than ~0.6 m
+        # the row names the budget behind it: the shipped seed-0 checkpoints, about 23.6 M steps at 4,096 envs
+        assert 23_000_000 < int(r["env_steps_per_seed"]) < 24_000_000 and r["num_envs"] == "4096"
+        assert float(r["sr_075_per_seed"]) == pytest.approx(float(r["sr_075_mean"]), abs=0.005)
+        assert 0.0 <= float(r["robots_collided_mean"]) <= 1.0
 
 
 def test_paper_study_runs_a_subset_of_methods_and_rejects_unknown_ones(tmp_path):
