@@ -5,7 +5,9 @@ Five methods (MAPPO, MAPPO (AAC), CoLF w/o AAC, CoLF w/o CE, CoLF), several trai
 positions and (where the perception layer is installed) with perceived positions. Table columns
 as in the paper: SR (delta < 0.65 m), SR (delta < 0.75 m), OGD [m], mean and std over seeds.
 Learning curves of r_obj per method (mean and band over seeds) and trajectory figures from
-identical initial states, one panel per method.
+identical initial states, one panel per method. ``paper_seeds`` holds each seed's evaluation with
+the reasons episodes ended (robot-robot collision, fall) and the budget of its checkpoint;
+``success_vs_collisions.png`` plots each seed's SR against its collision rate.
 
 Checkpoints: a run folder ``<runs>/<method>_seed<k>`` that exists is reused, never retrained; a
 missing one is trained with ``train_steps`` at ``num_envs`` (the budget of the shipped seed-0
@@ -38,6 +40,8 @@ FULL = {"seeds": [0, 1, 2], "trials": 100, "train_steps": 23_592_960, "num_envs"
 EXECUTIONS = ("ground_truth", "perception", "both")
 QUICK = {"seeds": [0], "trials": 4, "train_steps": 0, "num_envs": 0, "executions": ["ground_truth"], "episode_length_s": 8.0}
 SHIPPED_CURVES = Path(__file__).resolve().parent.parent / "colf_mb" / "assets" / "curves"
+SEED_KEYS = ("sr_065", "sr_075", "ogd_mean", "ogd_std", "terminated", "robots_collided", "fallen")
+"""What ``paper_seeds`` keeps of each seed's evaluation (see colf_mb.evaluation.evaluate)."""
 
 
 def checkpoint_for(method: str, seed: int, runs: Path, train_steps: int, num_envs: int, device: str):
@@ -71,27 +75,30 @@ def curve(method: str, seed: int, runs: Path):
     return np.array([r["env_steps"] for r in rows]), np.array([r.get("step/r_obj", np.nan) for r in rows])
 
 
-def evaluate_method(method, seeds, runs, cfg, device, execution, scenario):
+def evaluate_method(method, seeds, runs, cfg, device, execution, scenario) -> tuple[dict, list[dict]]:
+    """The table row of one method (mean and std over seeds) and one row per seed."""
     from colf_mb.evaluation import evaluate
     from rl.policy import LearnedPolicy
 
-    per_seed, budgets = [], []
+    seed_rows = []
     for seed in seeds:
         policy = LearnedPolicy(checkpoint_for(method, seed, runs, cfg["train_steps"], cfg["num_envs"], device), device)
-        budgets.append((policy.env_steps, policy.cfg.num_envs))
         kwargs = {} if execution == "ground_truth" else {"perception": _perception_config(cfg)}
         extra = {"episode_length_s": cfg["episode_length_s"]} if "episode_length_s" in cfg else {}
-        per_seed.append(evaluate(policy, scenario=scenario, trials=cfg["trials"], seed=100 + seed, device=device, **kwargs, **extra))
+        r = evaluate(policy, scenario=scenario, trials=cfg["trials"], seed=100 + seed, device=device, **kwargs, **extra)
+        seed_rows.append({"method": LABELS[method], "scenario": scenario, "execution": execution, "seed": seed,
+                          **{key: float(r[key]) for key in SEED_KEYS},
+                          "env_steps": policy.env_steps, "num_envs": policy.cfg.num_envs})
     row = {"method": LABELS[method], "scenario": scenario, "execution": execution, "seeds": len(seeds)}
     for key in ("sr_065", "sr_075", "ogd_mean"):
-        values = np.array([r[key] for r in per_seed])
+        values = np.array([r[key] for r in seed_rows])
         row[f"{key}_mean"], row[f"{key}_std"] = float(values.mean()), float(values.std())
     # the spread between seeds and why trials failed are the findings here, so each row carries them
-    row["sr_075_per_seed"] = "/".join(f"{r['sr_075']:.2f}" for r in per_seed)
-    row["robots_collided_mean"] = float(np.mean([r["robots_collided"] for r in per_seed]))
-    row["env_steps_per_seed"] = "/".join(str(steps) for steps, _ in budgets)
-    row["num_envs"] = "/".join(sorted({str(n) for _, n in budgets}))
-    return row
+    row["sr_075_per_seed"] = "/".join(f"{r['sr_075']:.2f}" for r in seed_rows)
+    row["robots_collided_mean"] = float(np.mean([r["robots_collided"] for r in seed_rows]))
+    row["env_steps_per_seed"] = "/".join(str(r["env_steps"]) for r in seed_rows)
+    row["num_envs"] = "/".join(sorted({str(r["num_envs"]) for r in seed_rows}))
+    return row, seed_rows
 
 
 def _perception_config(cfg: dict):
@@ -134,6 +141,37 @@ def plot_curves(runs: Path, seeds, path: Path, methods=METHODS) -> None:
     plt.close(fig)
 
 
+def plot_failures(seed_rows: list[dict], path: Path) -> None:
+    """SR(delta < 0.75 m) against the robot-robot collision rate, one point per seed and scenario:
+    points on the diagonal SR = 1 - collisions are runs whose every failure was a collision."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4), sharey=True)
+    for ax, scenario in zip(axes, ("one_goal", "two_goal")):
+        ax.plot([0, 1], [1, 0], color="0.6", lw=1, ls="--", label="SR = 1 - collisions")
+        labels = sorted({r["method"] for r in seed_rows}, key=list(LABELS.values()).index)
+        for i, label in enumerate(labels):
+            for execution, marker in (("ground_truth", "o"), ("perception", "^")):
+                pts = [(r["robots_collided"], r["sr_075"]) for r in seed_rows
+                       if r["method"] == label and r["scenario"] == scenario and r["execution"] == execution]
+                if pts:
+                    ax.scatter(*zip(*pts), marker=marker, s=30, alpha=0.8, color=f"C{i}",
+                               label=f"{label} ({execution.replace('_', ' ')})")
+        ax.set_title(scenario)
+        ax.set_xlabel("robot-robot collision rate")
+        ax.set_xlim(-0.03, 1.03)
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("SR (delta < 0.75 m)")
+    axes[1].legend(fontsize=6, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def trajectory_figure(seeds, runs, cfg, device, path: Path, methods=METHODS) -> None:
     from colf_mb.evaluation import rollout
     from colf_mb.plots import save_trajectory_figure
@@ -165,11 +203,16 @@ def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/pa
         raise ValueError(f"execution {execution!r}: this protocol runs only {', '.join(cfg['executions'])}")
     folder = ResultsFolder.create(out, "paper", {"quick": quick, **cfg, "executions": executions, "runs": runs, "methods": list(methods)}, device)
     runs_path = Path(runs)
-    rows = [
-        evaluate_method(m, cfg["seeds"], runs_path, cfg, device, execution, scenario)
-        for execution in executions for scenario in ("one_goal", "two_goal") for m in methods
-    ]
+    rows, seed_rows = [], []
+    for execution in executions:
+        for scenario in ("one_goal", "two_goal"):
+            for m in methods:
+                row, per_seed = evaluate_method(m, cfg["seeds"], runs_path, cfg, device, execution, scenario)
+                rows.append(row)
+                seed_rows += per_seed
     folder.write_rows("paper_table", rows)
+    folder.write_rows("paper_seeds", seed_rows)
+    plot_failures(seed_rows, folder.path / "success_vs_collisions.png")
     plot_curves(runs_path, cfg["seeds"], folder.path / "learning_curves.png", methods)
     trajectory_figure(cfg["seeds"], runs_path, cfg, device, folder.path / "trajectories.png", methods)
     first = next(r for r in rows if r["scenario"] == "one_goal")

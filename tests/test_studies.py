@@ -58,10 +58,18 @@ def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):
     summary = paper.run(str(tmp_path), quick=True, runs=str(tmp_path / "no_runs"))
     folder = tmp_path / "paper"
     assert summary.startswith("paper: CoLF one_goal")
-    for name in ("paper_table.csv", "paper_table.md", "learning_curves.png", "trajectories.png", "provenance.json"):
+    for name in ("paper_table.csv", "paper_table.md", "paper_seeds.csv", "learning_curves.png", "trajectories.png",
+                 "success_vs_collisions.png", "provenance.json"):
         assert (folder / name).stat().st_size > 100, name
     rows = list(csv.DictReader(open(folder / "paper_table.csv")))
     assert len(rows) == 2 * len(paper.METHODS)
+    seed_rows = list(csv.DictReader(open(folder / "paper_seeds.csv")))
+    assert len(seed_rows) == len(rows)  # one seed in the quick protocol
+    for r, s in zip(rows, seed_rows):
+        assert (s["method"], s["scenario"], s["seed"]) == (r["method"], r["scenario"], "0")
+        assert float(s["sr_075"]) == pytest.approx(float(r["sr_075_mean"]))
+        collided, fallen, terminated = (float(s[k]) for k in ("robots_collided", "fallen", "terminated"))
+        assert max(collided, fallen) <= terminated + 1e-6 <= collided + fallen + 2e-6  # both may end one episode
     for r in rows:
         for key in ("sr_065_mean", "sr_075_mean"):
             assert 0.0 <= float(r[key]) <= 1.0
