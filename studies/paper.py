@@ -115,6 +115,17 @@ def perception_available() -> bool:
     return True
 
 
+def on_common_steps(curves: list[tuple[np.ndarray, np.ndarray]], points: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Curves (env_steps, value) resampled by linear interpolation onto ``points`` env-steps spanning
+    the range that all of them cover: runs logged at different intervals, or stopped at different
+    steps, line up by env-steps rather than by row. Returns x [points] and y [len(curves), points]."""
+    lo, hi = max(c[0][0] for c in curves), min(c[0][-1] for c in curves)
+    if hi < lo:
+        raise ValueError(f"the curves share no range of env-steps (latest start {lo}, earliest end {hi})")
+    x = np.linspace(lo, hi, points)
+    return x, np.stack([np.interp(x, steps, values) for steps, values in curves])
+
+
 def plot_curves(runs: Path, seeds, path: Path, methods=METHODS) -> None:
     import matplotlib
 
@@ -126,9 +137,7 @@ def plot_curves(runs: Path, seeds, path: Path, methods=METHODS) -> None:
         curves = [c for c in (curve(method, s, runs) for s in seeds) if c is not None]
         if not curves:
             continue
-        n = min(len(c[0]) for c in curves)
-        x = curves[0][0][:n]
-        y = np.stack([c[1][:n] for c in curves])
+        x, y = on_common_steps(curves)
         ax.plot(x, y.mean(0), label=LABELS[method])
         if len(curves) > 1:
             ax.fill_between(x, y.min(0), y.max(0), alpha=0.2)

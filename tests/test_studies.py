@@ -81,6 +81,20 @@ def test_quick_paper_study_writes_table_curves_and_trajectories(tmp_path):
         assert 0.0 <= float(r["robots_collided_mean"]) <= 1.0
 
 
+def test_learning_curves_line_up_by_env_steps_across_logging_intervals():
+    """Seeds logged every iteration and every 10 iterations average as the same curve, y = steps / 1e6
+    (a row-by-row mean would pair the sparse run's 3.3 M steps with the dense run's 0.33 M)."""
+    from studies.paper import on_common_steps
+
+    dense = np.arange(1, 1343) * 24_576
+    sparse = dense[9::10]
+    x, y = on_common_steps([(dense, dense / 1e6), (sparse, sparse / 1e6)], points=50)
+    assert x[0] == sparse[0] and x[-1] == sparse[-1]
+    np.testing.assert_allclose(y, np.broadcast_to(x / 1e6, y.shape), rtol=1e-9)
+    with pytest.raises(ValueError, match="share no range"):
+        on_common_steps([(dense[:10], dense[:10]), (dense[20:], dense[20:])])
+
+
 def test_paper_study_runs_a_subset_of_methods_and_rejects_unknown_ones(tmp_path):
     from studies import paper
 
