@@ -127,10 +127,7 @@ def on_common_steps(curves: list[tuple[np.ndarray, np.ndarray]], points: int = 2
 
 
 def plot_curves(runs: Path, seeds, path: Path, methods=METHODS) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from colf_mb.plots import plt, save_figure
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for method in methods:
@@ -145,23 +142,18 @@ def plot_curves(runs: Path, seeds, path: Path, methods=METHODS) -> None:
     ax.set_ylabel("r_obj per step")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_failures(seed_rows: list[dict], path: Path) -> None:
     """SR(delta < 0.75 m) against the robot-robot collision rate, one point per seed and scenario:
     points on the diagonal SR = 1 - collisions are runs whose every failure was a collision."""
-    import matplotlib
+    from colf_mb.plots import plt, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    labels = sorted({r["method"] for r in seed_rows}, key=list(LABELS.values()).index)
     fig, axes = plt.subplots(1, 2, figsize=(9, 4), sharey=True)
     for ax, scenario in zip(axes, ("one_goal", "two_goal")):
         ax.plot([0, 1], [1, 0], color="0.6", lw=1, ls="--", label="SR = 1 - collisions")
-        labels = sorted({r["method"] for r in seed_rows}, key=list(LABELS.values()).index)
         for i, label in enumerate(labels):
             for execution, marker in (("ground_truth", "o"), ("perception", "^")):
                 pts = [(r["robots_collided"], r["sr_075"]) for r in seed_rows
@@ -176,9 +168,7 @@ def plot_failures(seed_rows: list[dict], path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("SR (delta < 0.75 m)")
     axes[1].legend(fontsize=6, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def trajectory_figure(seeds, runs, cfg, device, path: Path, methods=METHODS) -> None:
