@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from helpers import assert_rows_close
 from studies.common import bootstrap_ci, markdown_table
 
 
@@ -157,7 +158,9 @@ def test_rigid_vs_free_runs_its_cells_in_parallel_processes_with_the_serial_rows
     for jobs in (1, 2):
         rigid_vs_free.run(str(tmp_path / f"jobs{jobs}"), quick=True, controllers=["ff_leader_follower"], trials=2, jobs=jobs)
     serial, parallel = ((tmp_path / f"jobs{j}" / "rigid_vs_free" / "rigid_vs_free.csv").read_text() for j in (1, 2))
-    assert parallel == serial and len(serial.strip().splitlines()) == 1 + len(rigid_vs_free.QUICK["contacts"])
+    # pool processes run 1 torch thread: same rows up to rounding, not bit for bit (assert_rows_close)
+    assert_rows_close(list(csv.DictReader(io.StringIO(parallel))), list(csv.DictReader(io.StringIO(serial))))
+    assert len(serial.strip().splitlines()) == 1 + len(rigid_vs_free.QUICK["contacts"])
     folder = tmp_path / "jobs2" / "rigid_vs_free"
     assert json.loads((folder / "provenance.json").read_text())["config"]["jobs"] == 2
     assert (folder / "rigid_vs_free.png").stat().st_size > 1000 and (folder / "rigid_vs_free.md").exists()
@@ -198,8 +201,10 @@ def test_rigid_vs_free_merge_orders_the_rows_of_several_runs_and_refuses_a_cell_
 
 def test_rigid_vs_free_batched_group_gives_each_condition_its_single_cell_rows():
     """Two conditions (friction and mass both differ) in one environment of 2 x trials envs: each
-    condition's block starts from the single-cell run's initial states and gets its own box
-    parameters, so its row equals that condition's row evaluated alone."""
+    condition's block starts from the single-cell run's initial states (exactly) and gets its own
+    box parameters (exactly), so its row equals that condition's row evaluated alone, up to the
+    rounding that a batch of another size may do differently once the robots touch the box
+    (:func:`helpers.assert_rows_close`; the two conditions' distances differ by 0.3 m or more)."""
     import torch
 
     from colf_mb.registry import make_controller
@@ -218,8 +223,9 @@ def test_rigid_vs_free_batched_group_gives_each_condition_its_single_cell_rows()
     colf = make_controller("colf", "cpu")
     batched = rigid_vs_free.evaluate_cells(colf, "colf", "free", "one_goal", conditions, trials, 3.0, "cpu")
     alone = [row for c in conditions for row in rigid_vs_free.evaluate_cells(colf, "colf", "free", "one_goal", [c], trials, 3.0, "cpu")]
-    assert batched == alone
-    assert [r["mass"] for r in batched] == [5.0, 20.0] and batched[0]["ogd_mean"] != batched[1]["ogd_mean"]  # the conditions matter
+    assert_rows_close(batched, alone)
+    assert [r["mass"] for r in batched] == [5.0, 20.0]
+    assert abs(batched[0]["ogd_mean"] - batched[1]["ogd_mean"]) > 0.2  # the conditions matter, far beyond the tolerance
 
 
 def test_rigid_vs_free_batch_option_keeps_the_table(tmp_path, monkeypatch):
@@ -233,7 +239,9 @@ def test_rigid_vs_free_batch_option_keeps_the_table(tmp_path, monkeypatch):
     for batch in rigid_vs_free.BATCHES:
         rigid_vs_free.run(str(tmp_path / batch), quick=True, controllers=["colf"], trials=2, batch=batch)
     cell, group = ((tmp_path / b / "rigid_vs_free" / "rigid_vs_free.csv").read_text() for b in ("cell", "group"))
-    assert group == cell and len(cell.strip().splitlines()) == 1 + 4
+    # the same rows in the same order; numbers up to a batch size's rounding (assert_rows_close)
+    assert_rows_close(list(csv.DictReader(io.StringIO(group))), list(csv.DictReader(io.StringIO(cell))))
+    assert len(cell.strip().splitlines()) == 1 + 4
     assert json.loads((tmp_path / "group" / "rigid_vs_free" / "provenance.json").read_text())["config"]["batch"] == "group"
     # each finished unit's rows were appended as it finished (2 groups of 2 cells): the same 4 rows
     done = [json.loads(line) for line in (tmp_path / "group" / "rigid_vs_free" / "rows_done.jsonl").read_text().splitlines()]
