@@ -2,26 +2,11 @@
 
 from __future__ import annotations
 
-import platform
 import time
 
+from physics.hardware import machine_description
+
 CONTROLLER_KINDS = ("leader", "centralised", "linear")
-
-
-def machine_description() -> str:
-    """CPU model, core count and load average (the 2-core CPU is shared: timings depend on load)."""
-    import os
-
-    model = platform.processor() or platform.machine()
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = ", load %.2f %.2f %.2f" % os.getloadavg() if hasattr(os, "getloadavg") else ""
-    return f"{model}, {os.cpu_count()} cores{load}"
 
 
 def make_controller(kind: str, horizon: int = 20, solver: str | None = None, options: dict | None = None):

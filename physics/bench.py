@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import platform
 import time
 from datetime import datetime, timezone
 
@@ -10,12 +9,7 @@ import torch
 
 from physics.config import EnvConfig
 from physics.env import TransportEnv
-
-
-def device_name(device: str) -> str:
-    if device.startswith("cuda"):
-        return torch.cuda.get_device_name(torch.device(device))
-    return f"{platform.processor() or platform.machine()} ({torch.get_num_threads()} torch threads)"
+from physics.hardware import device_name  # noqa: F401  (re-exported: benchmarks name their device)
 
 
 def _sync(device: str) -> None:

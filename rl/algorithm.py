@@ -15,7 +15,7 @@ import torch
 from torch import nn
 
 from rl.checks import raise_if_nonfinite
-from rl.config import TrainConfig
+from rl.config import TrainConfig, resolve_update_precision
 from rl.networks import ActorCritic, gaussian_entropy, gaussian_log_prob
 from rl.storage import RolloutStorage
 
@@ -58,6 +58,8 @@ class MAPPO:
             raise ValueError("ce_coef > 0 needs a follower with the auxiliary leader-action head")
         self.model, self.cfg, self.ce_coef = model, cfg, ce_coef
         self.learning_rate = cfg.learning_rate
+        # the precision the update's network passes run in (``auto`` resolved for this device)
+        self.update_precision = resolve_update_precision(cfg.update_precision, str(next(model.parameters()).device))
         # fused: one kernel over all parameters (on the CPU the default per-parameter loop costs
         # about 1 ms a minibatch, 5 % of a 256-environment iteration)
         self.optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, fused=True)
@@ -116,7 +118,7 @@ class MAPPO:
 
     def _network_precision(self):
         """Autocast context of the update's network passes (``TrainConfig.update_precision``)."""
-        if self.cfg.update_precision == "float32":
+        if self.update_precision == "float32":
             return contextlib.nullcontext()
         device_type = next(self.model.parameters()).device.type
         return torch.autocast(device_type, dtype=torch.bfloat16)

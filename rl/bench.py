@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 def bench_training(method: str = "colf", num_envs: int = 256, iterations: int = 10, device: str = "cpu", torch_threads: int = 0,
-                   num_learning_epochs: int = 5, num_mini_batches: int = 4, update_precision: str = "float32") -> dict:
+                   num_learning_epochs: int = 5, num_mini_batches: int = 4, update_precision: str = "auto") -> dict:
     """env-steps/s of whole training iterations (rollout collection plus PPO update), timed over
     ``iterations`` after one warm-up iteration, with the run's settings beside the figure."""
     import tempfile
@@ -30,5 +30,5 @@ def bench_training(method: str = "colf", num_envs: int = 256, iterations: int = 
             "device": device, "device_name": device_name(device), "mode": f"training {method}", "method": method,
             "iterations": iterations, "wall_s": wall, "num_steps_per_env": cfg.num_steps_per_env,
             "num_learning_epochs": num_learning_epochs, "num_mini_batches": num_mini_batches, "torch_threads": torch_threads,
-            "update_precision": update_precision,
+            "update_precision": runner.algorithm.update_precision, "update_precision_requested": update_precision,
             "date": datetime.now(timezone.utc).strftime("%Y-%m-%d")}

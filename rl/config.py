@@ -17,8 +17,20 @@ from dataclasses import dataclass
 from physics.config import check_choice
 
 
-UPDATE_PRECISIONS = ("float32", "bfloat16")
+UPDATE_PRECISIONS = ("auto", "float32", "bfloat16")
 """Valid ``TrainConfig.update_precision`` values."""
+
+
+def resolve_update_precision(precision: str, device: str) -> str:
+    """``auto`` -> bfloat16 where the device multiplies bfloat16 matrices natively (a CUDA card of
+    compute capability 8.0+, a CPU with AMX or AVX-512-BF16: :func:`physics.hardware.bf16_is_fast`),
+    float32 elsewhere. On a CPU with AVX2 only, bfloat16 autocast ran 256-environment training 18
+    times slower than float32 (AMD EPYC, issue 18: 338 against 6,165 env-steps/s). Other values are returned as they are."""
+    if precision != "auto":
+        return precision
+    from physics.hardware import bf16_is_fast
+
+    return "bfloat16" if bf16_is_fast(device) else "float32"
 
 
 @dataclass
@@ -94,8 +106,8 @@ class TrainConfig:
     """Per-iteration decay of the running mean/std used to normalise the critic's value target."""
     obs_norm: bool = True
     """Normalise actor and critic inputs with running mean/std (statistics frozen at export)."""
-    update_precision: str = "float32"
-    """Precision of the PPO update's network passes: float32, or bfloat16 (torch autocast on CPU or CUDA: the matmuls run in bfloat16, on AMX / AVX-512-BF16 CPUs about twice as fast; parameters, optimiser, losses and the rollout's acting stay float32)."""
+    update_precision: str = "auto"
+    """Precision of the PPO update's network passes: auto (bfloat16 where the device has bfloat16 matrix units: AMX or AVX-512-BF16 CPUs, CUDA cards of compute capability 8.0+; float32 elsewhere, e.g. on AVX2-only CPUs, where bfloat16 is many times slower), float32, or bfloat16 (torch autocast: the matmuls run in bfloat16; parameters, optimiser, losses and the rollout's acting stay float32)."""
 
     # --- networks ----------------------------------------------------------------------------
     hidden_dims: tuple[int, ...] = (256, 256, 128)
@@ -176,4 +188,4 @@ def field_docs(cls: type = TrainConfig) -> dict[str, str]:
     return docs
 
 
-__all__ = ["TrainConfig", "UPDATE_PRECISIONS", "field_docs"]
+__all__ = ["TrainConfig", "UPDATE_PRECISIONS", "field_docs", "resolve_update_precision"]

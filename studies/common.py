@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import csv
 import json
-import platform
 import subprocess
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
-import torch
 
 
 def code_version() -> str:
@@ -25,9 +23,9 @@ def code_version() -> str:
 
 
 def device_description(device: str) -> str:
-    if device.startswith("cuda"):
-        return torch.cuda.get_device_name(torch.device(device))
-    return f"CPU {platform.machine()}, {torch.get_num_threads()} torch threads"
+    from physics.hardware import device_name
+
+    return device_name(device)
 
 
 @dataclass

@@ -122,3 +122,19 @@ def test_bfloat16_update_gives_float32_losses_near_the_float32_ones():
         torch.cat([p.grad.flatten() for p in mixed.model.critic.parameters()]),
         torch.cat([p.grad.flatten() for p in reference.model.critic.parameters()]), dim=0)
     assert cosine > 0.99
+
+
+@pytest.mark.parametrize("flags, expected", [({"avx2", "fma"}, "float32"), ({"avx2", "avx512f", "amx_bf16"}, "bfloat16"),
+                                             ({"avx512f", "avx512_bf16"}, "bfloat16")])
+def test_auto_update_precision_picks_bfloat16_only_on_cpus_with_bfloat16_matrix_units(monkeypatch, flags, expected):
+    """The default ``auto`` never picks bfloat16 on an AVX2-only CPU (where autocast was 18 times
+    slower than float32); explicit choices are kept whatever the CPU."""
+    from physics import hardware
+    from rl.config import resolve_update_precision
+
+    monkeypatch.setattr(hardware, "cpu_flags", lambda: frozenset(flags))
+    assert TrainConfig().update_precision == "auto"
+    assert resolve_update_precision("auto", "cpu") == expected
+    assert resolve_update_precision("float32", "cpu") == "float32" and resolve_update_precision("bfloat16", "cpu") == "bfloat16"
+    alg, _ = _algorithm_and_batch(update_precision="auto")
+    assert alg.update_precision == expected

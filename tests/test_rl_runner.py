@@ -118,5 +118,5 @@ def test_bad_config_is_refused_with_choices():
         TrainConfig(num_envs=5, num_steps_per_env=3, num_mini_batches=4).validate()
     with pytest.raises(ValueError, match="unknown TrainConfig fields"):
         TrainConfig.from_dict({"method": "colf", "lr": 1.0})
-    with pytest.raises(ValueError, match="update_precision.*valid choices: float32, bfloat16"):
+    with pytest.raises(ValueError, match="update_precision.*valid choices: auto, float32, bfloat16"):
         TrainConfig(update_precision="half").validate()

@@ -155,7 +155,7 @@ def bench_train(
     torch_threads: Annotated[int, typer.Option(help="torch.set_num_threads; 0 leaves torch's default.")] = 0,
     num_learning_epochs: Annotated[int, typer.Option(help="PPO epochs per iteration.")] = 5,
     num_mini_batches: Annotated[int, typer.Option(help="Minibatches per epoch.")] = 4,
-    update_precision: Annotated[str, typer.Option(help="PPO update's network passes: float32 or bfloat16 (see colf-mb train --help).")] = "float32",
+    update_precision: Annotated[str, typer.Option(help="PPO update's network passes: auto (bfloat16 only where the device has bfloat16 matrix units), float32 or bfloat16 (see colf-mb train --help).")] = "auto",
     plot: Annotated[str, typer.Option(help="Write a PNG of env-steps/s against the number of environments here.")] = "",
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (a list when sweeping).")] = False,
 ) -> None:
