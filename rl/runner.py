@@ -206,8 +206,7 @@ class Runner:
             final_critic = select(info["final_obs"], self.sources["critic"])
             self.monitor.observe(f"final observation {self.sources['critic']!r} (time-out bootstrap)",
                                  final_critic, step)
-            timeout = truncated & ~terminated
-            bootstrap = torch.where(timeout, self.algorithm.values(final_critic)[0], 0.0)
+            bootstrap = self._bootstrap_values(truncated & ~terminated, final_critic)
             self.storage.add(inputs, actions, log_probs, values, values_normalized, reward,
                              terminated | truncated, bootstrap)
             self.stats.record(reward, info, terminated, truncated, float(self.env.dt))
@@ -216,6 +215,20 @@ class Runner:
                              self.cfg.num_steps_per_env)
         self.storage.compute_returns(self.algorithm.values(last_critic)[0], self.cfg.gamma, self.cfg.gae_lambda)
         return obs
+
+    def _bootstrap_values(self, timeout: torch.Tensor, final_critic: torch.Tensor) -> torch.Tensor:
+        """V(final observation) [N] where an episode timed out, 0 elsewhere.
+
+        On a GPU the critic runs on every row (no host sync in the rollout loop). On the CPU, where
+        reading ``timeout`` costs nothing, it runs on the timed-out rows only: with 20 s episodes
+        most steps have none, and the full pass was a quarter of the rollout's network time."""
+        if self.device.type != "cpu":
+            return torch.where(timeout, self.algorithm.values(final_critic)[0], 0.0)
+        bootstrap = torch.zeros(timeout.shape, device=self.device)
+        rows = timeout.nonzero().squeeze(-1)
+        if rows.numel():
+            bootstrap[rows] = self.algorithm.values(final_critic[rows])[0]
+        return bootstrap
 
     def _randomize_episode_start(self) -> None:
         """Desynchronise time-outs: each env's step counter uniform in [0, max_episode_steps)."""
