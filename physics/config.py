@@ -91,6 +91,11 @@ class EnvConfig:
     cuda_graph: bool = True
     """On CUDA, capture the whole step (physics substeps, observations, rewards, masked resets) in one
     CUDA graph at the first step and replay it from then on."""
+    cpu_graph: bool = True
+    """On the CPU, record one control period of physics (the substeps' Warp launches and memsets) in a
+    Warp CPU graph at the second step and replay it from then on: the same kernels on the same
+    buffers, bit for bit the eager result, without Python's per-launch argument packing (64
+    environments, AMD EPYC: 2.0 -> 0.2 ms per control period). Needs warp-lang 1.20+."""
     deterministic: bool = False
     """Run-to-run deterministic contact and solver atomics on the GPU (Warp's deterministic mode; slower;
     on CUDA it needs ``cuda_graph=False``). The CPU is deterministic either way."""

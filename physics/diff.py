@@ -381,7 +381,8 @@ def bench_gradient(num_envs: int = 4, steps: int = 50, repeats: int = 3, device:
 
     from physics.bench import _sync, device_name
 
-    env = TransportEnv(EnvConfig(num_envs=num_envs, device=device, scenario="train", cuda_graph=False))
+    # eager like the taped rollout (no graph on either device), so the ratio compares the same launches
+    env = TransportEnv(EnvConfig(num_envs=num_envs, device=device, scenario="train", cuda_graph=False, cpu_graph=False))
     env.reset_to(torch.zeros(num_envs, 3, device=device), torch.tensor([[[-0.6, 0.0, 0.0], [0.0, 3.0, 0.0]]], device=device).expand(num_envs, 2, 3),
                  torch.full((num_envs, 1, 2), 5.0, device=device))
     start = SimState.from_env(env)

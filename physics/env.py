@@ -178,8 +178,10 @@ class TransportEnv:
         self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
         self._stream = wp.Stream(self.device) if self.device.startswith("cuda") else None
         self._warp_streams: dict[int, tuple] = {}  # torch stream handle -> (torch stream, its Warp stream)
-        self._graph = None  # CUDA graph of one control period of physics (see simulate)
+        self._graph = None  # CUDA or CPU graph of one control period of physics (see simulate)
         self._warm = False
+        # a taped environment (physics.diff) must run its launches eagerly
+        self._physics_graph = (cfg.cuda_graph if self._stream is not None else cfg.cpu_graph) and not requires_grad
         self._graph_step = None  # the whole step captured (see step)
         self._steps_since_check = 0
         self._bad_actions = torch.zeros(n, dtype=torch.bool, device=self.device)
@@ -372,17 +374,18 @@ class TransportEnv:
         """Advance the physics by one control period with the current commands (no rewards, no resets).
 
         On CUDA the physics runs on its own Warp stream, ordered after torch's current stream and
-        before torch's next work by stream waits (no host synchronisation). With ``cuda_graph`` the
-        substeps are captured in a CUDA graph at the second call (the first loads the kernels) and
-        replayed from then on.
+        before torch's next work by stream waits (no host synchronisation). With ``cuda_graph`` (on
+        CUDA) or ``cpu_graph`` (on the CPU) the substeps are captured in a graph at the second call
+        (the first loads the kernels) and replayed from then on. A capture records without running,
+        on either device, so the replay right after it runs the captured period.
         """
         with self._physics_stream():
-            if self._stream is None or not self.cfg.cuda_graph or not self._warm:
+            if not self._physics_graph or not self._warm:
                 self._simulate()
                 self._warm = True
             else:
                 if self._graph is None:
-                    with wp.ScopedCapture(stream=self._stream) as capture:
+                    with wp.ScopedCapture(device=self.device, stream=self._stream) as capture:
                         self._simulate()
                     self._graph = capture.graph
                 wp.capture_launch(self._graph, stream=self._stream)

@@ -137,6 +137,30 @@ def test_same_seed_gives_the_same_trajectory():
     assert torch.equal(rollout(), rollout())
 
 
+@pytest.mark.parametrize("contact", ["free", "attached"])
+def test_cpu_graph_replays_the_eager_physics_exactly(contact):
+    """The Warp CPU graph (EnvConfig.cpu_graph) replays the recorded launches and memsets of one
+    control period on the same buffers: over a push with contacts opening and closing, a time-out
+    reset and random commands it gives the eager environment's states. The two environments run
+    the same kernels on the same inputs in the same order on one processor, so equality is exact."""
+    def rollout(cpu_graph):
+        env = make_env(num_envs=3, seed=4, contact=contact, episode_length_s=1.0, cpu_graph=cpu_graph)
+        place(env, [0.0, 0.0, 0.0], [[-0.63, 0.0, 0.0], [-0.63, 0.6, 0.0]])  # both robots at the box's -x face
+        gen = torch.Generator().manual_seed(2)
+        states = []
+        for k in range(70):  # 50 steps of pushing, then the time-out reset and 20 random steps
+            push = torch.tensor([[0.6, 0.0, 0.0], [0.6, 0.0, 0.0]]).expand(3, 2, 3)
+            env.step(push if k < 50 else torch.rand(3, 2, 3, generator=gen) * 2 - 1)
+            states.append(torch.cat([env.body_q.flatten(1), env.body_qd.flatten(1)], 1).clone())
+        return env, torch.stack(states)
+
+    eager_env, eager = rollout(False)
+    graph_env, graph = rollout(True)
+    assert eager_env._graph is None and graph_env._graph is not None  # the graph was recorded and replayed
+    assert eager[49, :, 0].max() > 0.2  # the box was pushed
+    assert torch.equal(graph, eager)
+
+
 def test_actions_are_clipped_to_the_command_limits():
     env = make_env(episode_length_s=100.0)
     place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, 0.0, 0.0]])

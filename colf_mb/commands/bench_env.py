@@ -24,6 +24,7 @@ def _register_env(groups: dict) -> None:
         collision_interval: int = typer.Option(0, help="Substeps per collision detection, 1 (every substep) to 4 (once per step); 0: EnvConfig's default."),
         contacts_per_world: int = typer.Option(0, help="Rigid-contact buffer slots per environment; 0: automatic (EnvConfig.contacts_per_world)."),
         cuda_graph: bool = typer.Option(True, help="On CUDA, replay the step (with --bare: the physics substeps) from a captured CUDA graph."),
+        cpu_graph: bool = typer.Option(True, help="On the CPU, replay the physics substeps from a Warp CPU graph (EnvConfig.cpu_graph)."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
         plot: str = typer.Option("", help="Write a PNG of env-steps/s against the number of environments here."),
         profile: bool = typer.Option(False, help="CUDA only: time each Warp kernel of the (uncaptured) step instead; prints ms per step per kernel."),
@@ -52,7 +53,7 @@ def _register_env(groups: dict) -> None:
             return
         results = []
         for n in sizes:
-            r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, **physics)
+            r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, cpu_graph=cpu_graph, **physics)
             results.append(r)
             if peer:
                 from physics.peers import bench_vmas_transport
