@@ -31,6 +31,57 @@ def check_choice(name: str, value: str, valid) -> None:
         raise ValueError(f"unknown {name} {value!r}; valid choices: {', '.join(valid)}")
 
 
+def check_number(name: str, value, low: float | None = None, high: float | None = None, *, low_open: bool = False,
+                 high_open: bool = False, integer: bool = False, hint: str = "") -> None:
+    """Raise ``ValueError`` ``"<name> must be <range>, got <value>[; <hint>]"`` unless ``value`` is a
+    finite number (an integer if ``integer``) in the range from ``low`` to ``high`` (either may be
+    None: unbounded; ``*_open``: the bound itself is excluded)."""
+    kind = "an integer" if integer else "a finite number"
+    if low is not None and high is not None:
+        what = f"{kind} in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    elif low is not None:
+        what = f"{kind} {'>' if low_open else '>='} {low:g}"
+    elif high is not None:
+        what = f"{kind} {'<' if high_open else '<='} {high:g}"
+    else:
+        what = kind
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if ok and integer:
+        ok = float(value).is_integer()
+    if ok and low is not None:
+        ok = value > low if low_open else value >= low
+    if ok and high is not None:
+        ok = value < high if high_open else value <= high
+    if not ok:
+        raise ValueError(f"{name} must be {what}, got {value!r}" + (f"; {hint}" if hint else ""))
+
+
+def available_devices() -> list[str]:
+    """The devices :func:`check_device` accepts on this machine: ``cpu``, then ``cuda:0`` ... (torch's count)."""
+    import torch
+
+    count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+    return ["cpu"] + [f"cuda:{i}" for i in range(count)]
+
+
+def check_device(value, name: str = "device", hint: str = "use --device cpu") -> str:
+    """Return ``value`` if it names a device of this machine: ``cpu``, ``cuda`` (a GPU must exist) or
+    ``cuda:N`` with N below the number of CUDA GPUs; else raise ``ValueError`` naming the value, the
+    available devices and ``hint`` (what to do)."""
+    available = available_devices()
+    gpus = len(available) - 1
+    text = value if isinstance(value, str) else None
+    ok = text == "cpu"
+    if text is not None and (text == "cuda" or text.startswith("cuda:")):
+        index = "0" if text == "cuda" else text[5:]
+        ok = index.isdigit() and int(index) < gpus and str(int(index)) == index
+    if not ok:
+        have = f"{gpus} CUDA GPU{'s' if gpus != 1 else ''}" if gpus else "no CUDA GPU"
+        raise ValueError(f"{name} must be cpu{', cuda or cuda:N with N < ' + str(gpus) if gpus else ''} "
+                         f"(this machine has {have}; available: {', '.join(available)}), got {value!r}; {hint}")
+    return value
+
+
 def _positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
@@ -127,8 +178,11 @@ class EnvConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
-        if not (self.device == "cpu" or self.device.startswith("cuda")):
-            raise ValueError(f"device must be 'cpu' or 'cuda[:k]', got {self.device!r}")
+        check_number("fall_tilt_rad", self.fall_tilt_rad, 0.0, math.pi, low_open=True)
+        check_device(self.device, hint="use device='cpu' (CLI: --device cpu)")
+        if self.episode_length_s * self.control_hz < 1.0 - 1e-9:
+            raise ValueError(f"episode_length_s must be at least one control step ({1.0 / self.control_hz:g} s at "
+                             f"control_hz={self.control_hz:g}), got {self.episode_length_s!r}; use a longer episode")
         if self.deterministic and self.cuda_graph and self.device.startswith("cuda"):
             # Measured on an H200 (Warp 1.19, Newton 1.8): the deterministic contact path releases
             # sort scratch memory while the stream is capturing (CUDA error 900), which invalidates the graph.

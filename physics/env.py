@@ -40,7 +40,7 @@ from physics import kernels, observations, rewards
 from physics.observations import GROUP_SHAPES
 from physics.config import EnvConfig
 from physics.robots import ROBOT_MODELS
-from physics.scenarios import get_scenario
+from physics.scenarios import ARENA_HALF_SIZE, get_scenario
 from physics.scene import BOX_SIZE, CONTACT_DAMPING_PER_KG, CONTACT_STIFFNESS_PER_KG, FRICTION_GAIN_PER_KG, LANDMARK_HEIGHT, PARKED_Z, build_scene, movable_contact_pairs
 
 TOUCH_DISTANCE = 0.01
@@ -64,6 +64,25 @@ class AttachmentGains:
     d_lin_per_kg = 60.0 / 11.0
     k_rot_per_kg = 2.0e3 / 11.0
     d_rot_per_kg = 20.0 / 11.0
+
+
+FOOTPRINT_TOLERANCE = 1e-4
+"""[m] overlap of two footprints that ``reset_to`` still accepts (touching placements, rounding)."""
+
+
+def _rectangle_overlap(a: torch.Tensor, ha: torch.Tensor, b: torch.Tensor, hb: torch.Tensor) -> torch.Tensor:
+    """Penetration depth [M] [m] of rectangles at poses a, b [M, 3] (x, y, yaw) with half extents
+    ha, hb [2]; zero or negative where they are apart (separating-axis test over the 4 edge normals)."""
+    def axes(yaw):
+        c, s = yaw.cos(), yaw.sin()
+        return torch.stack([torch.stack([c, s], -1), torch.stack([-s, c], -1)], 1)  # [M, 2 axes, 2]
+
+    ua, ub = axes(a[:, 2]), axes(b[:, 2])
+    normals = torch.cat([ua, ub], 1)  # [M, 4, 2]
+    d = (b[:, None, :2] - a[:, None, :2]).mul(normals).sum(-1).abs()
+    ra = (normals[:, :, None, :] * ua[:, None]).sum(-1).abs().mul(ha).sum(-1)
+    rb = (normals[:, :, None, :] * ub[:, None]).sum(-1).abs().mul(hb).sum(-1)
+    return (ra + rb - d).amin(-1)
 
 
 def _wp(t: torch.Tensor, dtype=None) -> wp.array:
@@ -453,13 +472,20 @@ class TransportEnv:
 
         ``env_ids`` [M] selects environments (all when None, M = N). In ``attached`` mode a robot placed
         touching the box (gap below 1 cm) starts joined to it. Returns the observations of all envs.
+
+        Raises ``ValueError`` (and changes nothing) for: wrong shapes, NaN/inf, x or y beyond
+        ``physics.scenarios.ARENA_HALF_SIZE``, a robot footprint overlapping the box or the other robot
+        (touching is fine), ``env_ids`` outside [0, N) or repeated, and ``goal_index`` (scalar, [2] or
+        [M, 2]) outside [0, G) of the scenario's G goals.
         """
-        ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else torch.as_tensor(env_ids, device=self.device)
+        ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else self._checked_ids(env_ids)
         m = ids.shape[0]
         g = self.scenario.num_landmarks
         object_pose = self._checked("object_pose", object_pose, (m, 3))
         robot_pose = self._checked("robot_pose", robot_pose, (m, 2, 3))
         goal_pos = self._checked("goal_pos", goal_pos, (m, g, 2))
+        goal_index = None if goal_index is None else self._checked_goal_index(goal_index, m)
+        self._check_footprints(object_pose, robot_pose)
         mask = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         mask[ids] = True
 
@@ -468,7 +494,7 @@ class TransportEnv:
             full[ids] = values
             return full
 
-        index = self.goal_index if goal_index is None else scatter(torch.as_tensor(goal_index, device=self.device, dtype=torch.long).expand(m, 2), self.goal_index)
+        index = self.goal_index if goal_index is None else scatter(goal_index, self.goal_index)
         self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos), index)
         with self._physics_stream():
             self._flags.zero_()
@@ -476,12 +502,72 @@ class TransportEnv:
         return self.observe()
 
     def _checked(self, name: str, value, shape: tuple[int, ...]) -> torch.Tensor:
+        """``value`` as float32 [shape] of finite poses (x, y, yaw) or points (x, y) inside the arena."""
         t = torch.as_tensor(value, dtype=torch.float32, device=self.device)
         if tuple(t.shape) != shape:
             raise ValueError(f"{name} must have shape {list(shape)}, got {list(t.shape)}")
-        if not torch.isfinite(t).all():
-            raise ValueError(f"{name} contains NaN or inf")
+        finite = torch.isfinite(t).all(-1)
+        if not finite.all():
+            bad = (~finite).nonzero()[:5].tolist()
+            raise ValueError(f"{name} must be finite, got NaN or inf at index {bad}; pass finite positions [m] and yaws [rad]")
+        xy = t[..., :2].abs().amax(-1)
+        if (xy > ARENA_HALF_SIZE).any():
+            worst = int(xy.flatten().argmax())
+            raise ValueError(f"{name} x and y must be within +-{ARENA_HALF_SIZE:g} m (physics.scenarios.ARENA_HALF_SIZE), "
+                             f"got {t[..., :2].reshape(-1, 2)[worst].tolist()}; place the bodies inside the arena")
         return t
+
+    def _checked_ids(self, env_ids) -> torch.Tensor:
+        """``env_ids`` as distinct integer indices [M] in [0, num_envs)."""
+        ids = torch.as_tensor(env_ids, device=self.device)
+        n = self.num_envs
+        if ids.dim() != 1 or ids.dtype.is_floating_point or ids.dtype == torch.bool or ids.dtype.is_complex:
+            raise ValueError(f"env_ids must be a 1-D list of integer environment indices, got {ids.dtype} of shape {list(ids.shape)}; "
+                             f"pass indices in [0, {n})")
+        ids = ids.long()
+        if ids.numel() and (ids.min() < 0 or ids.max() >= n):
+            bad = ids[(ids < 0) | (ids >= n)].unique()[:5].tolist()
+            raise ValueError(f"env_ids must be in [0, {n}) (num_envs={n}), got {bad}; pass indices of existing environments")
+        if ids.unique().numel() != ids.numel():
+            raise ValueError(f"env_ids must be distinct, got repeated indices in {ids[:10].tolist()}; pass each environment once")
+        return ids
+
+    def _checked_goal_index(self, goal_index, m: int) -> torch.Tensor:
+        """``goal_index`` (scalar, [2], [M, 1] or [M, 2]) as long [M, 2] of landmark indices in [0, G)."""
+        g = self.scenario.num_landmarks
+        raw = torch.as_tensor(goal_index, device=self.device)
+        if raw.dtype == torch.bool or raw.dtype.is_complex or (raw.dtype.is_floating_point and not (
+                torch.isfinite(raw).all() and (raw == raw.round()).all())):
+            raise ValueError(f"goal_index must be integers in [0, {g}) (scenario {self.scenario.name!r} has {g} goal"
+                             f"{'s' if g != 1 else ''}), got {raw.flatten()[:5].tolist()}; pass landmark indices")
+        try:
+            index = raw.long().expand(m, 2)
+        except RuntimeError:
+            raise ValueError(f"goal_index must have shape [{m}, 2] (or broadcast to it), got {list(raw.shape)}; "
+                             f"pass one landmark index per robot and environment") from None
+        if index.numel() and (index.min() < 0 or index.max() >= g):
+            bad = index[(index < 0) | (index >= g)].unique()[:5].tolist()
+            raise ValueError(f"goal_index must be in [0, {g}) (scenario {self.scenario.name!r} has {g} goal"
+                             f"{'s' if g != 1 else ''}), got {bad}; use an index below {g}")
+        return index
+
+    def _check_footprints(self, object_pose: torch.Tensor, robot_pose: torch.Tensor) -> None:
+        """Refuse robots [M, 2, 3] whose footprint overlaps the box's (object_pose [M, 3]) or the other
+        robot's: the penalty contact would fling them apart at the first step. Touching is allowed."""
+        p = self.robot_model.params
+        robot_half = torch.tensor([0.5 * p.length, 0.5 * p.width], device=self.device)
+        box_half = torch.tensor([0.5 * BOX_SIZE[0], 0.5 * BOX_SIZE[1]], device=self.device)
+        pairs = [("robot 0 (leader) and the box", robot_pose[:, 0], robot_half, object_pose, box_half),
+                 ("robot 1 (follower) and the box", robot_pose[:, 1], robot_half, object_pose, box_half),
+                 ("the two robots", robot_pose[:, 0], robot_half, robot_pose[:, 1], robot_half)]
+        for what, a, ha, b, hb in pairs:
+            depth = _rectangle_overlap(a, ha, b, hb)
+            bad = depth > FOOTPRINT_TOLERANCE
+            if bad.any():
+                raise ValueError(
+                    f"robot_pose must place each robot's {2 * robot_half[0]:.2f} x {2 * robot_half[1]:.2f} m footprint outside "
+                    f"the box ({BOX_SIZE[0]:.2f} x {BOX_SIZE[1]:.2f} m) and the other robot, got {what} overlapping by "
+                    f"{float(depth.max()):.3f} m in environments {bad.nonzero().flatten()[:10].tolist()}; move the robots apart")
 
     # ------------------------------------------------------------------ observations and step
     def _goal_xy(self) -> torch.Tensor:

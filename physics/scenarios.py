@@ -30,6 +30,13 @@ import torch
 from physics.observations import device_constant
 from physics.scene import ShapeSpec
 
+ARENA_HALF_SIZE = 100.0
+"""[m] Half size of the square arena centred on the origin: every position (object, robots, goals)
+given to :meth:`physics.TransportEnv.reset_to` must have |x| and |y| within it. The built-in
+scenarios place everything within 4 m of the origin (parked robots at 6 m); the ground plane is
+infinite, but float32 positions lose resolution far out (about 8 um at 100 m, 0.1 m at 1e6 m), so
+a pose beyond this bound is an error in the caller, not a place to simulate."""
+
 Sampler = Callable[[int, torch.Generator, str], tuple[torch.Tensor, torch.Tensor, torch.Tensor]]
 
 
