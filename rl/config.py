@@ -14,7 +14,7 @@ import inspect
 import textwrap
 from dataclasses import dataclass
 
-from physics.config import check_choice
+from physics.config import check_choice, check_device, check_number
 
 
 UPDATE_PRECISIONS = ("float32", "bfloat16")
@@ -114,6 +114,8 @@ class TrainConfig:
     """Stop after this much wall-clock time [s], writing the final checkpoint as at the end of the budget; 0: no limit."""
     resume: str = ""
     """Checkpoint (or run folder, meaning its latest checkpoint) to continue; the run keeps its folder and config."""
+    overwrite: bool = False
+    """Start a fresh run in a --run-name folder that already holds a run, deleting that run's config.json, checkpoints, scalars.jsonl and TensorBoard events first; without it such a folder is refused (continue it with --resume instead)."""
 
     def validate(self) -> None:
         """Raise ValueError naming the bad field and its valid choices."""
@@ -125,18 +127,41 @@ class TrainConfig:
         check_choice("update_precision", self.update_precision, list(UPDATE_PRECISIONS))
         for name in ("num_envs", "total_steps", "num_steps_per_env", "num_learning_epochs",
                      "num_mini_batches", "log_interval", "save_interval"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+            check_number(name, getattr(self, name), 1, integer=True)
         if (self.num_envs * self.num_steps_per_env) % self.num_mini_batches:
             raise ValueError(
                 f"num_envs*num_steps_per_env ({self.num_envs * self.num_steps_per_env}) must be divisible "
                 f"by num_mini_batches ({self.num_mini_batches})")
-        if not 0.0 < self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
-            raise ValueError(f"need 0 < gamma <= 1 and 0 <= gae_lambda <= 1, got {self.gamma}, {self.gae_lambda}")
-        if self.init_std <= 0 or self.learning_rate <= 0 or self.clip_param <= 0:
-            raise ValueError("init_std, learning_rate and clip_param must be positive")
+        check_number("gamma", self.gamma, 0.0, 1.0, low_open=True)
+        check_number("gae_lambda", self.gae_lambda, 0.0, 1.0)
+        for name in ("init_std", "learning_rate", "desired_kl", "max_grad_norm", "value_loss_coef"):
+            check_number(name, getattr(self, name), 0.0, low_open=True)
+        check_number("clip_param", self.clip_param, 0.0, 1.0, low_open=True)
+        check_number("entropy_coef", self.entropy_coef, 0.0, hint="use 0 for no entropy bonus")
+        check_number("value_norm_beta", self.value_norm_beta, 0.0, 1.0, high_open=True,
+                     hint="it is the per-iteration decay of the value statistics (default 0.99)")
+        check_number("ce_coef", self.ce_coef, hint="use a negative value (-1) for the method's default")
+        check_number("max_wall_s", self.max_wall_s, 0.0, hint="use 0 for no wall-clock limit")
+        check_number("torch_threads", self.torch_threads, 0, integer=True, hint="use 0 for torch's default")
+        check_number("seed", self.seed, 0, integer=True)
         if not self.hidden_dims or min(self.hidden_dims) <= 0:
             raise ValueError(f"hidden_dims must be non-empty positive widths, got {self.hidden_dims}")
+        from rl.methods import get_method, resolve_ce_coef
+
+        resolve_ce_coef(get_method(self.method), self.ce_coef)
+        if any(sep in self.run_name for sep in ("/", "\\")) or self.run_name in (".", ".."):
+            raise ValueError(f"run_name must be a plain folder name (no path separators, not . or ..), got "
+                             f"{self.run_name!r}; put the parent folder in --out")
+        if self.resume and self.overwrite:
+            raise ValueError("overwrite must be off with resume, got both; --resume continues a run, --overwrite "
+                             "starts a fresh one over it: give one of them")
+        check_device(self.device)
+        from physics.config import EnvConfig
+
+        # The environment's own checks (choices, ranges, episode length): the fields make_env passes.
+        EnvConfig(num_envs=self.num_envs, device=self.device, scenario=self.scenario, contact=self.contact,
+                  robot=self.robot, box_mass=self.box_mass, box_friction=self.box_friction,
+                  episode_length_s=self.episode_length_s, cuda_graph=self.cuda_graph)
 
     @property
     def env_nan_check_enabled(self) -> bool:

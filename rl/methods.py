@@ -62,7 +62,8 @@ def resolve_ce_coef(spec: MethodSpec, override: float) -> float:
     if override < 0:
         return spec.ce_coef
     if override > 0 and not spec.name.startswith("colf"):
-        raise ValueError(f"ce_coef > 0 needs a colf method, got method {spec.name!r}")
+        raise ValueError(f"ce_coef must be 0 or negative (the method's default) for method {spec.name!r}, got {override!r}; "
+                         f"ce_coef > 0 needs a colf method")
     return float(override)
 
 

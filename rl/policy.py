@@ -22,8 +22,9 @@ def resolve_checkpoint(name_or_path: str | Path) -> Path:
     if shipped.is_file():
         return shipped
     available = sorted(p.stem for p in SHIPPED_DIR.glob("*.pt")) if SHIPPED_DIR.is_dir() else []
-    raise FileNotFoundError(f"no checkpoint file or run folder {str(name_or_path)!r}, and no shipped policy of "
-                            f"that name (shipped: {', '.join(available) or 'none'})")
+    raise ckpt.CheckpointNotFoundError(
+        f"checkpoint must be a checkpoint file, a run folder or a shipped policy name, got {str(name_or_path)!r}: no such "
+        f"file or folder, and no shipped policy of that name (shipped: {', '.join(available) or 'none'}); check the path")
 
 
 class LearnedPolicy:

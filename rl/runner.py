@@ -15,6 +15,7 @@ from pathlib import Path
 import torch
 
 from rl import checkpoint as ckpt
+from rl import run_folder
 from rl.algorithm import MAPPO
 from rl.checks import RolloutFiniteMonitor
 from rl.config import TrainConfig
@@ -111,6 +112,9 @@ class Runner:
 
     def __init__(self, cfg: TrainConfig, env=None, resume_payload: dict | None = None):
         cfg.validate()
+        self.run_dir = Path(cfg.out) / (cfg.run_name or default_run_name(cfg))
+        if resume_payload is None:  # before the environment is built: refuse early
+            run_folder.check_fresh(self.run_dir, cfg.overwrite)
         self.cfg = cfg
         self.spec = get_method(cfg.method)
         self.ce_coef = resolve_ce_coef(self.spec, cfg.ce_coef)
@@ -138,7 +142,8 @@ class Runner:
         self.stats = EpisodeStats(cfg.num_envs, self.device)
         if resume_payload is not None:
             self._restore(resume_payload)
-        self.run_dir = Path(cfg.out) / (cfg.run_name or default_run_name(cfg))
+        elif cfg.overwrite:
+            run_folder.clear(self.run_dir)
         self.writer = None
 
     # --- checkpoints ---------------------------------------------------------------------------
@@ -151,8 +156,8 @@ class Runner:
                 "rng": {"torch": torch.get_rng_state(), "generator": self.generator.get_state()}}
 
     def _restore(self, payload: dict) -> None:
-        self.model.load_state_dict(payload["model"])
-        self.algorithm.optimizer.load_state_dict(payload["optimizer"])
+        ckpt.load_weights(self.model, payload["model"], payload)
+        ckpt.load_weights(self.algorithm.optimizer, payload["optimizer"], payload, "optimizer state")
         self.algorithm.learning_rate = payload["learning_rate"]
         for group in self.algorithm.optimizer.param_groups:
             group["lr"] = payload["learning_rate"]
@@ -169,8 +174,8 @@ class Runner:
     def resume(cls, path: str | Path, total_steps: int | None = None, device: str | None = None,
                progress: bool | None = None, env=None) -> "Runner":
         """Continue the run of checkpoint ``path`` (file or run folder) in its own folder."""
-        payload = ckpt.load(path, device=device or "cpu")
-        cfg = TrainConfig.from_dict(payload["config"])
+        payload = ckpt.load(path, device=device or "cpu", fallback=True)  # warns if it skips a corrupt latest checkpoint
+        cfg = ckpt.config_from_checkpoint(payload)
         if total_steps is not None:
             cfg.total_steps = total_steps
         if device is not None:
@@ -247,6 +252,7 @@ class Runner:
         from torch.utils.tensorboard import SummaryWriter
 
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        run_folder.tidy(self.run_dir, self.env_steps)  # dead writers' temporaries; log lines after a resumed checkpoint
         (self.run_dir / "config.json").write_text(json.dumps(self.cfg.to_dict(), indent=2) + "\n")
         # purge_step drops events a killed run wrote after its last checkpoint.
         self.writer = SummaryWriter(log_dir=str(self.run_dir), purge_step=self.env_steps or None)
