@@ -3,7 +3,8 @@
 Sub-commands live in :mod:`colf_mb.commands`, one module per topic; each module defines
 ``register(groups)`` and adds its commands to the typer apps in ``groups`` (keys: ``root``,
 ``bench``, ``export``). Modules are discovered at start-up, so adding a command never edits
-this file.
+this file. Every registered command reports bad input alike (:mod:`colf_mb.cli_errors`): a
+``ValueError`` becomes a one-line usage error with exit code 2, and ``--device`` is checked first.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import pkgutil
 import typer
 
 from colf_mb import commands
+from colf_mb.cli_errors import usage_errors
 
 app = typer.Typer(
     name="colf-mb",
@@ -34,6 +36,10 @@ def _register_commands() -> None:
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
         module.register(GROUPS)
+    for group in GROUPS.values():
+        for info in group.registered_commands:
+            if not getattr(info.callback, "usage_errors", False):
+                info.callback = usage_errors(info.callback)
 
 
 _register_commands()

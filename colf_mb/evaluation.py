@@ -115,6 +115,18 @@ def metrics(result: Rollout) -> dict:
     return out
 
 
+def check_evaluation_scenario(scenario: str) -> None:
+    """Raise ``ValueError`` unless ``scenario`` is an evaluation scenario (physical landmarks)."""
+    import colf_mb.scenarios  # noqa: F401  (registers the real-world counterparts)
+    from physics.scenarios import get_scenario, scenario_names
+
+    valid = [name for name in scenario_names() if get_scenario(name).landmarks_collide]
+    if scenario not in valid:
+        why = " (a training distribution with a point goal)" if scenario in scenario_names() else ""
+        raise ValueError(f"scenario must be an evaluation scenario, one of {', '.join(valid)}, got {scenario!r}{why}; "
+                         f"use one_goal or two_goal")
+
+
 def evaluate(
     controller,
     scenario: str = "one_goal",
@@ -139,6 +151,7 @@ def evaluate(
 
     if trials < 1:
         raise ValueError(f"trials must be at least 1, got {trials}")
+    check_evaluation_scenario(scenario)
     perceiving = _with_perception(controller, perception)
     env = TransportEnv(EnvConfig(num_envs=trials, device=device, scenario=scenario, contact=contact, seed=seed, **env_kwargs))
     env.reset()

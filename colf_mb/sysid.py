@@ -96,7 +96,19 @@ class SysIdLog:
 
     @classmethod
     def load(cls, path: str | Path) -> "SysIdLog":
-        with np.load(path, allow_pickle=False) as data:
+        if not Path(path).is_file():
+            raise ValueError(f"log must be a sysid log file (.npz), got {str(path)!r}, which does not exist; check the path "
+                             f"(or use --synthetic)")
+        try:
+            opened = np.load(path, allow_pickle=False)
+        except (OSError, ValueError, EOFError) as error:
+            raise ValueError(f"log must be a .npz sysid log (see colf_mb.sysid), got unreadable {str(path)!r} "
+                             f"({type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}); "
+                             f"write it with SysIdLog.save") from None
+        if not hasattr(opened, "files"):
+            raise ValueError(f"log must be a .npz sysid log (see colf_mb.sysid), got a single array in {str(path)!r}; "
+                             f"write it with SysIdLog.save")
+        with opened as data:
             missing = [k for k in ("dt", "commands", "object_pose", "object_velocity", "robot_pose", "robot_velocity") if k not in data]
             if missing:
                 raise ValueError(f"{path} is not a sysid log: missing {', '.join(missing)} (see colf_mb.sysid for the format)")
@@ -246,6 +258,11 @@ def identify(
     from physics.config import EnvConfig
     from physics.diff import DiffSim, rollout
 
+    from physics.config import check_number
+
+    check_number("iterations", iterations, 1, integer=True, hint="the descent needs at least one step")
+    check_number("window", window, 1, integer=True, hint="gradients are truncated to this many control steps")
+    check_number("lr", lr, 0.0, low_open=True)
     cfg = EnvConfig()
     if abs(log.dt - cfg.dt) > 1e-9 or log.substeps != cfg.substeps:
         raise ValueError(f"the log was made at dt={log.dt} s with {log.substeps} substeps; the simulator runs {cfg.dt} s with {cfg.substeps}")

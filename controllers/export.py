@@ -182,8 +182,10 @@ def export_linear(lin, out: Path) -> dict:
     return manifest
 
 
-def export_mpc(controller: str, out, horizon: int = 20, solver: str | None = None, params=None) -> dict:
-    """Build the named controller's planner (nominal box) and export it into folder ``out``."""
+def export_mpc(controller: str, out, horizon: int = 20, solver: str | None = None, params=None, overwrite: bool = False) -> dict:
+    """Build the named controller's planner (nominal box) and export it into folder ``out``.
+
+    ``out`` must be empty or new unless ``overwrite`` (then files of the same name are replaced)."""
     from controllers.centralised import DEFAULT_CENTRALISED_SOLVER
     from controllers.leader_mpc import DEFAULT_LEADER_SOLVER, nmpc_options
     from controllers.linear_mpc import LinearMPCSolver
@@ -192,8 +194,15 @@ def export_mpc(controller: str, out, horizon: int = 20, solver: str | None = Non
 
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; valid: {list(CONTROLLERS)}")
-    params = params or TransportParams.from_physics()
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out must be a folder, got the file {str(out)!r}; pick a folder path")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        held = sorted(p.name for p in out.iterdir())
+        raise ValueError(f"out must be an empty or new folder, got {str(out)!r} holding {len(held)} entries "
+                         f"({', '.join(held[:4])}{' ...' if len(held) > 4 else ''}); pick another folder or pass "
+                         f"overwrite=True (CLI: --overwrite)")
+    params = params or TransportParams.from_physics()
     if controller == "linear":
         nmpc = RigidTransportNMPC("centralised", params, nmpc_options("sqpmethod", horizon, 0.1, None))
         return export_linear(LinearMPCSolver(nmpc), out)

@@ -59,8 +59,9 @@ def checkpoint_for(method: str, seed: int, runs: Path, train_steps: int, num_env
     from rl.config import TrainConfig
     from rl.runner import Runner
 
+    # overwrite: a folder without checkpoints holds at most a run killed before its first one
     Runner(TrainConfig(method=method, seed=seed, device=device, total_steps=train_steps, num_envs=num_envs,
-                       out=str(runs), run_name=run.name)).learn()
+                       out=str(runs), run_name=run.name, overwrite=True)).learn()
     return run
 
 

@@ -292,6 +292,9 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     names = [c for c in (controllers or CONTROLLERS)]
     missing = [c for c in names if c not in REGISTERED]
+    if missing and controllers:  # the caller's names: a bad input
+        raise ValueError(f"controllers must be registered controllers ({', '.join(sorted(REGISTERED))}), got "
+                         f"{', '.join(missing)}; pick from the registered ones")
     if missing:
         raise RuntimeError(f"rigid_vs_free needs controllers that are not registered: {', '.join(missing)}")
     grid = cells(cfg, names)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import typer
 
+from colf_mb.cli_errors import parse_int_list
 from colf_mb.jsonout import dumps
 
 
@@ -32,7 +33,7 @@ def _register_env(groups: dict) -> None:
         """Env-steps per second of the full step: physics, observations, rewards and resets."""
         from physics.bench import bench_env, kernel_profile
 
-        sizes = [int(s) for s in num_envs.split(",")]
+        sizes = parse_int_list("--num-envs", num_envs)
         physics = {"contact": contact, "solver": solver, "contacts_per_world": contacts_per_world,
                    **({"collision_interval": collision_interval} if collision_interval else {})}
         if peer not in ("", "vmas"):

@@ -47,13 +47,14 @@ def register(groups: dict) -> None:
         out: str = typer.Option(..., help="Output folder of the artifact."),
         horizon: int = typer.Option(20, help="Horizon [intervals of 0.1 s]."),
         solver: str = typer.Option("", help="NMPC solver (default: the controller's)."),
+        overwrite: bool = typer.Option(False, "--overwrite", help="Export into a non-empty --out folder, replacing files of the same name (without it such a folder is refused)."),
     ) -> None:
         """Self-contained artifact: CasADi Function.save, generated C compiled to a shared library,
         OSQP generated C for the linear MPC, manifest and README."""
         from controllers.export import export_mpc
 
         try:
-            manifest = export_mpc(controller, out, horizon=horizon, solver=solver or None)
+            manifest = export_mpc(controller, out, horizon=horizon, solver=solver or None, overwrite=overwrite)
         except ValueError as err:
             raise typer.BadParameter(str(err)) from err
         typer.echo(f"exported {manifest['kind']} {manifest['mode']} MPC to {out}")

@@ -24,8 +24,15 @@ def register(groups: dict) -> None:
         """Estimate the box mass (kg) and box-ground friction coefficient by gradient descent through the differentiable simulator."""
         from colf_mb.sysid import SysIdLog, identify, synthetic_log
 
+        from physics.config import check_number
+
         if (log is None) == (not synthetic):
             raise typer.BadParameter("give exactly one of --log FILE or --synthetic")
+        # before the (slow) synthetic log: what identify() would refuse after it
+        check_number("--iterations", iterations, 1, integer=True, hint="the descent needs at least one step")
+        check_number("--window", window, 1, integer=True, hint="gradients are truncated to this many control steps")
+        if synthetic:
+            check_number("--duration", duration, 0.0, low_open=True)
         data = synthetic_log(true_mass, true_friction, duration, seed) if synthetic else SysIdLog.load(log)
         if synthetic and save_log:
             data.save(save_log)

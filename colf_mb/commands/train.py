@@ -10,10 +10,12 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import json
+import warnings
 from typing import Annotated
 
 import typer
 
+from colf_mb.cli_errors import parse_int_list
 from colf_mb.jsonout import dumps
 
 # CLI type of each TrainConfig annotation (the dataclass uses postponed annotations: strings).
@@ -54,19 +56,27 @@ def _explicit_options(ctx: typer.Context, names) -> list[str]:
 
 def train(ctx: typer.Context, **options) -> None:
     """Train a MAPPO/CoLF policy pair on the transport environment (every option: a TrainConfig field)."""
+    from rl.checkpoint import CheckpointFallbackWarning
     from rl.runner import Runner
 
     if options["resume"]:
+        if options["overwrite"]:
+            raise typer.BadParameter("--overwrite must be off with --resume, got both; --resume continues the run, "
+                                     "--overwrite starts a fresh one over it: give one of them")
         changed = [n for n in _explicit_options(ctx, options) if n not in _RESUME_OVERRIDES]
         if changed:
             raise typer.BadParameter(
                 f"--resume keeps the run's saved configuration; cannot change {', '.join(map(_option_name, changed))} "
                 f"(allowed: {', '.join(map(_option_name, sorted(_RESUME_OVERRIDES - {'resume'})))})")
         given = set(_explicit_options(ctx, options))
-        runner = Runner.resume(options["resume"],
-                               total_steps=options["total_steps"] if "total_steps" in given else None,
-                               device=options["device"] if "device" in given else None,
-                               progress=options["progress"] if "progress" in given else None)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", CheckpointFallbackWarning)
+            runner = Runner.resume(options["resume"],
+                                   total_steps=options["total_steps"] if "total_steps" in given else None,
+                                   device=options["device"] if "device" in given else None,
+                                   progress=options["progress"] if "progress" in given else None)
+        for warning in caught:  # announced fallbacks to an earlier checkpoint: one line each
+            typer.echo(f"warning: {warning.message}", err=True)
     else:
         runner = Runner(_config_from_options(options))
     typer.echo(f"run folder: {runner.run_dir}  (iteration {runner.iteration}, {runner.env_steps} env-steps so far)")
@@ -104,7 +114,7 @@ train.__signature__ = _train_signature()
 
 def evaluate_checkpoint(
     checkpoint: Annotated[str, typer.Option(help="Checkpoint file, run folder (latest checkpoint) or shipped policy name.")],
-    scenario: Annotated[str, typer.Option(help="Evaluation scenario: one_goal or two_goal.")] = "one_goal",
+    scenario: Annotated[str, typer.Option(help="Evaluation scenario: one_goal or two_goal (also side_goal and the real-world counterparts of colf_mb.scenarios; not the training distribution train).")] = "one_goal",
     trials: Annotated[int, typer.Option(help="Episodes, run as that many parallel environments.")] = 100,
     contact: Annotated[str, typer.Option(help="Contact mode: free or attached.")] = "free",
     seed: Annotated[int, typer.Option(help="Seed of the initial states.")] = 0,
@@ -118,8 +128,17 @@ def evaluate_checkpoint(
         from colf_mb.evaluation import evaluate
     except ImportError as error:
         raise typer.Exit(f"colf_mb.evaluation is not available ({error}); it lands with the evaluation issue") from None
+    from colf_mb.evaluation import check_evaluation_scenario
+    from colf_mb.perception.pipeline import PERCEPTION_MODES
+    from physics.config import CONTACT_MODES, check_choice, check_number
     from rl.policy import LearnedPolicy
 
+    # before loading anything: what evaluate() would refuse later
+    check_evaluation_scenario(scenario)
+    check_number("--trials", trials, 1, integer=True)
+    check_choice("contact mode", contact, CONTACT_MODES)
+    check_choice("perception", perception, PERCEPTION_MODES)
+    check_number("--perception-every", perception_every, 1, integer=True)
     policy = LearnedPolicy(checkpoint, device=device)
     if perception != "oracle":
         from colf_mb.perception.pipeline import PerceptionConfig
@@ -160,7 +179,7 @@ def bench_train(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (a list when sweeping).")] = False,
 ) -> None:
     """Training throughput: env-steps/s of whole iterations (rollout collection plus PPO update)."""
-    sizes = [int(n) for n in num_envs.split(",")]
+    sizes = parse_int_list("--num-envs", num_envs)
     from rl.bench import bench_training
 
     results = [bench_training(method, n, iterations, device, torch_threads, num_learning_epochs, num_mini_batches, update_precision)
