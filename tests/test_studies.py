@@ -254,10 +254,11 @@ def test_study_cli_parallel_options_are_checked():
     assert cli.invoke(app, ["study", "scaling", "--jobs", "2"]).exit_code != 0
     assert cli.invoke(app, ["study", "rigid_vs_free", "--jobs", "0"]).exit_code != 0
     assert cli.invoke(app, ["study", "scaling", "--batch", "group"]).exit_code != 0
-    out = cli.invoke(app, ["study", "rigid_vs_free", "--batch", "per_env"])
-    assert out.exit_code != 0 and "cell, group" in str(out.exception or out.output)
-    out = cli.invoke(app, ["study", "rigid_vs_free", "--controllers", "no_such_controller"])
-    assert out.exit_code != 0 and "no_such_controller" in str(out.exception or out.output)
+    # the studies' ValueErrors are usage errors (exit 2, one line; see colf_mb.cli_errors)
+    out = cli.invoke(app, ["study", "rigid_vs_free", "--batch", "per_env"], env={"COLUMNS": "400"})
+    assert out.exit_code == 2 and "cell, group" in out.output and "Traceback" not in out.output
+    out = cli.invoke(app, ["study", "rigid_vs_free", "--controllers", "no_such_controller"], env={"COLUMNS": "400"})
+    assert out.exit_code == 2 and "got no_such_controller; pick from the registered ones" in out.output
     assert cli.invoke(app, ["study", "scaling", "--merge", "a,b"]).exit_code != 0
     assert cli.invoke(app, ["study", "misalignment", "--scenarios", "single_fridge"]).exit_code != 0
     out = cli.invoke(app, ["study", "real_scenarios", "--methods", "ppo"])
