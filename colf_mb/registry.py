@@ -10,15 +10,19 @@ from __future__ import annotations
 from typing import Callable
 
 CONTROLLERS: dict[str, Callable[[str], object]] = {}
+DESCRIPTIONS: dict[str, str] = {}
+"""One line per registered controller (what ``colf-mb eval --list`` prints)."""
 
 
-def register_controller(name: str, factory: Callable[[str], object]) -> None:
+def register_controller(name: str, factory: Callable[[str], object], description: str = "") -> None:
     CONTROLLERS[name] = factory
+    DESCRIPTIONS[name] = description
 
 
 def make_controller(name: str, device: str = "cpu"):
     if name not in CONTROLLERS:
-        raise ValueError(f"unknown controller {name!r}; valid choices: {', '.join(CONTROLLERS) or '(none registered)'}")
+        raise ValueError(f"controller must be a registered name, one of {', '.join(CONTROLLERS) or '(none registered)'}, "
+                         f"got {name!r}; colf-mb eval --list describes them")
     return CONTROLLERS[name](device)
 
 

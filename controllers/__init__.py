@@ -9,12 +9,12 @@ hand-over), :mod:`~controllers.export`, :mod:`~controllers.bench`. See controlle
 """
 
 REGISTERED = {
-    "lf_mpc": ("controllers.leader_mpc", "LeaderFollowerMPC"),
-    "centralised_mpc": ("controllers.centralised", "CentralisedMPC"),
-    "linear_mpc": ("controllers.linear_mpc", "LinearMPC"),
-    "ff_leader_follower": ("controllers.reactive", "ForceFeedbackLeaderFollower"),
+    "lf_mpc": ("controllers.leader_mpc", "LeaderFollowerMPC", "leader NMPC (CasADi) + force-feedback follower, rigid-contact model"),
+    "centralised_mpc": ("controllers.centralised", "CentralisedMPC", "one NMPC (CasADi) for both robots, rigid-contact model"),
+    "linear_mpc": ("controllers.linear_mpc", "LinearMPC", "the NMPC's problem linearised about the current state, OSQP"),
+    "ff_leader_follower": ("controllers.reactive", "ForceFeedbackLeaderFollower", "P-law leader + force-feedback follower (no optimisation)"),
 }
-"""Registry names (colf_mb.registry) of the model-based controllers, with their classes."""
+"""Registry names (colf_mb.registry) of the model-based controllers: module, class, one-line description."""
 
 
 def register_model_based_controllers() -> list[str]:
@@ -24,9 +24,9 @@ def register_model_based_controllers() -> list[str]:
 
     from colf_mb.registry import register_controller
 
-    for name, (module, cls) in REGISTERED.items():
+    for name, (module, cls, description) in REGISTERED.items():
         def factory(device, module=module, cls=cls):
             return getattr(importlib.import_module(module), cls)()
 
-        register_controller(name, factory)
+        register_controller(name, factory, description)
     return list(REGISTERED)

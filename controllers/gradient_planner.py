@@ -210,6 +210,7 @@ def register() -> None:
     """Register ``gradient_planner`` (default parameters) in :mod:`colf_mb.registry`."""
     from colf_mb.registry import register_controller
 
-    register_controller(GradientPlanner.name, lambda device: GradientPlanner(device=device))
+    register_controller(GradientPlanner.name, lambda device: GradientPlanner(device=device),
+                        "receding-horizon gradient steps through the differentiable Newton rollout (slow on the CPU)")
 
 

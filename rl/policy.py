@@ -61,6 +61,10 @@ def register_shipped_policies() -> list[str]:
     from colf_mb.registry import register_controller
 
     names = sorted(p.stem for p in SHIPPED_DIR.glob("*.pt")) if SHIPPED_DIR.is_dir() else []
+    from rl.methods import METHODS
+
     for name in names:
-        register_controller(name, lambda device, path=SHIPPED_DIR / f"{name}.pt": LearnedPolicy(path, device))
+        method = METHODS.get(name)
+        description = f"learned policy {name} (shipped checkpoint, seed 0): {method.description}" if method else "learned policy (shipped checkpoint)"
+        register_controller(name, lambda device, path=SHIPPED_DIR / f"{name}.pt": LearnedPolicy(path, device), description)
     return names

@@ -90,3 +90,35 @@ def test_bench_train_sweeps_sizes_and_plots(tmp_path):
     for r in rows:
         assert 0 < r["env_steps_per_s"] < 1e7 and r["wall_s"] > 0 and r["device"] == "cpu"
     assert png.stat().st_size > 1000
+
+
+def test_eval_runs_a_registered_controller_as_the_python_api_does():
+    """`colf-mb eval --controller NAME` evaluates any registered controller (here the force-feedback
+    pair, which needs no solver): the JSON is what colf_mb.evaluation.evaluate returns for it."""
+    from colf_mb.evaluation import evaluate
+    from colf_mb.registry import make_controller
+
+    args = ["--scenario", "one_goal", "--trials", "2", "--contact", "attached", "--episode-length-s", "2.0"]
+    result = cli.invoke(app, ["eval", "--controller", "ff_leader_follower", *args, "--json"])
+    assert result.exit_code == 0, result.output
+    metrics = json.loads(result.output.strip().splitlines()[-1])
+    expected = evaluate(make_controller("ff_leader_follower"), "one_goal", 2, contact="attached", episode_length_s=2.0)
+    assert metrics["controller"] == "ff_leader_follower" and metrics["trials"] == 2 and "checkpoint" not in metrics
+    for key in ("sr_065", "sr_075", "terminated", "contact_losses_mean"):
+        assert metrics[key] == expected[key], key
+    assert metrics["ogd_mean"] == pytest.approx(expected["ogd_mean"], abs=1e-3)
+
+
+def test_eval_lists_the_registered_controllers_and_needs_exactly_one_source():
+    from colf_mb.registry import CONTROLLERS
+
+    listed = cli.invoke(app, ["eval", "--list"])
+    assert listed.exit_code == 0
+    lines = listed.output.strip().splitlines()
+    assert [line.split()[0] for line in lines] == list(CONTROLLERS)
+    assert all(len(line.split()) > 3 for line in lines)  # a description on every line
+    for extra in ([], ["--checkpoint", "colf", "--controller", "lf_mpc"]):
+        out = cli.invoke(app, ["eval", *extra])
+        assert out.exit_code == 2 and "exactly one of --checkpoint and --controller" in out.output
+    out = cli.invoke(app, ["eval", "--controller", "no_such"])
+    assert out.exit_code == 2 and "lf_mpc" in out.output

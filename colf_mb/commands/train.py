@@ -112,8 +112,10 @@ def _train_signature() -> inspect.Signature:
 train.__signature__ = _train_signature()
 
 
-def evaluate_checkpoint(
-    checkpoint: Annotated[str, typer.Option(help="Checkpoint file, run folder (latest checkpoint) or shipped policy name.")],
+def evaluate_command(
+    checkpoint: Annotated[str, typer.Option(help="Checkpoint file, run folder (latest checkpoint) or shipped policy name; or give --controller.")] = "",
+    controller: Annotated[str, typer.Option(help="A registered controller (model-based or shipped policy), e.g. lf_mpc, linear_mpc, colf; colf-mb eval --list shows them.")] = "",
+    list_controllers: Annotated[bool, typer.Option("--list", help="List the registered controllers, one line each, and exit.")] = False,
     scenario: Annotated[str, typer.Option(help="Evaluation scenario: one_goal or two_goal (also side_goal and the real-world counterparts of colf_mb.scenarios; not the training distribution train).")] = "one_goal",
     trials: Annotated[int, typer.Option(help="Episodes, run as that many parallel environments.")] = 100,
     contact: Annotated[str, typer.Option(help="Contact mode: free or attached.")] = "free",
@@ -121,31 +123,41 @@ def evaluate_checkpoint(
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
     perception: Annotated[str, typer.Option(help="oracle (ground-truth positions), builtin or clipseg (onboard cameras and that grounder).")] = "oracle",
     perception_every: Annotated[int, typer.Option(help="With perception: perceive every N control steps.")] = 1,
+    episode_length_s: Annotated[float, typer.Option(help="Episode time-out [s] (the paper's protocol, and the default: 20 s).")] = 20.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Run a checkpoint's deterministic (mean) actions with ground-truth or perceived object and goal positions."""
-    try:
-        from colf_mb.evaluation import evaluate
-    except ImportError as error:
-        raise typer.Exit(f"colf_mb.evaluation is not available ({error}); it lands with the evaluation issue") from None
-    from colf_mb.evaluation import check_evaluation_scenario
+    """Evaluate a checkpoint's deterministic (mean) actions or a registered controller, with ground-truth or perceived object and goal positions."""
+    from colf_mb.evaluation import check_evaluation_scenario, evaluate
+    from colf_mb.registry import CONTROLLERS, DESCRIPTIONS, make_controller
     from colf_mb.perception.pipeline import PERCEPTION_MODES
     from physics.config import CONTACT_MODES, check_choice, check_number
     from rl.policy import LearnedPolicy
 
+    if list_controllers:
+        width = max(map(len, CONTROLLERS))
+        for name in CONTROLLERS:
+            typer.echo(f"{name:<{width}}  {DESCRIPTIONS.get(name, '')}")
+        return
+    if bool(checkpoint) == bool(controller):
+        raise ValueError(f"eval needs exactly one of --checkpoint and --controller, got "
+                         f"{'both' if checkpoint else 'neither'}; e.g. --checkpoint colf or --controller lf_mpc (colf-mb eval --list)")
+    if controller and controller not in CONTROLLERS:
+        make_controller(controller)  # raises the registry's one-line error with the valid names
     # before loading anything: what evaluate() would refuse later
     check_evaluation_scenario(scenario)
     check_number("--trials", trials, 1, integer=True)
     check_choice("contact mode", contact, CONTACT_MODES)
     check_choice("perception", perception, PERCEPTION_MODES)
     check_number("--perception-every", perception_every, 1, integer=True)
-    policy = LearnedPolicy(checkpoint, device=device)
+    agent = LearnedPolicy(checkpoint, device=device) if checkpoint else make_controller(controller, device)
     if perception != "oracle":
         from colf_mb.perception.pipeline import PerceptionConfig
 
         perception = PerceptionConfig(grounder=perception, every=perception_every)
-    result = evaluate(policy, scenario, trials, contact=contact, seed=seed, device=device, perception=perception)
-    result = {"checkpoint": policy.checkpoint_path, "method": policy.name, **result}
+    result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
+                      episode_length_s=episode_length_s)
+    if checkpoint:
+        result = {"checkpoint": agent.checkpoint_path, "method": agent.name, **result}
     if as_json:
         typer.echo(dumps(result))
     else:
@@ -199,5 +211,5 @@ def register(groups: dict) -> None:
     root, export = groups["root"], groups["export"]
     groups["bench"].command("train")(bench_train)
     root.command("train", context_settings={"show_default": True})(train)
-    root.command("eval")(evaluate_checkpoint)
+    root.command("eval")(evaluate_command)
     export.command("policy")(export_policy_command)
