@@ -134,32 +134,42 @@ def evaluate_cells(controller, name: str, contact: str, scenario: str, condition
 
 
 def plot(rows: list[dict], path) -> None:
+    """Heatmap per contact mode: controllers (rows) x conditions (columns: goal, friction, mass),
+    each cell coloured and labelled with SR (delta < 0.65 m) and its bootstrap 95 % interval;
+    a cell the table lacks is grey."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from colf_mb.plots import save_figure
+
     contacts = sorted({r["contact"] for r in rows})
     conditions = sorted({(r["scenario"], r["friction"], r["mass"]) for r in rows})
-    labels = [f"{s}\nmu={f} m={m:g}" for s, f, m in conditions]
-    fig, axes = plt.subplots(1, len(contacts), figsize=(max(6, 0.9 * len(conditions)) * len(contacts) / 1.5, 4), squeeze=False)
-    for ax, contact in zip(axes[0], contacts):
-        for name in sorted({r["controller"] for r in rows}):
-            pts = [next((r for r in rows if r["controller"] == name and r["contact"] == contact and (r["scenario"], r["friction"], r["mass"]) == c), None) for c in conditions]
-            x = np.arange(len(conditions))
-            sr = np.array([p["sr_065"] if p else np.nan for p in pts])
-            lo = np.array([p["sr_065_lo"] if p else np.nan for p in pts])
-            hi = np.array([p["sr_065_hi"] if p else np.nan for p in pts])
-            ax.errorbar(x, sr, yerr=[sr - lo, hi - sr], marker="o", capsize=3, label=name)
-        ax.set_xticks(range(len(conditions)), labels, fontsize=6)
-        ax.set_ylim(-0.05, 1.05)
-        ax.set_ylabel("SR (delta < 0.65 m)")
-        ax.set_title(f"contact: {contact}")
-        ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    names = [c for c in CONTROLLERS if any(r["controller"] == c for r in rows)]
+    names += sorted({r["controller"] for r in rows} - set(names))
+    by_cell = {(r["controller"], r["contact"], r["scenario"], r["friction"], r["mass"]): r for r in rows}
+    width = max(5.0, 1.05 * len(conditions) + 2.0)
+    fig, axes = plt.subplots(len(contacts), 1, figsize=(width, 0.55 * len(names) * len(contacts) + 1.6 * len(contacts)),
+                             squeeze=False)
+    cmap = matplotlib.colormaps["RdYlGn"].copy()
+    cmap.set_bad("0.85")
+    for ax, contact in zip(axes[:, 0], contacts):
+        sr = np.full((len(names), len(conditions)), np.nan)
+        for i, name in enumerate(names):
+            for j, condition in enumerate(conditions):
+                row = by_cell.get((name, contact, *condition))
+                if row is None:
+                    continue
+                sr[i, j] = row["sr_065"]
+                ax.text(j, i, f"{row['sr_065']:.2f}\n[{row['sr_065_lo']:.2f}, {row['sr_065_hi']:.2f}]",
+                        ha="center", va="center", fontsize=7)
+        image = ax.imshow(np.ma.masked_invalid(sr), cmap=cmap, vmin=0.0, vmax=1.0, aspect="auto")
+        ax.set_xticks(range(len(conditions)), [f"{s}\nmu {f:g}, {m:g} kg" for s, f, m in conditions], fontsize=8)
+        ax.set_yticks(range(len(names)), names, fontsize=9)
+        ax.set_title(f"contact: {contact}  (SR, delta < 0.65 m, and 95 % interval)", fontsize=10)
+        fig.colorbar(image, ax=ax, fraction=0.03, pad=0.01, label="SR")
+    save_figure(fig, path)
 
 
 def cells(cfg: dict, names: list[str]) -> list[tuple]:
