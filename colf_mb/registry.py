@@ -1,29 +1,14 @@
-"""Named controllers that the demo and the studies can build without arguments.
+"""The registered controllers, with the project's defaults registered.
 
-Each entry maps a name to a factory ``(device) -> Controller``. Learned policies load the
-checkpoints shipped in ``colf_mb/assets/checkpoints``; model-based controllers are built from
-their default parameters.
+The registry itself (``CONTROLLERS``, ``register_controller``, ``make_controller``) is
+:mod:`physics.controller`, the bottom layer; importing this module adds the defaults: the learned
+policies shipped with :mod:`rl` (``rl/assets/checkpoints``, one per method), the model-based
+controllers of :mod:`controllers` at their default parameters and the gradient planner.
 """
 
 from __future__ import annotations
 
-from typing import Callable
-
-CONTROLLERS: dict[str, Callable[[str], object]] = {}
-DESCRIPTIONS: dict[str, str] = {}
-"""One line per registered controller (what ``colf-mb eval --list`` prints)."""
-
-
-def register_controller(name: str, factory: Callable[[str], object], description: str = "") -> None:
-    CONTROLLERS[name] = factory
-    DESCRIPTIONS[name] = description
-
-
-def make_controller(name: str, device: str = "cpu"):
-    if name not in CONTROLLERS:
-        raise ValueError(f"controller must be a registered name, one of {', '.join(CONTROLLERS) or '(none registered)'}, "
-                         f"got {name!r}; colf-mb eval --list describes them")
-    return CONTROLLERS[name](device)
+from physics.controller import CONTROLLERS, DESCRIPTIONS, make_controller, register_controller
 
 
 def _register_defaults() -> None:
@@ -38,3 +23,5 @@ def _register_defaults() -> None:
 
 
 _register_defaults()
+
+__all__ = ["CONTROLLERS", "DESCRIPTIONS", "make_controller", "register_controller"]

@@ -22,7 +22,7 @@ def register_model_based_controllers() -> list[str]:
     solvers, so the device argument only matters for the environment). Returns the names."""
     import importlib
 
-    from colf_mb.registry import register_controller
+    from physics.controller import register_controller
 
     for name, (module, cls, description) in REGISTERED.items():
         def factory(device, module=module, cls=cls):

@@ -35,7 +35,7 @@ def bench_mpc(kind: str, horizon: int = 20, solver: str | None = None, contact: 
     fallbacks, the episode's final distance to the landmark [m], and the machine.
     """
 
-    from colf_mb.evaluation import rollout
+    from physics.closed_loop import rollout
     from physics import EnvConfig, TransportEnv
 
     controller = make_controller(kind, horizon, solver, options)

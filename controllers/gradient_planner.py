@@ -208,7 +208,7 @@ def _unit(v: torch.Tensor) -> torch.Tensor:
 
 def register() -> None:
     """Register ``gradient_planner`` (default parameters) in :mod:`colf_mb.registry`."""
-    from colf_mb.registry import register_controller
+    from physics.controller import register_controller
 
     register_controller(GradientPlanner.name, lambda device: GradientPlanner(device=device),
                         "receding-horizon gradient steps through the differentiable Newton rollout (slow on the CPU)")

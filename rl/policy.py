@@ -1,7 +1,8 @@
-"""A trained checkpoint as a :class:`colf_mb.controller.Controller` (deterministic mean actions)."""
+"""A trained checkpoint as a :class:`physics.controller.Controller` (deterministic mean actions)."""
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
 import torch
@@ -9,8 +10,9 @@ import torch
 from rl import checkpoint as ckpt
 from rl.methods import select
 
-#: Where shipped checkpoints live inside the package (see colf_mb.registry): <method>.pt
-SHIPPED_DIR = Path(__file__).resolve().parent.parent / "colf_mb" / "assets" / "checkpoints"
+#: Where the shipped checkpoints live: this package's own resources, ``<method>.pt`` (with the
+#: commands that made them and their evaluation: ``rl/assets/checkpoints/README.md``)
+SHIPPED_DIR = Path(str(resources.files("rl") / "assets" / "checkpoints"))
 
 
 def resolve_checkpoint(name_or_path: str | Path) -> Path:
@@ -57,8 +59,8 @@ class LearnedPolicy:
 
 
 def register_shipped_policies() -> list[str]:
-    """Register each shipped checkpoint ``<name>.pt`` as controller ``<name>`` in colf_mb.registry."""
-    from colf_mb.registry import register_controller
+    """Register each shipped checkpoint ``<name>.pt`` as controller ``<name>`` (:mod:`physics.controller`)."""
+    from physics.controller import register_controller
 
     names = sorted(p.stem for p in SHIPPED_DIR.glob("*.pt")) if SHIPPED_DIR.is_dir() else []
     from rl.methods import METHODS

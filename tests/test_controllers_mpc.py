@@ -273,7 +273,7 @@ def test_leader_follower_reaches_the_goal_from_the_scenario_start():
 
 
 def test_all_model_based_controllers_implement_the_protocol():
-    from colf_mb.controller import Controller
+    from physics.controller import Controller
     from controllers import REGISTERED
     from colf_mb.registry import make_controller
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from colf_mb.controller import Controller
+from physics.controller import Controller
 from controllers.gradient_planner import GradientPlanner, GradientPlannerConfig
 from physics import EnvConfig, TransportEnv
 

@@ -1,4 +1,4 @@
-"""A :class:`~colf_mb.controller.Controller` wrapper that runs any controller on perceived targets.
+"""A :class:`~physics.controller.Controller` wrapper that runs any controller on perceived targets.
 
 Every ``every`` steps the robots perceive (:class:`~colf_mb.perception.pipeline.Perception`);
 the wrapped controller then sees o_obj / o_goal estimates instead of the truth. A robot that has not

@@ -1,0 +1,89 @@
+"""The closed-loop episode: any :class:`physics.controller.Controller` driving a TransportEnv.
+
+:func:`rollout` runs one episode per environment and returns each trial's outcome (final
+object-goal distance, why it ended, contact losses) and, on request, the trajectories. The
+metrics computed from it are :mod:`colf_mb.evaluation`'s; model-based controllers' benchmarks
+(:mod:`controllers.bench`) run the same loop.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import torch
+from tqdm import tqdm
+
+from physics.env import TransportEnv
+
+
+@dataclass
+class Rollout:
+    """Per-trial outcomes and, if recorded, trajectories [T, trials, ...]."""
+
+    final_distance: torch.Tensor
+    terminated: torch.Tensor
+    fallen: torch.Tensor
+    robots_collided: torch.Tensor
+    contact_losses: torch.Tensor
+    steps: int
+    wall_s: float
+    object_traj: torch.Tensor | None = None
+    robot_traj: torch.Tensor | None = None
+    goal_pos: torch.Tensor | None = None
+
+
+def nearest_goal_distance(object_xy: torch.Tensor, goal_pos: torch.Tensor) -> torch.Tensor:
+    """Distance [m] from object_xy [N, 2] to the nearest of goal_pos [N, G, 2]."""
+    return (goal_pos - object_xy[:, None, :]).norm(dim=-1).min(dim=-1).values
+
+
+def rollout(env: TransportEnv, controller, record: bool = False, progress: bool = False) -> Rollout:
+    """Run one episode per environment from ``env``'s current state (call ``env.reset()`` first)."""
+    n = env.num_envs
+    obs = env.observe()
+    controller.reset(env)
+    active = torch.ones(n, dtype=torch.bool, device=env.device)
+    final_distance = torch.zeros(n, device=env.device)
+    terminated_any = torch.zeros(n, dtype=torch.bool, device=env.device)
+    fallen_any = torch.zeros(n, dtype=torch.bool, device=env.device)
+    collided_any = torch.zeros(n, dtype=torch.bool, device=env.device)
+    losses = torch.zeros(n, device=env.device)
+    was_touching = torch.zeros(n, 2, dtype=torch.bool, device=env.device)
+    goal_pos = env.goal_pos.clone()
+    obj_traj, robot_traj = [], []
+    start = time.perf_counter()
+    steps = 0
+    bar = tqdm(total=env.max_episode_steps, desc=f"eval {getattr(controller, 'name', '?')}", disable=not progress, leave=False)
+    while active.any() and steps < env.max_episode_steps:
+        if record:
+            obj_traj.append(env.object_pose.clone())
+            robot_traj.append(env.robot_pose.clone())
+        actions = controller.act(env, obs)
+        obs, _, terminated, truncated, info = env.step(actions)
+        steps += 1
+        bar.update(1)
+        touching = info["box_contact"]
+        losses += (active[:, None] & was_touching & ~touching).sum(-1).float()
+        was_touching = touching
+        done = (terminated | truncated) & active
+        final_distance = torch.where(done, nearest_goal_distance(info["object_pose"][:, :2], goal_pos), final_distance)
+        terminated_any |= terminated & active
+        fallen_any |= info["fallen"].any(-1) & active
+        collided_any |= info["robots_collided"] & active
+        active &= ~done
+    bar.close()
+    if active.any():  # episodes cut by the step budget end where they are
+        final_distance = torch.where(active, nearest_goal_distance(env.object_pose[:, :2], goal_pos), final_distance)
+    return Rollout(
+        final_distance=final_distance,
+        terminated=terminated_any,
+        fallen=fallen_any,
+        robots_collided=collided_any,
+        contact_losses=losses,
+        steps=steps,
+        wall_s=time.perf_counter() - start,
+        object_traj=torch.stack(obj_traj) if record else None,
+        robot_traj=torch.stack(robot_traj) if record else None,
+        goal_pos=goal_pos,
+    )
