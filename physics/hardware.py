@@ -61,13 +61,11 @@ def cpu_has_bf16_matmul() -> bool:
 
 
 def bf16_is_fast(device: str) -> bool:
-    """Whether bfloat16 matmuls beat float32 on ``device``: a CUDA card that supports bfloat16
-    (compute capability 8.0 and newer), or a CPU with bfloat16 matrix units."""
-    if device.startswith("cuda"):
-        import torch
-
-        return bool(torch.cuda.is_available() and torch.cuda.is_bf16_supported())
-    return cpu_has_bf16_matmul()
+    """Whether bfloat16 matmuls make the PPO update faster than float32 on ``device``: on a CPU with
+    bfloat16 matrix units (:func:`cpu_has_bf16_matmul`). Not on CUDA: the update's small networks
+    are bound by kernel launches there, and bfloat16 autocast adds cast kernels (H200, 16,384
+    environments, 2026-12-13: 1,062,949 env-steps/s in bfloat16 against 1,227,892 in float32)."""
+    return not device.startswith("cuda") and cpu_has_bf16_matmul()
 
 
 def device_name(device: str) -> str:

@@ -22,10 +22,10 @@ UPDATE_PRECISIONS = ("auto", "float32", "bfloat16")
 
 
 def resolve_update_precision(precision: str, device: str) -> str:
-    """``auto`` -> bfloat16 where the device multiplies bfloat16 matrices natively (a CUDA card of
-    compute capability 8.0+, a CPU with AMX or AVX-512-BF16: :func:`physics.hardware.bf16_is_fast`),
-    float32 elsewhere. On a CPU with AVX2 only, bfloat16 autocast ran 256-environment training 18
-    times slower than float32 (AMD EPYC, issue 18: 338 against 6,165 env-steps/s). Other values are returned as they are."""
+    """``auto`` -> bfloat16 on a CPU with bfloat16 matrix units (AMX or AVX-512-BF16:
+    :func:`physics.hardware.bf16_is_fast`), float32 elsewhere: on CUDA, where float32 measured
+    faster, and on AVX2-only CPUs, where bfloat16 autocast ran 256-environment training 18 times
+    slower (AMD EPYC, issue 18: 338 against 6,165 env-steps/s). Other values are returned as they are."""
     if precision != "auto":
         return precision
     from physics.hardware import bf16_is_fast
@@ -107,7 +107,7 @@ class TrainConfig:
     obs_norm: bool = True
     """Normalise actor and critic inputs with running mean/std (statistics frozen at export)."""
     update_precision: str = "auto"
-    """Precision of the PPO update's network passes: auto (bfloat16 where the device has bfloat16 matrix units: AMX or AVX-512-BF16 CPUs, CUDA cards of compute capability 8.0+; float32 elsewhere, e.g. on AVX2-only CPUs, where bfloat16 is many times slower), float32, or bfloat16 (torch autocast: the matmuls run in bfloat16; parameters, optimiser, losses and the rollout's acting stay float32)."""
+    """Precision of the PPO update's network passes: auto (bfloat16 on CPUs with bfloat16 matrix units, AMX or AVX-512-BF16; float32 elsewhere: on AVX2-only CPUs bfloat16 is many times slower, on CUDA float32 measured faster), float32, or bfloat16 (torch autocast: the matmuls run in bfloat16; parameters, optimiser, losses and the rollout's acting stay float32)."""
 
     # --- networks ----------------------------------------------------------------------------
     hidden_dims: tuple[int, ...] = (256, 256, 128)

@@ -138,3 +138,4 @@ def test_auto_update_precision_picks_bfloat16_only_on_cpus_with_bfloat16_matrix_
     assert resolve_update_precision("float32", "cpu") == "float32" and resolve_update_precision("bfloat16", "cpu") == "bfloat16"
     alg, _ = _algorithm_and_batch(update_precision="auto")
     assert alg.update_precision == expected
+    assert resolve_update_precision("auto", "cuda:0") == "float32"  # launch-bound on a GPU: float32 measured faster
