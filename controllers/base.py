@@ -45,13 +45,15 @@ radius (0.3 m) plus half the box (0.295 m): the box stops touching the landmark 
 class SolveStats:
     """Counters of one controller: solves, failures (not converged or not finite), cold solves (NMPC
     solves without a warm start) and cold retries among them (the first attempt did not converge;
-    ``NMPCOptions.cold_retry_solver`` solved again), fallbacks to the shifted previous plan / to
+    ``NMPCOptions.cold_retry_solver`` solved again), warm retries (the same for warm solves, with
+    ``NMPCOptions.warm_retry``), fallbacks to the shifted previous plan / to
     zero, non-finite commands replaced, solve times [ms]."""
 
     solves: int = 0
     failures: int = 0
     cold_solves: int = 0
     cold_retries: int = 0
+    warm_retries: int = 0
     fallback_shifted: int = 0
     fallback_zero: int = 0
     nan_commands: int = 0
@@ -66,6 +68,7 @@ class SolveStats:
             "failures": self.failures,
             "cold_solves": self.cold_solves,
             "cold_retries": self.cold_retries,
+            "warm_retries": self.warm_retries,
             "fallback_shifted": self.fallback_shifted,
             "fallback_zero": self.fallback_zero,
             "nan_commands": self.nan_commands,
@@ -208,6 +211,7 @@ class PushController:
         st.qp_ms.append(result.qp_ms)
         st.cold_solves += result.cold
         st.cold_retries += result.cold_retry
+        st.warm_retries += result.warm_retry
         plan.warm = result.warm_start
         if result.success:
             plan.twist, plan.plan, plan.plan_age = result.twist0, result.twists, 0

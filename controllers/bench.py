@@ -46,7 +46,7 @@ def bench_mpc(kind: str, horizon: int = 20, solver: str | None = None, contact: 
     """Run one episode (one environment) and report the planner's solve statistics.
 
     Returns median_ms, p95_ms (wall time per solve [ms]; for ``linear`` also qp_median_ms /
-    qp_p95_ms: the OSQP solve alone), solves, failures, cold solves and cold retries (NMPC),
+    qp_p95_ms: the OSQP solve alone), solves, failures, cold solves, cold and warm retries (NMPC),
     fallbacks, the episode's final distance to the landmark [m], and the machine.
     """
 
@@ -68,7 +68,7 @@ def bench_mpc(kind: str, horizon: int = 20, solver: str | None = None, contact: 
         "contact": contact,
         "scenario": scenario,
         "seed": seed,
-        **{k: stats[k] for k in ("median_ms", "p95_ms", "solves", "failures", "cold_solves", "cold_retries", "fallback_shifted", "fallback_zero", "nan_commands", "approach_timeouts")},
+        **{k: stats[k] for k in ("median_ms", "p95_ms", "solves", "failures", "cold_solves", "cold_retries", "warm_retries", "fallback_shifted", "fallback_zero", "nan_commands", "approach_timeouts")},
         **{k: stats[k] for k in ("qp_median_ms", "qp_p95_ms") if k in stats},
         "failure_statuses": stats["failure_statuses"],
         "final_distance_m": float(result.final_distance[0]),

@@ -70,8 +70,9 @@ def _layout(nmpc) -> dict:
     }
 
 
-def export_nmpc(nmpc, out: Path) -> dict:
-    """Write the NMPC artifact into ``out`` (see the module docstring); returns the manifest."""
+def export_nmpc(nmpc, out: Path, live_solver: str | None = None) -> dict:
+    """Write the NMPC artifact into ``out`` (see the module docstring); returns the manifest.
+    ``live_solver``: the live controller's first solver, when it is not the artifact's (``osqp_sqp``)."""
     import casadi as ca
 
     from controllers.nmpc import _solver_options
@@ -97,6 +98,7 @@ def export_nmpc(nmpc, out: Path) -> dict:
         "plugin": plugin,
         "options": _jsonable_options(options),
         "hess_lag_from_library": plugin == "sqpmethod",
+        "live_solver": live_solver or nmpc.options.solver,
         "cold_retry": {"solver": nmpc.options.cold_retry_solver, "max_iter": nmpc.options.cold_retry_max_iter},
         "horizon": nmpc.options.horizon,
         "dt": nmpc.options.dt,
@@ -188,7 +190,7 @@ def export_mpc(controller: str, out, horizon: int = 20, solver: str | None = Non
     from controllers.leader_mpc import DEFAULT_LEADER_SOLVER, nmpc_options
     from controllers.linear_mpc import LinearMPCSolver
     from controllers.model import TransportParams
-    from controllers.nmpc import RigidTransportNMPC
+    from controllers.nmpc import NMPCOptions, RigidTransportNMPC
 
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; valid: {list(CONTROLLERS)}")
@@ -198,8 +200,12 @@ def export_mpc(controller: str, out, horizon: int = 20, solver: str | None = Non
         nmpc = RigidTransportNMPC("centralised", params, nmpc_options("sqpmethod", horizon, 0.1, None))
         return export_linear(LinearMPCSolver(nmpc), out)
     default = DEFAULT_LEADER_SOLVER if controller == "leader" else DEFAULT_CENTRALISED_SOLVER
-    nmpc = RigidTransportNMPC(controller, params, nmpc_options(solver or default, horizon, 0.1, None))
-    return export_nmpc(nmpc, out)
+    live = solver or default
+    # osqp_sqp (controllers/sqp_osqp.py) is not a CasADi nlpsol: the artifact holds the NLP with the
+    # live controller's retry solver (IPOPT), which solves the same NLP (to its own tolerance)
+    artifact_solver = NMPCOptions().cold_retry_solver if live == "osqp_sqp" else live
+    nmpc = RigidTransportNMPC(controller, params, nmpc_options(artifact_solver, horizon, 0.1, None))
+    return export_nmpc(nmpc, out, live_solver=live)
 
 
 # ----- loading (casadi, numpy and ctypes only) ---------------------------------------------------
@@ -297,7 +303,9 @@ Check the solver's `stats()["success"]` before using it; on failure fall back (p
 shifted, else zero), as controllers/base.py does. The artifact holds this one solver. The live
 controller solves a cold problem (no warm start) that this solver does not converge on once more,
 from the same w0, with `manifest["cold_retry"]` (solver, iteration limit; controllers/nmpc.py,
-`cold_retry_solver`); that second solver is not exported.
+`cold_retry_solver`); that second solver is not exported. Where `manifest["live_solver"]` is
+`osqp_sqp` (the leader's default: Gauss-Newton SQP with OSQP, controllers/sqp_osqp.py, not a
+CasADi plugin), the live controller solves first with it and retries with this solver.
 """
 
 LINEAR_README = """# Exported {mode} linear MPC (OSQP)

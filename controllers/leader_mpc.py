@@ -19,10 +19,18 @@ from controllers.follower import ForceFeedbackFollower
 from controllers.follower_law import FollowerGains
 from controllers.nmpc import NMPCOptions, RigidTransportNMPC
 
-DEFAULT_LEADER_SOLVER = "ipopt"
-"""Picked by measurement (``colf-mb bench mpc --controller leader``, controllers/README.md): on the
-leader's problem sqpmethod needs many Gauss-Newton iterations (the leader's yaw-torque limit is
-active most of the time) and fatrop does not converge; IPOPT converges in a few iterations."""
+DEFAULT_LEADER_SOLVER = "osqp_sqp"
+"""Picked by measurement (``colf-mb bench mpc --controller leader``, controllers/README.md, "Leader
+solver"): Gauss-Newton SQP with OSQP (:mod:`controllers.sqp_osqp`), compiled QP data. IPOPT (the
+default until 2026-12-17) converges in 2 iterations (median) but its per-call set-up made it
+4.5-8.9 ms per solve on the 2-core AMD EPYC; sqpmethod + proxqp spends 0.9 ms per QP in proxqp
+and 10-20 ms per QP in the push's first second; fatrop does not converge."""
+
+OSQP_SQP_LEADER_DEFAULTS = {"max_iter": 10, "warm_retry": True}
+"""NMPC options the leader uses with ``osqp_sqp`` unless given: the Gauss-Newton iteration converges
+in 1-3 QPs on 90 % of warm solves, but slowly (linearly) on a few in the push's first second;
+after 10 QPs the solve is retried by ``cold_retry_solver`` (IPOPT) from the same warm start, and
+both statuses are reported (``warm_retries`` in ``stats()``)."""
 
 
 def nmpc_options(solver: str, horizon: int, dt: float, extra: dict | None) -> NMPCOptions:
@@ -33,7 +41,8 @@ def nmpc_options(solver: str, horizon: int, dt: float, extra: dict | None) -> NM
 class LeaderFollowerMPC(PushController):
     """Leader NMPC + force-feedback follower, batched over environments (a solve per env at 1/dt).
 
-    solver: ``ipopt`` | ``fatrop`` | ``sqpmethod`` (``options={"qp_solver": "qrqp"}`` for qrqp);
+    solver: ``osqp_sqp`` (default; with ``OSQP_SQP_LEADER_DEFAULTS``) | ``ipopt`` | ``fatrop`` |
+    ``sqpmethod`` (``options={"qp_solver": "qrqp"}`` for qrqp);
     horizon [intervals] of dt [s]; options: further :class:`NMPCOptions` fields;
     follower_gains: :class:`FollowerGains` (the same object is the leader's model of the follower).
     """
@@ -42,6 +51,8 @@ class LeaderFollowerMPC(PushController):
 
     def __init__(self, solver: str = DEFAULT_LEADER_SOLVER, horizon: int = 20, dt: float = 0.1, options: dict | None = None,
                  follower_gains: FollowerGains | None = None, approach: ApproachConfig | None = None):
+        if solver == "osqp_sqp":
+            options = {**OSQP_SQP_LEADER_DEFAULTS, **(options or {})}
         self.options = nmpc_options(solver, horizon, dt, options)
         super().__init__("leader", self.options.dt, approach, ForceFeedbackFollower(follower_gains))
 

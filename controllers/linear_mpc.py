@@ -50,7 +50,7 @@ import scipy.sparse as sp
 
 from controllers.approach import ApproachConfig
 from controllers.base import PushController
-from controllers.nmpc import RigidTransportNMPC, SolveResult
+from controllers.nmpc import RigidTransportNMPC, SolveResult, dual_shift_index
 from controllers.options import StrictOptions
 
 OSQP_INF = 1e30
@@ -297,22 +297,8 @@ class LinearMPCSolver:
 
     def _dual_shift_index(self) -> np.ndarray:
         """Row index [m]: row r of the next QP takes its dual warm start from row ``index[r]`` of
-        this one, the same constraint one interval later (rows of the last interval, of x_0 = x_init
-        and of variables without a successor keep their own), as the primal warm start is shifted."""
-        nmpc = self.nmpc
-        n_g, horizon, nx = nmpc._lbg.size, nmpc.options.horizon, nmpc._x_index.shape[1]
-        per = (n_g - nx) // horizon
-        if nx + per * horizon != n_g:
-            raise ValueError(f"constraints are not stage-interleaved: {n_g} rows for horizon {horizon}")
-        bounds = nmpc.bounds
-        bounded = np.flatnonzero(np.isfinite(bounds["lbx"]) | np.isfinite(bounds["ubx"]))
-        index = np.arange(n_g + bounded.size)
-        index[nx : n_g - per] += per
-        stride = nmpc._c_index[1, 0] - nmpc._c_index[0, 0] if horizon > 1 else 0
-        row_of = {int(v): n_g + j for j, v in enumerate(bounded)}
-        for j, v in enumerate(bounded):
-            index[n_g + j] = row_of.get(int(v) + stride, n_g + j)
-        return index
+        this one (:func:`controllers.nmpc.dual_shift_index`), as the primal warm start is shifted."""
+        return dual_shift_index(self.nmpc)
 
     def evaluate(self, p: np.ndarray) -> dict:
         """The QP's data (numpy copies; P and A as nonzeros) for parameter vector p [n_p]."""

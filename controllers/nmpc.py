@@ -58,7 +58,7 @@ from controllers.model import (
 from controllers.options import StrictOptions, check_nonnegative
 
 MODES = ("leader", "centralised")
-SOLVERS = ("sqpmethod", "ipopt", "fatrop")
+SOLVERS = ("sqpmethod", "ipopt", "fatrop", "osqp_sqp")  # osqp_sqp: controllers/sqp_osqp.py
 QP_SOLVERS = ("qrqp", "proxqp", "qpoases")  # QP solvers of sqpmethod (qrqp: CasADi's own, active set)
 INTEGRATORS = ("rk4", "trapezoidal")
 DEFAULT_SOLVER = "sqpmethod"  # picked by measurement: see controllers/README.md (bench mpc)
@@ -81,7 +81,10 @@ class NMPCOptions(StrictOptions):
     solver with this iteration limit (``"none"``: no second attempt). Both attempts' statuses are
     checked and reported. IPOPT by default: from the cold guess sqpmethod's Gauss-Newton iteration
     can need more than 100 iterations (horizon 10) or stall on a QP that proxqp reports infeasible
-    (controllers/README.md, "Cold solves");
+    (controllers/README.md, "Cold solves"); warm_retry: warm solves that ``solver`` does not
+    converge get the same second attempt, from the same warm start (the leader's default: its
+    Gauss-Newton iteration converges slowly on a few percent of warm solves, controllers/README.md,
+    "Leader solver");
     tol (convergence tolerance: IPOPT's and fatrop's overall tolerance, sqpmethod's primal one);
     dual_tol (sqpmethod's stationarity tolerance: the Gauss-Newton iteration converges linearly, so
     an absolute 1e-3 on a cost of order 10-100 is already converged to 5-6 digits);
@@ -99,6 +102,7 @@ class NMPCOptions(StrictOptions):
     max_iter: int = 30
     cold_retry_solver: str = DEFAULT_COLD_RETRY_SOLVER
     cold_retry_max_iter: int = DEFAULT_COLD_RETRY_MAX_ITER
+    warm_retry: bool = False
     tol: float = 1e-5
     dual_tol: float = 1e-3
     box_speed_limit: float = 0.8
@@ -134,7 +138,9 @@ class NMPCOptions(StrictOptions):
             raise ValueError(f"unknown integrator {self.integrator!r}; valid: {list(INTEGRATORS)}")
         if "fatrop" in (self.solver, self.cold_retry_solver) and self.integrator != "rk4":
             raise ValueError("fatrop needs explicit dynamics: use integrator 'rk4' with solver 'fatrop'")
-        words = ("solver", "qp_solver", "cold_retry_solver", "integrator")
+        if not isinstance(self.warm_retry, bool):
+            raise ValueError(f"warm_retry must be a bool, got {self.warm_retry!r}")
+        words = ("solver", "qp_solver", "cold_retry_solver", "integrator", "warm_retry")
         numbers = [f.name for f in fields(self) if f.name not in ints and f.name not in words]
         check_nonnegative(self, numbers, strictly=("dt", "tol", "dual_tol", "box_speed_limit"))
 
@@ -149,7 +155,8 @@ class SolveResult:
     attempts', ``"<solver>: <status>; <retry solver>: <status>"``), solve_ms [ms] wall time (both
     attempts), iterations (both), warm_start (for the next solve of this environment), qp_ms [ms]
     (linear MPC: the OSQP solve alone), cold (NMPC: solved without a warm start), cold_retry (NMPC:
-    the first, cold attempt did not converge and ``cold_retry_solver`` solved again).
+    the first, cold attempt did not converge and ``cold_retry_solver`` solved again), warm_retry
+    (NMPC with ``warm_retry``: the same for a warm solve).
     """
 
     twist0: np.ndarray
@@ -163,12 +170,15 @@ class SolveResult:
     qp_ms: float = float("nan")
     cold: bool = False
     cold_retry: bool = False
+    warm_retry: bool = False
 
 
 def _solver_options(opts: NMPCOptions, retry: bool = False) -> tuple[str, dict]:
     """Plugin name and (quiet) options for ``ca.nlpsol``: ``solver``'s, or with ``retry`` those of
     the cold retry (``cold_retry_solver``, ``cold_retry_max_iter``)."""
     solver, max_iter = (opts.cold_retry_solver, opts.cold_retry_max_iter) if retry else (opts.solver, opts.max_iter)
+    if solver == "osqp_sqp":  # not a CasADi plugin: controllers.sqp_osqp.OSQPSQP reads max_iter, tol, dual_tol itself
+        return "osqp_sqp", {}
     if solver == "ipopt":
         return "ipopt", {
             "print_time": False,
@@ -341,16 +351,23 @@ class RigidTransportNMPC:
         self._lbg, self._ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
         self._n_w = self._w.shape[0]
         self.nlp = {"x": self._w, "p": P, "f": ca.sumsqr(residual), "g": self._g}
-        self.solver = self._nlpsol(retry=False)
-        self._retry_solver = None
         stride = nx + nc
         self._x_index = np.array([[k * stride + i for i in range(nx)] for k in range(H + 1)])
         self._c_index = np.array([[k * stride + nx + i for i in range(TWIST_DIM)] for k in range(H)])
         self._slack_index = np.array([k * stride + nx + TWIST_DIM for k in range(H)])
+        self._dual_shift = dual_shift_index(self)
+        self.solver = self._nlpsol(retry=False)  # after the indices: osqp_sqp's set-up uses them
+        self._retry_solver = None
 
-    def _nlpsol(self, retry: bool) -> ca.Function:
-        """The NLP's solver with the plugin and options of ``solver`` (or of the cold retry)."""
+    def _nlpsol(self, retry: bool):
+        """The NLP's solver with the plugin and options of ``solver`` (or of the cold retry): a
+        ``ca.nlpsol`` Function, or for ``osqp_sqp`` an :class:`controllers.sqp_osqp.OSQPSQP`, called
+        the same way."""
         plugin, plugin_opts = _solver_options(self.options, retry)
+        if plugin == "osqp_sqp":
+            from controllers.sqp_osqp import OSQPSQP
+
+            return OSQPSQP(self)
         if plugin == "sqpmethod":
             plugin_opts["hess_lag"] = self._gauss_newton_hessian(self._residual, self._P)
         if plugin == "fatrop":
@@ -418,7 +435,8 @@ class RigidTransportNMPC:
 
     def solve(self, x_init, composite_vec, follower_dir, target, twist_prev, warm_start: dict | None = None) -> SolveResult:
         """Solve once from ``warm_start`` (a previous result's ``warm_start``; None: cold start from
-        :meth:`initial_guess`, solved again by ``retry_solver`` if ``solver`` does not converge).
+        :meth:`initial_guess`, solved again by ``retry_solver`` if ``solver`` does not converge; so is
+        a warm solve with ``options.warm_retry``).
 
         ``success`` only when the (last) solver reports convergence and the result is finite; the
         returned ``warm_start`` (the solution shifted by one interval) is None after a failure.
@@ -431,7 +449,7 @@ class RigidTransportNMPC:
         else:
             args.update(warm_start)
         sol, success, status, iterations, solve_ms = self._attempt(self.solver, args)
-        retried = cold and not success and self.retry_solver is not None
+        retried = (cold or self.options.warm_retry) and not success and self.retry_solver is not None
         if retried:  # the retry solver is built (once) outside the timed attempts
             sol, success, retry_status, retry_iterations, retry_ms = self._attempt(self.retry_solver, args)
             status = f"{self.options.solver}: {status}; {self.options.cold_retry_solver}: {retry_status}"
@@ -449,7 +467,8 @@ class RigidTransportNMPC:
             iterations=iterations,
             warm_start=self._shifted_warm_start(w, sol) if success else None,
             cold=cold,
-            cold_retry=retried,
+            cold_retry=retried and cold,
+            warm_retry=retried and not cold,
         )
 
     @staticmethod
@@ -463,20 +482,55 @@ class RigidTransportNMPC:
         return sol, success, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", -1)), solve_ms
 
     def _shifted_warm_start(self, w, sol) -> dict:
-        """Primal guess shifted by one interval (last interval repeated); duals as they are."""
+        """Primal guess shifted by one interval (last interval repeated); duals as they are, except
+        for ``osqp_sqp``, whose ADMM iterations start from them: shifted like the primal guess
+        (:func:`dual_shift_index`)."""
         stride = PLAN_STATE_DIM + TWIST_DIM + 1
         shifted = w.copy()
         shifted[:-stride] = w[stride:]
-        return {"x0": shifted, "lam_x0": np.asarray(sol["lam_x"]).ravel(), "lam_g0": np.asarray(sol["lam_g"]).ravel()}
+        lam_x, lam_g = np.asarray(sol["lam_x"]).ravel(), np.asarray(sol["lam_g"]).ravel()
+        if self.options.solver == "osqp_sqp":
+            n_g = lam_g.size
+            bounded = self._dual_shift_bounded
+            rows = np.concatenate([lam_g, lam_x[bounded]])[self._dual_shift]
+            lam_g = rows[:n_g]
+            lam_x = np.zeros_like(lam_x)
+            lam_x[bounded] = rows[n_g:]
+        return {"x0": shifted, "lam_x0": lam_x, "lam_g0": lam_g}
 
     # ----- export ----------------------------------------------------------------------------
     def policy_function(self) -> ca.Function:
-        """``policy(p [n_p], w0 [n_w]) -> (twist0 [3], w [n_w])``: the solver with its bounds baked in."""
+        """``policy(p [n_p], w0 [n_w]) -> (twist0 [3], w [n_w])``: the solver with its bounds baked in
+        (a CasADi nlpsol only: ``osqp_sqp`` is not one)."""
+        if not isinstance(self.solver, ca.Function):
+            raise ValueError(f"policy_function needs a CasADi nlpsol; solver {self.options.solver!r} is not one")
         p = ca.MX.sym("p", self.n_p)
         w0 = ca.MX.sym("w0", self._n_w)
         sol = self.solver(x0=w0, p=p, **self.bounds)
         twist0 = sol["x"][self._c_index[0].tolist()]
         return ca.Function(f"{self.mode}_nmpc", [p, w0], [twist0, sol["x"]], ["p", "w0"], ["twist0", "w"])
+
+
+def dual_shift_index(nmpc: RigidTransportNMPC) -> np.ndarray:
+    """Row index [m] over the constraints' rows then the bounded variables' (the rows of the linear
+    MPC's and of ``osqp_sqp``'s QP): row r of the next problem takes its dual warm start from row
+    ``index[r]`` of this one, the same constraint one interval later (rows of the last interval, of
+    x_0 = x_init and of variables without a successor keep their own), as the primal warm start is
+    shifted. Also sets ``nmpc._dual_shift_bounded`` (the bounded variables' indices)."""
+    n_g, horizon, nx = nmpc._lbg.size, nmpc.options.horizon, nmpc._x_index.shape[1]
+    per = (n_g - nx) // horizon
+    if nx + per * horizon != n_g:
+        raise ValueError(f"constraints are not stage-interleaved: {n_g} rows for horizon {horizon}")
+    bounds = nmpc.bounds
+    bounded = np.flatnonzero(np.isfinite(bounds["lbx"]) | np.isfinite(bounds["ubx"]))
+    nmpc._dual_shift_bounded = bounded
+    index = np.arange(n_g + bounded.size)
+    index[nx : n_g - per] += per
+    stride = nmpc._c_index[1, 0] - nmpc._c_index[0, 0] if horizon > 1 else 0
+    row_of = {int(v): n_g + j for j, v in enumerate(bounded)}
+    for j, v in enumerate(bounded):
+        index[n_g + j] = row_of.get(int(v) + stride, n_g + j)
+    return index
 
 
 def nominal_parameters(nmpc: RigidTransportNMPC, x_init=None, target=(0.5, 0.0, 0.0)) -> np.ndarray:

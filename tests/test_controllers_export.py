@@ -34,17 +34,23 @@ print(json.dumps(out))
 """
 
 
-def _live_planner(kind: str):
-    """The planner the live controller of ``kind`` builds for the nominal box."""
-    controller = make_controller(kind)
+def _live_planner(kind: str, solver: str | None = None):
+    """The planner the live controller of ``kind`` builds for the nominal box (with ``solver``)."""
+    controller = make_controller(kind, solver=solver)
     return controller.make_planner(TransportParams.from_physics())
 
 
 @pytest.mark.parametrize("kind", ["leader", "centralised", "linear"])
 def test_exported_artifact_reproduces_live_controller(kind, tmp_path):
-    planner = _live_planner(kind)
+    """The artifact's solver, run in a fresh process, gives the live planner's commands. The leader's
+    live default (osqp_sqp) is not a CasADi plugin: its artifact holds the live retry solver (IPOPT),
+    compared exactly with a live IPOPT planner, and the default's own plans agree with it to the
+    NLP tolerances (dual_tol 1e-3: a few 1e-4 m/s)."""
+    manifest = export_mpc(kind, tmp_path / "artifact")
+    default = _live_planner(kind)
+    exported_solver = manifest.get("plugin")
+    planner = _live_planner(kind, exported_solver) if kind == "leader" and exported_solver != default.options.solver else default
     nmpc = planner.nmpc if isinstance(planner, LinearMPCSolver) else planner
-    export_mpc(kind, tmp_path / "artifact")
     assert (tmp_path / "artifact" / "README.md").read_text().startswith("# Exported")
     ps = np.stack([nominal_parameters(nmpc, x0) for x0 in STARTS])
     live = []
@@ -61,6 +67,13 @@ def test_exported_artifact_reproduces_live_controller(kind, tmp_path):
     for live_cmd, out in zip(live, exported):
         assert out["ok"]
         np.testing.assert_allclose(np.asarray(out["commands"]), live_cmd, atol=1e-6, rtol=0)
+    if planner is not default:
+        assert manifest["live_solver"] == default.options.solver == "osqp_sqp" and manifest["plugin"] == "ipopt"
+        for p, out in zip(ps, exported):
+            result = default.solve(p[:6], p[6:69], p[69:71], p[71:74], p[74:77])
+            assert result.success, result.status
+            own = robot_commands(p, result.twist0, {"mode": nmpc.mode, **_layout(nmpc)})
+            np.testing.assert_allclose(own, np.asarray(out["commands"]), atol=5e-3, rtol=0)
 
 
 def _layout(nmpc):

@@ -24,16 +24,18 @@ DATA = Path(__file__).parent / "data"
 def test_bad_options_give_clear_errors():
     with pytest.raises(ValueError, match="horizon must be an int >= 1"):
         NMPCOptions(horizon=-5)
-    with pytest.raises(ValueError, match=r"unknown solver 'snopt'; valid: \['sqpmethod', 'ipopt', 'fatrop'\]"):
+    with pytest.raises(ValueError, match=r"unknown solver 'snopt'; valid: \['sqpmethod', 'ipopt', 'fatrop', 'osqp_sqp'\]"):
         NMPCOptions(solver="snopt")
     with pytest.raises(ValueError, match="unknown qp_solver 'gurobi'.*valid"):
         NMPCOptions(qp_solver="gurobi")
     with pytest.raises(ValueError, match="fatrop needs explicit dynamics"):
         NMPCOptions(solver="fatrop", integrator="trapezoidal")
-    with pytest.raises(ValueError, match=r"unknown cold_retry_solver 'snopt'; valid: \['sqpmethod', 'ipopt', 'fatrop', 'none'\]"):
+    with pytest.raises(ValueError, match=r"unknown cold_retry_solver 'snopt'; valid: \['sqpmethod', 'ipopt', 'fatrop', 'osqp_sqp', 'none'\]"):
         NMPCOptions(cold_retry_solver="snopt")
     with pytest.raises(ValueError, match=r"cold_retry_max_iter must be > max_iter \(30\) when cold_retry_solver is the solver"):
         NMPCOptions(solver="sqpmethod", cold_retry_solver="sqpmethod", cold_retry_max_iter=30)
+    with pytest.raises(ValueError, match="warm_retry must be a bool"):
+        NMPCOptions(warm_retry=1)
     with pytest.raises(ValueError, match="cold_retry_max_iter must be an int >= 1"):
         NMPCOptions(cold_retry_max_iter=0)
     with pytest.raises(ValueError, match="fatrop needs explicit dynamics"):
@@ -58,16 +60,42 @@ def _solve(planner, x0):
     return planner.solve(p[:6], p[6:69], p[69:71], p[71:74], p[74:77])
 
 
-@pytest.mark.parametrize("solver", ["sqpmethod", "ipopt"])
+@pytest.mark.parametrize("solver", ["sqpmethod", "ipopt", "osqp_sqp"])
 def test_nmpc_plans_toward_the_target(solver):
     """Box at rest 1.5 m behind the target: the plan accelerates forward, respects the box speed
     bound and ends near the target; both solvers agree on the first command."""
-    nmpc = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver=solver, horizon=20))
+    nmpc = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver=solver, horizon=20, max_iter=50))
     result = _solve(nmpc, [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     assert result.success, result.status
     assert result.twist0[0] > 0.2
     assert np.abs(result.states[1:, 3:5]).max() <= 0.8 + 1e-4
     assert result.states[-1, 0] > -0.2  # 2 s later the box is most of the way to x* = 0.5
+
+
+def test_osqp_sqp_reaches_ipopts_optimum_and_retries_what_it_does_not_converge():
+    """The leader's default solver (Gauss-Newton SQP on OSQP): warm-started from IPOPT's shifted
+    solution of the same problem it converges in a few QPs to IPOPT's plan (to the NLP tolerances,
+    not bitwise: ADMM and the interior point stop at different points inside them). With
+    max_iter 1 the first QP does not converge it, and ``warm_retry`` hands the solve to IPOPT from
+    the same warm start: both statuses are reported, nothing unconverged is a success."""
+    x0, target = [-1.0, 0.1, 0.1, 0.3, 0.0, 0.0], (0.5, 0.0, 0.0)
+    ipopt = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="ipopt"))
+    p = nominal_parameters(ipopt, x0, target)
+    first = _solve_p(ipopt, p)
+    assert first.success, first.status
+    reference = _solve_p(ipopt, p, first.warm_start)
+    sqp = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="osqp_sqp", max_iter=10, warm_retry=True))
+    warm = {**first.warm_start, "lam_g0": first.warm_start["lam_g0"][sqp._dual_shift[: sqp._lbg.size]]}
+    result = _solve_p(sqp, p, warm)
+    assert result.success and not result.warm_retry and 1 <= result.iterations <= 10, result.status
+    np.testing.assert_allclose(result.twists, reference.twists, atol=5e-3)
+    once = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="osqp_sqp", max_iter=1, warm_retry=True))
+    retried = _solve_p(once, p, warm)
+    assert retried.success and retried.warm_retry and not retried.cold_retry, retried.status
+    assert retried.status == "osqp_sqp: Maximum_Iterations_Exceeded; ipopt: Solve_Succeeded"
+    plain = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="osqp_sqp", max_iter=1))
+    failed = _solve_p(plain, p, warm)
+    assert not failed.success and failed.status == "Maximum_Iterations_Exceeded" and failed.warm_start is None
 
 
 def test_nmpc_solvers_agree_on_the_centralised_problem():
@@ -130,7 +158,7 @@ def test_linear_mpc_matches_nmpc_near_the_linearisation_point(centralised_nmpc):
 def test_equilibrated_qp_has_the_unscaled_qps_solution(centralised_nmpc):
     """qp_data's build-time scaling changes the QP's coordinates only: solved tightly, its step
     D x equals the step of the unscaled QP solved by OSQP with its own scaling; the compiled and
-    the SX qp_data agree to the last bit."""
+    the SX qp_data agree to rounding."""
     import osqp
     import scipy.sparse as sp
 
@@ -144,7 +172,9 @@ def test_equilibrated_qp_has_the_unscaled_qps_solution(centralised_nmpc):
     sx = LinearMPCSolver(centralised_nmpc, tight, compiled=False)
     data, sx_data = lin.evaluate(p), sx.evaluate(p)
     for name in data:
-        np.testing.assert_array_equal(data[name], sx_data[name], err_msg=name)
+        # not bitwise: the C compiler may contract a*b+c into FMA or reorder (flags, CPU), the SX VM
+        # does not; the same expressions agree to a few ulps of the entries' scale
+        np.testing.assert_allclose(data[name], sx_data[name], rtol=1e-12, atol=1e-12 * np.abs(sx_data[name]).max(), err_msg=name)
     assert np.ptp(data["D"]) > 0.1 and np.ptp(data["E"]) > 0.1  # the scaling is not the identity
     outs, no_lower, no_upper, _ = _unscaled_qp(centralised_nmpc)
     w_bar, P, q, A, lower, upper = (np.asarray(v) for v in ca.Function("raw", [centralised_nmpc._P], outs)(p))

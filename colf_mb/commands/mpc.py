@@ -14,7 +14,7 @@ def register(groups: dict) -> None:
     def bench_mpc_cmd(
         controller: str = typer.Option("leader", help=KINDS_HELP),
         horizon: int = typer.Option(20, help="Horizon [intervals of 0.1 s]."),
-        solver: str = typer.Option("", help="NMPC solver: ipopt, fatrop or sqpmethod (default: the controller's, chosen by measurement)."),
+        solver: str = typer.Option("", help="NMPC solver: osqp_sqp, ipopt, fatrop or sqpmethod (default: the controller's, chosen by measurement: leader osqp_sqp, centralised sqpmethod)."),
         qp_solver: str = typer.Option("", help="sqpmethod's QP solver: qrqp, proxqp or qpoases."),
         contact: str = typer.Option("attached", help="free or attached."),
         scenario: str = typer.Option("one_goal", help="Scenario of the episode."),
