@@ -64,9 +64,12 @@ def _solve(planner, x0):
 def test_nmpc_plans_toward_the_target(solver):
     """Box at rest 1.5 m behind the target: the plan accelerates forward, respects the box speed
     bound and ends near the target; both solvers agree on the first command."""
-    nmpc = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver=solver, horizon=20, max_iter=50))
+    # osqp_sqp from the cold guess: 15 QPs here (2026-12-17); 50 allowed, and no retry, so that
+    # its own solution is tested
+    extra = {"max_iter": 50, "cold_retry_solver": "none"} if solver == "osqp_sqp" else {}
+    nmpc = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver=solver, horizon=20, **extra))
     result = _solve(nmpc, [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    assert result.success, result.status
+    assert result.success and not result.cold_retry, result.status
     assert result.twist0[0] > 0.2
     assert np.abs(result.states[1:, 3:5]).max() <= 0.8 + 1e-4
     assert result.states[-1, 0] > -0.2  # 2 s later the box is most of the way to x* = 0.5
@@ -74,7 +77,7 @@ def test_nmpc_plans_toward_the_target(solver):
 
 def test_osqp_sqp_reaches_ipopts_optimum_and_retries_what_it_does_not_converge():
     """The leader's default solver (Gauss-Newton SQP on OSQP): warm-started from IPOPT's shifted
-    solution of the same problem it converges in a few QPs to IPOPT's plan (to the NLP tolerances,
+    solution of the same problem it converges to IPOPT's plan (to the NLP tolerances,
     not bitwise: ADMM and the interior point stop at different points inside them). With
     max_iter 1 the first QP does not converge it, and ``warm_retry`` hands the solve to IPOPT from
     the same warm start: both statuses are reported, nothing unconverged is a success."""
@@ -84,10 +87,12 @@ def test_osqp_sqp_reaches_ipopts_optimum_and_retries_what_it_does_not_converge()
     first = _solve_p(ipopt, p)
     assert first.success, first.status
     reference = _solve_p(ipopt, p, first.warm_start)
-    sqp = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="osqp_sqp", max_iter=10, warm_retry=True))
+    # the warm start is shifted while x_init stays: a hard restart (9 QPs here, 2026-12-17), so the
+    # limit is 30 (closed-loop warm solves take 1-3, controllers/README.md, "Leader solver")
+    sqp = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="osqp_sqp", max_iter=30, warm_retry=True))
     warm = {**first.warm_start, "lam_g0": first.warm_start["lam_g0"][sqp._dual_shift[: sqp._lbg.size]]}
     result = _solve_p(sqp, p, warm)
-    assert result.success and not result.warm_retry and 1 <= result.iterations <= 10, result.status
+    assert result.success and not result.warm_retry and 1 <= result.iterations <= 30, result.status
     np.testing.assert_allclose(result.twists, reference.twists, atol=5e-3)
     once = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="osqp_sqp", max_iter=1, warm_retry=True))
     retried = _solve_p(once, p, warm)
