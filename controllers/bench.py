@@ -6,20 +6,21 @@ import time
 
 from physics.hardware import machine_description
 
-CONTROLLER_KINDS = ("leader", "centralised", "linear")
+CONTROLLER_KINDS = ("lf_mpc", "centralised_mpc", "linear_mpc")
+"""The model-based controllers ``colf-mb bench mpc`` times, by their registry names."""
 
 
 def make_controller(kind: str, horizon: int = 20, solver: str | None = None, options: dict | None = None):
     """The controller named ``kind`` (``leader``: leader-follower NMPC, ``centralised``, ``linear``)."""
-    from controllers.centralised import DEFAULT_CENTRALISED_SOLVER, CentralisedMPC
-    from controllers.leader_mpc import DEFAULT_LEADER_SOLVER, LeaderFollowerMPC
+    from controllers.centralised_mpc import DEFAULT_CENTRALISED_SOLVER, CentralisedMPC
+    from controllers.lf_mpc import DEFAULT_LEADER_SOLVER, LfMPC
     from controllers.linear_mpc import LinearMPC
 
-    if kind == "leader":
-        return LeaderFollowerMPC(solver=solver or DEFAULT_LEADER_SOLVER, horizon=horizon, options=options)
-    if kind == "centralised":
+    if kind == "lf_mpc":
+        return LfMPC(solver=solver or DEFAULT_LEADER_SOLVER, horizon=horizon, options=options)
+    if kind == "centralised_mpc":
         return CentralisedMPC(solver=solver or DEFAULT_CENTRALISED_SOLVER, horizon=horizon, options=options)
-    if kind == "linear":
+    if kind == "linear_mpc":
         if solver not in (None, "osqp"):
             raise ValueError(f"the linear MPC solves with OSQP only; got solver {solver!r}")
         return LinearMPC(horizon=horizon, options=options)
@@ -46,8 +47,8 @@ def bench_mpc(kind: str, horizon: int = 20, solver: str | None = None, contact: 
     stats = controller.stats()
     return {
         "controller": kind,
-        "solver": "osqp" if kind == "linear" else controller.options.solver,
-        "qp_solver": controller.options.qp_solver if kind != "linear" and controller.options.solver == "sqpmethod" else None,
+        "solver": "osqp" if kind == "linear_mpc" else controller.options.solver,
+        "qp_solver": controller.options.qp_solver if kind != "linear_mpc" and controller.options.solver == "sqpmethod" else None,
         "horizon": horizon,
         "dt": controller.options.dt,
         "contact": contact,

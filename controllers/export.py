@@ -27,28 +27,15 @@ from __future__ import annotations
 import ctypes
 import json
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
-CONTROLLERS = ("leader", "centralised", "linear")
+from controllers.ccompile import compile_shared
 
-
-def _compiler() -> str:
-    for name in ("cc", "gcc"):
-        path = shutil.which(name)
-        if path:
-            return path
-    raise RuntimeError("no C compiler found (looked for 'cc' and 'gcc' on PATH)")
-
-
-def _compile(sources: list[Path], output: Path, includes: list[Path] = (), flags: tuple[str, ...] = ("-O1",)) -> None:
-    cmd = [_compiler(), *flags, "-fPIC", "-shared", *[str(s) for s in sources], *[f"-I{i}" for i in includes], "-o", str(output), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise RuntimeError(f"compiling {output.name} failed:\n{' '.join(cmd)}\n{done.stderr[-4000:]}")
+CONTROLLERS = ("lf_mpc", "centralised_mpc", "linear_mpc")
+"""The exportable controllers, by their registry names."""
 
 
 def _jsonable_options(options: dict) -> dict:
@@ -91,7 +78,7 @@ def export_nmpc(nmpc, out: Path, live_solver: str | None = None) -> dict:
         sources.append(out / "hess_lag.c")
     if plugin == "fatrop":
         options["equality"] = [bool(lo == hi) for lo, hi in zip(nmpc._lbg, nmpc._ubg)]
-    _compile(sources, out / "libnlp.so")
+    compile_shared(sources, out / "libnlp.so")
     manifest = {
         "kind": "nmpc",
         "mode": nmpc.mode,
@@ -168,7 +155,7 @@ def export_linear(lin, out: Path) -> dict:
     dims = {"n": data["q"].size, "m": data["l"].size, "nnz_p": data["P"].size, "nnz_a": data["A"].size}
     (out / "lmpc_wrapper.c").write_text(WRAPPER_C.format(**dims))
     sources = sorted((osqp_dir / "src").glob("*.c")) + [osqp_dir / "lmpc_workspace.c", out / "lmpc_wrapper.c", out / "qp_data.c"]
-    _compile(sources, out / "liblinear_mpc.so", includes=[osqp_dir / "inc" / "public", osqp_dir / "inc" / "private", osqp_dir])
+    compile_shared(sources, out / "liblinear_mpc.so", includes=[osqp_dir / "inc" / "public", osqp_dir / "inc" / "private", osqp_dir])
     manifest = {
         "kind": "linear",
         "mode": nmpc.mode,
@@ -188,8 +175,8 @@ def export_mpc(controller: str, out, horizon: int = 20, solver: str | None = Non
     """Build the named controller's planner (nominal box) and export it into folder ``out``.
 
     ``out`` must be empty or new unless ``overwrite`` (then files of the same name are replaced)."""
-    from controllers.centralised import DEFAULT_CENTRALISED_SOLVER
-    from controllers.leader_mpc import DEFAULT_LEADER_SOLVER, nmpc_options
+    from controllers.centralised_mpc import DEFAULT_CENTRALISED_SOLVER
+    from controllers.lf_mpc import DEFAULT_LEADER_SOLVER, nmpc_options
     from controllers.linear_mpc import LinearMPCSolver
     from controllers.model import TransportParams
     from controllers.nmpc import NMPCOptions, RigidTransportNMPC
@@ -205,15 +192,16 @@ def export_mpc(controller: str, out, horizon: int = 20, solver: str | None = Non
                          f"({', '.join(held[:4])}{' ...' if len(held) > 4 else ''}); pick another folder or pass "
                          f"overwrite=True (CLI: --overwrite)")
     params = params or TransportParams.from_physics()
-    if controller == "linear":
+    if controller == "linear_mpc":
         nmpc = RigidTransportNMPC("centralised", params, nmpc_options("sqpmethod", horizon, 0.1, None))
         return export_linear(LinearMPCSolver(nmpc), out)
-    default = DEFAULT_LEADER_SOLVER if controller == "leader" else DEFAULT_CENTRALISED_SOLVER
+    default = DEFAULT_LEADER_SOLVER if controller == "lf_mpc" else DEFAULT_CENTRALISED_SOLVER
     live = solver or default
     # osqp_sqp (controllers/sqp_osqp.py) is not a CasADi nlpsol: the artifact holds the NLP with the
     # live controller's retry solver (IPOPT), which solves the same NLP (to its own tolerance)
     artifact_solver = NMPCOptions().cold_retry_solver if live == "osqp_sqp" else live
-    nmpc = RigidTransportNMPC(controller, params, nmpc_options(artifact_solver, horizon, 0.1, None))
+    mode = {"lf_mpc": "leader", "centralised_mpc": "centralised"}[controller]  # which robots the NMPC plans
+    nmpc = RigidTransportNMPC(mode, params, nmpc_options(artifact_solver, horizon, 0.1, None))
     return export_nmpc(nmpc, out, live_solver=live)
 
 

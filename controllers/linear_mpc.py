@@ -46,15 +46,13 @@ from dataclasses import dataclass, fields
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sp
 
 from controllers.approach import ApproachConfig
 from controllers.base import PushController
+from controllers.ccompile import compiled_function
 from controllers.nmpc import RigidTransportNMPC, SolveResult, dual_shift_index
 from controllers.options import StrictOptions
-
-OSQP_INF = 1e30
-
+from controllers.qp import OSQP_INF, SCALING_ITERATIONS, EvaluationBuffer, balanced_tree, csc, ruiz_equilibration, scaled_bound
 
 @dataclass(frozen=True)
 class OSQPSettings(StrictOptions):
@@ -73,42 +71,6 @@ class OSQPSettings(StrictOptions):
         """Settings passed to OSQP. ``scaling`` is 0: the QP from :func:`build_qp_data` is already
         equilibrated (module docstring), and OSQP would otherwise redo it at every update."""
         return {f.name: getattr(self, f.name) for f in fields(self)} | {"verbose": False, "warm_starting": True, "scaling": 0}
-
-
-SCALING_ITERATIONS = 10
-"""Ruiz iterations of the build-time equilibration (OSQP's default number of scaling iterations)."""
-_SCALING_MIN, _SCALING_MAX = 1e-4, 1e4  # OSQP's MIN_SCALING and MAX_SCALING
-
-
-def ruiz_equilibration(P: sp.spmatrix, A: sp.spmatrix, iterations: int = SCALING_ITERATIONS) -> tuple[np.ndarray, np.ndarray]:
-    """Diagonal scalings (D [n], E [m]) that equilibrate the KKT matrix [[P, A^T], [A, 0]] (P: upper
-    triangle of the Hessian) by modified Ruiz iteration, the algorithm of OSQP's ``scale_data``:
-    each pass divides every column of the KKT matrix by the square root of its infinity norm
-    (norms below 1e-4 count as 1, above 1e4 as 1e4). No cost normalisation (c = 1)."""
-    P = sp.csc_matrix(P)
-    full = abs(P + sp.triu(P, 1).T).tocsc()
-    A = abs(sp.csc_matrix(A))
-    D, E = np.ones(P.shape[0]), np.ones(A.shape[0])
-
-    def limited(norms):
-        return np.minimum(np.where(norms < _SCALING_MIN, 1.0, norms), _SCALING_MAX)
-
-    for _ in range(iterations):
-        scaled_p = sp.diags(D) @ full @ sp.diags(D)
-        scaled_a = sp.diags(E) @ A @ sp.diags(D)
-        col = np.maximum(scaled_p.max(axis=0).toarray().ravel(), scaled_a.max(axis=0).toarray().ravel())
-        row = scaled_a.max(axis=1).toarray().ravel()
-        D = D / np.sqrt(limited(col))
-        E = E / np.sqrt(limited(row))
-    return D, E
-
-
-def _csc(sparsity: ca.Sparsity, values) -> sp.csc_matrix:
-    """scipy CSC matrix with CasADi's structural sparsity (zeros kept as explicit entries)."""
-    rows, cols = sparsity.size1(), sparsity.size2()
-    indptr = np.array(sparsity.colind(), dtype=np.int64)
-    indices = np.array(sparsity.row(), dtype=np.int64)
-    return sp.csc_matrix((np.asarray(values, dtype=float).ravel(), indices, indptr), shape=(rows, cols))
 
 
 def _unscaled_qp(nmpc: RigidTransportNMPC) -> tuple[list, np.ndarray, np.ndarray, np.ndarray]:
@@ -143,19 +105,18 @@ def build_qp_data(nmpc: RigidTransportNMPC, scaling_iterations: int = SCALING_IT
     P is upper triangular; A = E [J_g; rows of I for the variables with a finite bound] D; the
     nonzeros are in CasADi's (column-major) order of the sparsities ``qp_data.sparsity_out("P")``
     and ``("A")``. Infinite bounds are -+1e30. D [n] and E [m] are constants (the Ruiz scaling of
-    the QP at :func:`controllers.nmpc.nominal_parameters`, ``scaling_iterations`` passes; 0: none).
+    the QP at :meth:`controllers.nmpc.RigidTransportNMPC.nominal_parameters`, ``scaling_iterations`` passes; 0: none).
     """
-    from controllers.nmpc import nominal_parameters
 
     (w_bar, hess, grad, a_mat, lower, upper), no_lower, no_upper, _ = _unscaled_qp(nmpc)
-    nominal = ca.Function("qp_matrices", [nmpc._P], [hess, a_mat])(nominal_parameters(nmpc))
+    nominal = ca.Function("qp_matrices", [nmpc._P], [hess, a_mat])(nmpc.nominal_parameters())
     D, E = ruiz_equilibration(nominal[0].sparse(), nominal[1].sparse(), scaling_iterations)
     d_mat, e_mat = ca.diag(ca.DM(D)), ca.diag(ca.DM(E))
     hess = ca.mtimes(ca.mtimes(d_mat, hess), d_mat)
     a_mat = ca.mtimes(ca.mtimes(e_mat, a_mat), d_mat)
     grad = ca.DM(D) * grad
-    lower = _bound(E, lower, no_lower, -OSQP_INF)
-    upper = _bound(E, upper, no_upper, OSQP_INF)
+    lower = scaled_bound(E, lower, no_lower, -OSQP_INF)
+    upper = scaled_bound(E, upper, no_upper, OSQP_INF)
     outs = [w_bar, hess, grad, a_mat, lower, upper]
     outs = [o if i in (1, 3) else ca.densify(o) for i, o in enumerate(outs)]  # vectors dense
     # evaluated with the data, so that checking it costs no separate pass: a NaN or inf entry makes
@@ -167,91 +128,11 @@ def build_qp_data(nmpc: RigidTransportNMPC, scaling_iterations: int = SCALING_IT
     # trees' identical subtrees across the stages), 2026-12-13
     entries = [e for o in outs for e in o.nonzeros() if not e.is_constant()]
     margin = [e for e in (upper - lower).nonzeros()]
-    check = ca.vertcat(_tree(entries, lambda a, b: a + b), _tree(margin, ca.fmin))
+    check = ca.vertcat(balanced_tree(entries, lambda a, b: a + b), balanced_tree(margin, ca.fmin))
     outs += [ca.SX(ca.DM(D)), ca.SX(ca.DM(E)), check]
     # cse: the stages, linearised at the same point, share most of their expressions (38k -> 15k
     # instructions for horizon 20, the same values)
     return ca.Function("qp_data", [nmpc._P], outs, ["p"], ["w_bar", "P", "q", "A", "l", "u", "D", "E", "check"], {"cse": True})
-
-
-def _tree(terms: list, op):
-    """``op`` reduced over ``terms`` (SX scalars) as a balanced binary tree: depth log2(n), so the
-    compiled code's operations are independent of each other, not one chain of n."""
-    terms = list(terms) or [ca.SX(0.0)]
-    while len(terms) > 1:
-        pairs = [op(terms[i], terms[i + 1]) for i in range(0, len(terms) - 1, 2)]
-        terms = pairs + ([terms[-1]] if len(terms) % 2 else [])
-    return terms[0]
-
-
-def _bound(scale: np.ndarray, expr, infinite: np.ndarray, inf: float):
-    """E * expr where the bound is finite, the constant +-1e30 where it is infinite."""
-    return ca.DM(np.where(infinite, 0.0, scale)) * expr + ca.DM(np.where(infinite, inf, 0.0))
-
-
-COMPILE_FLAGS = ("-O2",)
-
-
-def compiled_function(function: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS) -> ca.Function:
-    """``function`` as CasADi-generated C, compiled with the system C compiler (as
-    :mod:`controllers.export` does) and loaded with ``casadi.external``: the same outputs, evaluated
-    about 4x faster than CasADi's SX virtual machine (0.0026 vs 0.012 ms for ``qp_data`` here, warm,
-    2026-12-13; 0.04-0.06 ms inside the closed-loop bench, whose physics step and the controller's
-    torch work evict the caches).
-
-    The library is cached by a hash of the source and the flags, in ``$COLF_MB_CACHE`` (default
-    ``~/.cache/colf-mb``)/casadi: compiling the horizon-20 QP takes about 6 s, once per distinct
-    function. No compiler, or a failed compilation, raises (``LinearMPC(compiled=False)`` evaluates
-    the SX function instead).
-    """
-    import hashlib
-    import os
-    import tempfile
-    from pathlib import Path
-
-    from controllers.export import _compile, _compiler
-
-    cache = Path(os.environ.get("COLF_MB_CACHE", Path.home() / ".cache" / "colf-mb")) / "casadi"
-    cache.mkdir(parents=True, exist_ok=True)
-    name = function.name()
-    with tempfile.TemporaryDirectory(dir=cache) as tmp:
-        generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        generator.add(function)
-        generator.generate(tmp + os.sep)
-        source = Path(tmp) / f"{name}.c"
-        digest = hashlib.sha256(source.read_bytes() + " ".join((_compiler(), *flags)).encode()).hexdigest()[:20]
-        library = cache / f"{name}_{digest}.so"
-        if not library.exists():
-            partial = Path(tmp) / library.name
-            _compile([source], partial, flags=flags)
-            os.replace(partial, library)  # atomic: concurrent builds of the same function are safe
-    return ca.external(name, str(library))
-
-
-class _EvaluationBuffer:
-    """A CasADi function (one input) evaluated into preallocated numpy arrays (CasADi's
-    ``Function.buffer``): about 0.05 ms per call here instead of 0.3 ms through DM outputs and their
-    conversion. The outputs are consecutive views of one array, ``flat``; the input is ``arg``."""
-
-    def __init__(self, function: ca.Function):
-        self.arg = np.zeros(function.nnz_in(0))  # the input, read by every evaluation
-        sizes = [function.nnz_out(i) for i in range(function.n_out())]
-        self.flat = np.zeros(sum(sizes))
-        ends = np.cumsum(sizes)
-        self._res = {name: self.flat[end - size : end] for name, size, end in zip(function.name_out(), sizes, ends)}
-        self._buf, self._eval = function.buffer()
-        self._buf.set_arg(0, memoryview(self.arg))
-        for i, out in enumerate(self._res.values()):
-            self._buf.set_res(i, memoryview(out))
-
-    def __call__(self, p: np.ndarray) -> dict:
-        self.arg[:] = np.ravel(p)
-        return self.evaluate()
-
-    def evaluate(self) -> dict:
-        """The outputs at the current ``arg`` (views of ``flat``, valid until the next evaluation)."""
-        self._eval()
-        return self._res
 
 
 class LinearMPCSolver:
@@ -281,13 +162,13 @@ class LinearMPCSolver:
     def qp_data(self) -> ca.Function:
         """``qp_data(p)`` (the SX function), see :func:`build_qp_data`; setting it (e.g. after
         changing the NMPC's bounds) also rebuilds the evaluation buffer, on the compiled function
-        (:func:`compiled_function`) if ``compiled``."""
+        (:func:`controllers.ccompile.compiled_function`) if ``compiled``."""
         return self._qp_data
 
     @qp_data.setter
     def qp_data(self, function: ca.Function) -> None:
         self._qp_data = function
-        self._buffer = _EvaluationBuffer(compiled_function(function) if self.compiled else function)
+        self._buffer = EvaluationBuffer(compiled_function(function) if self.compiled else function)
         self._dual_shift = self._dual_shift_index()
         row_scale = self.evaluate(np.zeros(function.nnz_in(0)))["E"]  # a constant of the function
         if row_scale.shape != self._dual_shift.shape:
@@ -308,10 +189,9 @@ class LinearMPCSolver:
     """OSQP's default ADMM step size: every cold solve restarts from it (so do exported solves)."""
 
     def nominal_data(self) -> dict:
-        """QP data at the nominal parameters (:func:`controllers.nmpc.nominal_parameters`)."""
-        from controllers.nmpc import nominal_parameters
+        """QP data at the nominal parameters (:meth:`controllers.nmpc.RigidTransportNMPC.nominal_parameters`)."""
 
-        return self.evaluate(nominal_parameters(self.nmpc))
+        return self.evaluate(self.nmpc.nominal_parameters())
 
     def new_problem(self, data: dict | None = None):
         """An OSQP instance set up on ``data`` (default: the nominal data; what the code generator exports)."""
@@ -320,9 +200,9 @@ class LinearMPCSolver:
 
         prob = osqp.OSQP()
         prob.setup(
-            P=_csc(self.p_sparsity, data["P"]),
+            P=csc(self.p_sparsity, data["P"]),
             q=data["q"],
-            A=_csc(self.a_sparsity, data["A"]),
+            A=csc(self.a_sparsity, data["A"]),
             l=data["l"],
             u=data["u"],
             **self.settings.as_dict(),
@@ -427,18 +307,18 @@ class LinearMPC(PushController):
     """OSQP linear MPC as a controller. mode ``centralised`` (default: both robots planned) or
     ``leader`` (robot 0 planned, robot 1 force-feedback follower); horizon, dt, options as for
     the NMPC controllers (the linearised problem is the NMPC's); osqp: :class:`OSQPSettings`;
-    compiled: evaluate the QP data with compiled C (:func:`compiled_function`, needs a C compiler)
+    compiled: evaluate the QP data with compiled C (:func:`controllers.ccompile.compiled_function`, needs a C compiler)
     rather than CasADi's SX virtual machine.
 
-    Information used: as :class:`controllers.centralised.CentralisedMPC` or
-    :class:`controllers.leader_mpc.LeaderFollowerMPC` for the chosen mode.
+    Information used: as :class:`controllers.centralised_mpc.CentralisedMPC` or
+    :class:`controllers.lf_mpc.LfMPC` for the chosen mode.
     """
 
     name = "linear_mpc"
 
     def __init__(self, mode: str = "centralised", horizon: int = 20, dt: float = 0.1, options: dict | None = None,
                  osqp: OSQPSettings | None = None, approach: ApproachConfig | None = None, compiled: bool = True):
-        from controllers.leader_mpc import nmpc_options
+        from controllers.lf_mpc import nmpc_options
 
         self.options = nmpc_options("sqpmethod", horizon, dt, options)
         self.osqp_settings = osqp or OSQPSettings()

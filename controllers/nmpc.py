@@ -414,6 +414,19 @@ class RigidTransportNMPC:
                     raise ValueError(f"{name} contains NaN or inf: {arr}")
         return p
 
+    def nominal_parameters(self, x_init=None, target=(0.5, 0.0, 0.0)) -> np.ndarray:
+        """A parameter vector for the nominal slots (robots side by side behind the box's -x face).
+
+        x_init [6] defaults to a box at rest at (-1, 0.1) m with yaw 0.1 rad; target (x, y [m], yaw [rad]).
+        """
+        from controllers.model import build_composite, nominal_attach_poses
+
+        slots = nominal_attach_poses(self.params, gap=0.002)
+        composite = build_composite(self.params, slots)
+        to_centre = -slots[1, :2] / np.linalg.norm(slots[1, :2])
+        x_init = np.array([-1.0, 0.1, 0.1, 0.0, 0.0, 0.0]) if x_init is None else np.asarray(x_init, dtype=float)
+        return self.pack_parameters(x_init, composite.as_vector(), to_centre, np.asarray(target, dtype=float), np.zeros(3))
+
     def initial_guess(self, x_init, twist=None) -> np.ndarray:
         """Every node at x_init, every interval's twist command at ``twist`` (None: zero), no slack."""
         w0 = np.zeros(self._n_w)
@@ -531,17 +544,3 @@ def dual_shift_index(nmpc: RigidTransportNMPC) -> np.ndarray:
     for j, v in enumerate(bounded):
         index[n_g + j] = row_of.get(int(v) + stride, n_g + j)
     return index
-
-
-def nominal_parameters(nmpc: RigidTransportNMPC, x_init=None, target=(0.5, 0.0, 0.0)) -> np.ndarray:
-    """A parameter vector for the nominal slots (robots side by side behind the box's -x face).
-
-    x_init [6] defaults to a box at rest at (-1, 0.1) m with yaw 0.1 rad; target (x, y [m], yaw [rad]).
-    """
-    from controllers.model import build_composite, nominal_attach_poses
-
-    slots = nominal_attach_poses(nmpc.params, gap=0.002)
-    composite = build_composite(nmpc.params, slots)
-    to_centre = -slots[1, :2] / np.linalg.norm(slots[1, :2])
-    x_init = np.array([-1.0, 0.1, 0.1, 0.0, 0.0, 0.0]) if x_init is None else np.asarray(x_init, dtype=float)
-    return nmpc.pack_parameters(x_init, composite.as_vector(), to_centre, np.asarray(target, dtype=float), np.zeros(3))

@@ -38,15 +38,8 @@ import math
 import casadi as ca
 import numpy as np
 
-from controllers.linear_mpc import (
-    OSQP_INF,
-    _bound,
-    _csc,
-    _EvaluationBuffer,
-    _tree,
-    compiled_function,
-    ruiz_equilibration,
-)
+from controllers.ccompile import compiled_function
+from controllers.qp import OSQP_INF, EvaluationBuffer, balanced_tree, csc, ruiz_equilibration, scaled_bound
 
 RHO = 0.01
 """OSQP's initial ADMM step size at every solve (0.1, OSQP's default, took 90 ADMM iterations per QP
@@ -61,7 +54,6 @@ def build_sqp_data(nmpc) -> tuple[ca.Function, np.ndarray, np.ndarray, np.ndarra
     E and the indices of the bounded variables (the last rows of A). ``lam`` [m] holds the
     constraints' multipliers then the bounded variables'; ``check`` [4]: the sum of all
     non-constant QP entries (finite iff they all are), min(u - l), stationarity, violation."""
-    from controllers.nmpc import nominal_parameters
 
     P, w = nmpc._P, nmpc._w
     bounds = nmpc.bounds
@@ -78,19 +70,19 @@ def build_sqp_data(nmpc) -> tuple[ca.Function, np.ndarray, np.ndarray, np.ndarra
     value = ca.vertcat(nmpc._g, w[bounded.tolist()])
     lower = ca.DM(np.where(no_lower, 0.0, lower_bound)) - value
     upper = ca.DM(np.where(no_upper, 0.0, upper_bound)) - value
-    stationarity = _tree([ca.fabs(e) for e in ca.vertsplit(grad + ca.mtimes(a_mat.T, lam))], ca.fmax)
-    violation = ca.fmax(_tree([lower[i] for i in np.flatnonzero(~no_lower)] + [-upper[i] for i in np.flatnonzero(~no_upper)], ca.fmax), 0.0)
+    stationarity = balanced_tree([ca.fabs(e) for e in ca.vertsplit(grad + ca.mtimes(a_mat.T, lam))], ca.fmax)
+    violation = ca.fmax(balanced_tree([lower[i] for i in np.flatnonzero(~no_lower)] + [-upper[i] for i in np.flatnonzero(~no_upper)], ca.fmax), 0.0)
 
-    p_nominal = nominal_parameters(nmpc)
+    p_nominal = nmpc.nominal_parameters()
     w_nominal = ca.Function("w_nominal", [P], [nmpc.linearisation_point(P)])(p_nominal)
     nominal = ca.Function("sqp_matrices", [w, P], [hess, a_mat])(w_nominal, p_nominal)
     D, E = ruiz_equilibration(nominal[0].sparse(), nominal[1].sparse())
     d_mat, e_mat = ca.diag(ca.DM(D)), ca.diag(ca.DM(E))
     outs = [ca.mtimes(ca.mtimes(d_mat, hess), d_mat), ca.densify(ca.DM(D) * grad), ca.mtimes(ca.mtimes(e_mat, a_mat), d_mat),
-            ca.densify(_bound(E, lower, no_lower, -OSQP_INF)), ca.densify(_bound(E, upper, no_upper, OSQP_INF))]
+            ca.densify(scaled_bound(E, lower, no_lower, -OSQP_INF)), ca.densify(scaled_bound(E, upper, no_upper, OSQP_INF))]
     entries = [e for o in outs for e in o.nonzeros() if not e.is_constant()]
     margin = [e for e in (outs[4] - outs[3]).nonzeros()]
-    check = ca.vertcat(_tree(entries, lambda a, b: a + b), _tree(margin, ca.fmin), stationarity, violation)
+    check = ca.vertcat(balanced_tree(entries, lambda a, b: a + b), balanced_tree(margin, ca.fmin), stationarity, violation)
     function = ca.Function("sqp_data", [ca.vertcat(w, lam, P)], [*outs, check], ["wlp"], ["P", "q", "A", "l", "u", "check"], {"cse": True})
     return function, D, E, bounded
 
@@ -102,13 +94,11 @@ class OSQPSQP:
 
     The bounds are those of the NMPC when this solver was built (they are constants of the compiled
     function); passing others raises. compiled: evaluate ``sqp_data`` as compiled C
-    (:func:`controllers.linear_mpc.compiled_function`, cached), else with CasADi's SX VM.
+    (:func:`controllers.ccompile.compiled_function`, cached), else with CasADi's SX VM.
     """
 
     def __init__(self, nmpc, compiled: bool = True):
         import osqp
-
-        from controllers.nmpc import nominal_parameters
 
         opts = nmpc.options
         self.max_iter, self.tol_pr, self.tol_du = opts.max_iter, opts.tol, opts.dual_tol
@@ -116,14 +106,14 @@ class OSQPSQP:
         self._bounds = {k: v.copy() for k, v in nmpc.bounds.items()}
         self.n_w, self.n_g = nmpc._n_w, nmpc._lbg.size
         self.m = self.n_g + self.bounded.size
-        self._buffer = _EvaluationBuffer(compiled_function(function) if compiled else function)
+        self._buffer = EvaluationBuffer(compiled_function(function) if compiled else function)
         arg = self._buffer.arg
         self.w, self.lam, self.p = arg[: self.n_w], arg[self.n_w : self.n_w + self.m], arg[self.n_w + self.m :]
-        p0 = nominal_parameters(nmpc)
+        p0 = nmpc.nominal_parameters()
         self.p[:], self.w[:] = p0, nmpc.initial_guess(p0[:6])
         data = {k: v.copy() for k, v in self._buffer.evaluate().items()}
         self.prob = osqp.OSQP()
-        self.prob.setup(P=_csc(function.sparsity_out("P"), data["P"]), q=data["q"], A=_csc(function.sparsity_out("A"), data["A"]),
+        self.prob.setup(P=csc(function.sparsity_out("P"), data["P"]), q=data["q"], A=csc(function.sparsity_out("A"), data["A"]),
                         l=data["l"], u=data["u"], **OSQP_SQP_SETTINGS)
         self._qp = self.prob._solver
         self._solved = osqp.SolverStatus.OSQP_SOLVED

@@ -19,9 +19,9 @@ from pathlib import Path
 from studies.common import ResultsFolder
 
 FULL = {"sizes": [64, 256, 1024, 4096], "steps": 100, "train_sizes": [64, 256, 1024], "train_iterations": 3,
-        "mpc_controllers": ["linear", "leader", "centralised"], "horizons": [10, 20, 40], "mpc_episode_s": 20.0}
+        "mpc_controllers": ["linear_mpc", "lf_mpc", "centralised_mpc"], "horizons": [10, 20, 40], "mpc_episode_s": 20.0}
 QUICK = {"sizes": [16, 64, 256], "steps": 20, "train_sizes": [16, 64], "train_iterations": 1,
-         "mpc_controllers": ["linear", "leader"], "horizons": [10, 20], "mpc_episode_s": 8.0}
+         "mpc_controllers": ["linear_mpc", "lf_mpc"], "horizons": [10, 20], "mpc_episode_s": 8.0}
 ROW_KEYS = ("device_name", "mode", "num_envs", "env_steps_per_s")
 ENV_KEYS = ROW_KEYS + ("sim_seconds_per_s",)
 

@@ -330,7 +330,7 @@ def test_export_mpc_refuses_a_non_empty_folder(tmp_path):
     (tmp_path / "keep.txt").write_text("mine")
     with pytest.raises(ValueError, match=r"out must be an empty or new folder, got .* holding 1 entries \(keep\.txt\); "
                                          r"pick another folder or pass overwrite=True"):
-        export_mpc("leader", tmp_path)
+        export_mpc("lf_mpc", tmp_path)
     _usage_error(cli.invoke(app, ["export", "mpc", "--out", str(tmp_path)], env=WIDE),
                  "out must be an empty or new folder", "--overwrite")
     assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]

@@ -15,7 +15,6 @@ from controllers.bench import make_controller
 from controllers.export import export_mpc, robot_commands
 from controllers.linear_mpc import LinearMPCSolver
 from controllers.model import TransportParams
-from controllers.nmpc import nominal_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 STARTS = ([-1.0, 0.1, 0.1, 0.0, 0.0, 0.0], [-0.5, -0.3, -0.2, 0.3, 0.05, 0.1], [0.0, 0.2, 0.3, 0.6, -0.1, -0.2])
@@ -40,7 +39,7 @@ def _live_planner(kind: str, solver: str | None = None):
     return controller.make_planner(TransportParams.from_physics())
 
 
-@pytest.mark.parametrize("kind", ["leader", "centralised", "linear"])
+@pytest.mark.parametrize("kind", ["lf_mpc", "centralised_mpc", "linear_mpc"])
 def test_exported_artifact_reproduces_live_controller(kind, tmp_path):
     """The artifact's solver, run in a fresh process, gives the live planner's commands. The leader's
     live default (osqp_sqp) is not a CasADi plugin: its artifact holds the live retry solver (IPOPT),
@@ -49,10 +48,10 @@ def test_exported_artifact_reproduces_live_controller(kind, tmp_path):
     manifest = export_mpc(kind, tmp_path / "artifact")
     default = _live_planner(kind)
     exported_solver = manifest.get("plugin")
-    planner = _live_planner(kind, exported_solver) if kind == "leader" and exported_solver != default.options.solver else default
+    planner = _live_planner(kind, exported_solver) if kind == "lf_mpc" and exported_solver != default.options.solver else default
     nmpc = planner.nmpc if isinstance(planner, LinearMPCSolver) else planner
     assert (tmp_path / "artifact" / "README.md").read_text().startswith("# Exported")
-    ps = np.stack([nominal_parameters(nmpc, x0) for x0 in STARTS])
+    ps = np.stack([nmpc.nominal_parameters(x0) for x0 in STARTS])
     live = []
     for p in ps:
         result = planner.solve(p[:6], p[6:69], p[69:71], p[71:74], p[74:77])  # cold start, as exported
@@ -87,12 +86,12 @@ def test_cli_bench_and_export_reject_unknown_controllers():
     for args in (["bench", "mpc", "--controller", "swarm", "--json"], ["export", "mpc", "--controller", "swarm", "--out", "/tmp/x"]):
         done = subprocess.run([sys.executable, "-m", "colf_mb", *args], capture_output=True, text=True, env=env, timeout=300)
         assert done.returncode != 0
-        assert "valid" in done.stderr and "leader" in done.stderr and "linear" in done.stderr
+        assert "valid" in done.stderr and "lf_mpc" in done.stderr and "linear_mpc" in done.stderr
 
 
 def test_cli_bench_mpc_json():
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run([sys.executable, "-m", "colf_mb", "bench", "mpc", "--controller", "linear", "--horizon", "10",
+    done = subprocess.run([sys.executable, "-m", "colf_mb", "bench", "mpc", "--controller", "linear_mpc", "--horizon", "10",
                            "--episode-s", "9", "--json"], capture_output=True, text=True, env=env, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     out = json.loads(done.stdout.strip().splitlines()[-1])

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import torch
 
-from controllers.centralised import CentralisedMPC
-from controllers.leader_mpc import LeaderFollowerMPC
+from controllers.centralised_mpc import CentralisedMPC
+from controllers.lf_mpc import LfMPC
 from controllers.linear_mpc import LinearMPC, LinearMPCSolver, build_qp_data
 from controllers.model import TransportParams
-from controllers.nmpc import NMPCOptions, RigidTransportNMPC, nominal_parameters
+from controllers.nmpc import NMPCOptions, RigidTransportNMPC
 from tests.helpers import make_env
 
 PARAMS = TransportParams.from_physics()
@@ -47,7 +47,7 @@ def test_bad_options_give_clear_errors():
     with pytest.raises(ValueError, match="box_mass must be a finite number > 0"):
         TransportParams.from_physics(box_mass=-2.0)
     with pytest.raises(ValueError, match="w_pos must be a finite number >= 0"):
-        LeaderFollowerMPC(options={"w_pos": -1.0})
+        LfMPC(options={"w_pos": -1.0})
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,7 @@ def centralised_nmpc():
 
 
 def _solve(planner, x0):
-    p = nominal_parameters(planner.nmpc if isinstance(planner, LinearMPCSolver) else planner, x0)
+    p = (planner.nmpc if isinstance(planner, LinearMPCSolver) else planner).nominal_parameters(x0)
     return planner.solve(p[:6], p[6:69], p[69:71], p[71:74], p[74:77])
 
 
@@ -83,7 +83,7 @@ def test_osqp_sqp_reaches_ipopts_optimum_and_retries_what_it_does_not_converge()
     the same warm start: both statuses are reported, nothing unconverged is a success."""
     x0, target = [-1.0, 0.1, 0.1, 0.3, 0.0, 0.0], (0.5, 0.0, 0.0)
     ipopt = RigidTransportNMPC("leader", PARAMS, NMPCOptions(solver="ipopt"))
-    p = nominal_parameters(ipopt, x0, target)
+    p = ipopt.nominal_parameters(x0, target)
     first = _solve_p(ipopt, p)
     assert first.success, first.status
     reference = _solve_p(ipopt, p, first.warm_start)
@@ -118,7 +118,7 @@ def test_cold_solve_that_does_not_converge_is_retried():
     given 200 iterations. Without the retry the cold solve fails; warm solves are never retried."""
     x0, target = [-1.35, 0.08, 0.0, 0.0, 0.0, 0.0], (-0.1, 0.03, -0.04)
     plain = RigidTransportNMPC("centralised", PARAMS, NMPCOptions(horizon=10, cold_retry_solver="none"))
-    p = nominal_parameters(plain, x0, target)
+    p = plain.nominal_parameters(x0, target)
     first = _solve_p(plain, p)
     assert not first.success and first.status == "Maximum_Iterations_Exceeded" and first.cold and not first.cold_retry
     assert plain.retry_solver is None
@@ -142,7 +142,7 @@ def test_centralised_horizon_10_closed_loop_has_no_failed_solves():
     30 failed; zero-twist fallback, box 1.85 m from the goal)."""
     from controllers.bench import bench_mpc
 
-    out = bench_mpc("centralised", horizon=10, episode_s=8.0, seed=0)
+    out = bench_mpc("centralised_mpc", horizon=10, episode_s=8.0, seed=0)
     assert out["solves"] == 30 and out["failures"] == 0, out
     assert out["cold_solves"] == 1 and out["fallback_zero"] == 0 and out["nan_commands"] == 0
     assert out["final_distance_m"] < 0.65
@@ -167,11 +167,11 @@ def test_equilibrated_qp_has_the_unscaled_qps_solution(centralised_nmpc):
     import osqp
     import scipy.sparse as sp
 
-    from controllers.linear_mpc import OSQPSettings, _csc, _unscaled_qp
+    from controllers.linear_mpc import OSQPSettings, _unscaled_qp
 
     tight = OSQPSettings(eps_abs=1e-9, eps_rel=1e-9, max_iter=100000)
     lin = LinearMPCSolver(centralised_nmpc, tight)
-    p = nominal_parameters(centralised_nmpc, [-0.5, -0.3, -0.2, 0.3, 0.05, 0.1])
+    p = centralised_nmpc.nominal_parameters([-0.5, -0.3, -0.2, 0.3, 0.05, 0.1])
     scaled = _solve_p(lin, p)
     assert scaled.success, scaled.status
     sx = LinearMPCSolver(centralised_nmpc, tight, compiled=False)
@@ -201,7 +201,7 @@ def test_linear_mpc_rejects_non_finite_qp_data_and_shifts_its_duals(centralised_
     """qp_data's own check flags data that overflows (1e300 m/s) before OSQP sees it; a warm start
     carries the duals one interval forward, as it does the primal solution."""
     lin = LinearMPCSolver(centralised_nmpc)
-    p = nominal_parameters(centralised_nmpc)
+    p = centralised_nmpc.nominal_parameters()
     assert lin._invalid(lin.evaluate(p)) == ""
     fast = p.copy()
     fast[3] = fast[5] = 1e300
@@ -298,7 +298,7 @@ def test_leader_follower_reaches_the_goal_from_the_scenario_start():
     """one_goal, attached, 2 trials: approach, hand-over, push; the box ends within 0.65 m."""
     from colf_mb.evaluation import evaluate
 
-    controller = LeaderFollowerMPC()
+    controller = LfMPC()
     out = evaluate(controller, scenario="one_goal", trials=2, contact="attached", seed=3, episode_length_s=16.0)
     assert out["sr_065"] == 1.0, out
     assert out["terminated"] == 0.0

@@ -6,15 +6,15 @@ import typer
 
 from colf_mb.jsonout import dumps
 
-KINDS_HELP = "leader (leader NMPC + force-feedback follower), centralised (one NMPC for both robots) or linear (OSQP linear MPC)."
+KINDS_HELP = "lf_mpc (leader NMPC + force-feedback follower), centralised_mpc (one NMPC for both robots) or linear_mpc (OSQP linear MPC): the registry names (colf-mb eval --list)."
 
 
 def register(groups: dict) -> None:
     @groups["bench"].command("mpc")
     def bench_mpc_cmd(
-        controller: str = typer.Option("leader", help=KINDS_HELP),
+        controller: str = typer.Option("lf_mpc", help=KINDS_HELP),
         horizon: int = typer.Option(20, help="Horizon [intervals of 0.1 s]."),
-        solver: str = typer.Option("", help="NMPC solver: osqp_sqp, ipopt, fatrop or sqpmethod (default: the controller's, chosen by measurement: leader osqp_sqp, centralised sqpmethod)."),
+        solver: str = typer.Option("", help="NMPC solver: osqp_sqp, ipopt, fatrop or sqpmethod (default: the controller's, chosen by measurement: lf_mpc osqp_sqp, centralised_mpc sqpmethod)."),
         qp_solver: str = typer.Option("", help="sqpmethod's QP solver: qrqp, proxqp or qpoases."),
         contact: str = typer.Option("attached", help="free or attached."),
         scenario: str = typer.Option("one_goal", help="Scenario of the episode."),
@@ -43,7 +43,7 @@ def register(groups: dict) -> None:
 
     @groups["export"].command("mpc")
     def export_mpc_cmd(
-        controller: str = typer.Option("leader", help=KINDS_HELP),
+        controller: str = typer.Option("lf_mpc", help=KINDS_HELP),
         out: str = typer.Option(..., help="Output folder of the artifact."),
         horizon: int = typer.Option(20, help="Horizon [intervals of 0.1 s]."),
         solver: str = typer.Option("", help="NMPC solver (default: the controller's)."),

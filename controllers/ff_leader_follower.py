@@ -3,7 +3,7 @@
 The leader runs a proportional law on the box instead of an NMPC: the composite's twist command
 is nu_cmd = (k_p (p* - p), k_yaw wrap(theta* - theta)) (box frame, speed capped), sent as
 u_0 = J_0 nu_cmd; the follower runs the force-feedback law, as in
-:class:`controllers.leader_mpc.LeaderFollowerMPC`. Same approach, targets and information as that
+:class:`controllers.lf_mpc.LfMPC`. Same approach, targets and information as that
 controller (the leader: box pose and twist, goal, attachment geometry); it isolates what the
 NMPC's prediction adds.
 """

@@ -20,7 +20,7 @@ from controllers.follower_law import FollowerGains
 from controllers.nmpc import NMPCOptions, RigidTransportNMPC
 
 DEFAULT_LEADER_SOLVER = "osqp_sqp"
-"""Picked by measurement (``colf-mb bench mpc --controller leader``, controllers/README.md, "Leader
+"""Picked by measurement (``colf-mb bench mpc --controller lf_mpc``, controllers/README.md, "Leader
 solver"): Gauss-Newton SQP with OSQP (:mod:`controllers.sqp_osqp`), compiled QP data. IPOPT (the
 default until 2026-12-17) converges in 2 iterations (median) but its per-call set-up made it
 4.5-8.9 ms per solve on the 2-core AMD EPYC; sqpmethod + proxqp spends 0.9 ms per QP in proxqp
@@ -38,7 +38,7 @@ def nmpc_options(solver: str, horizon: int, dt: float, extra: dict | None) -> NM
     return NMPCOptions.create(solver=solver, horizon=horizon, dt=dt, **(extra or {}))
 
 
-class LeaderFollowerMPC(PushController):
+class LfMPC(PushController):
     """Leader NMPC + force-feedback follower, batched over environments (a solve per env at 1/dt).
 
     solver: ``osqp_sqp`` (default; with ``OSQP_SQP_LEADER_DEFAULTS``) | ``ipopt`` | ``fatrop`` |

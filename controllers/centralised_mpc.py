@@ -12,18 +12,18 @@ from __future__ import annotations
 
 from controllers.approach import ApproachConfig
 from controllers.base import PushController
-from controllers.leader_mpc import nmpc_options
+from controllers.lf_mpc import nmpc_options
 from controllers.nmpc import RigidTransportNMPC
 
 DEFAULT_CENTRALISED_SOLVER = "sqpmethod"
-"""Picked by measurement (``colf-mb bench mpc --controller centralised``, controllers/README.md):
+"""Picked by measurement (``colf-mb bench mpc --controller centralised_mpc``, controllers/README.md):
 sqpmethod with the Gauss-Newton Hessian and proxqp converges in one or two iterations when warm;
 qrqp is selectable (``options={"qp_solver": "qrqp"}``) but its active-set iterations are slow on
 this QP size."""
 
 
 class CentralisedMPC(PushController):
-    """One NMPC for both robots; solver, horizon, dt, options as for :class:`LeaderFollowerMPC`."""
+    """One NMPC for both robots; solver, horizon, dt, options as for :class:`LfMPC`."""
 
     name = "centralised_mpc"
 
