@@ -10,10 +10,10 @@ def register(groups: dict) -> None:
     def demo_cmd(
         out: str = typer.Option("results/demo", help="Folder for demo.json and the figures."),
         trials: int = typer.Option(5, help="Trials per (controller, scenario, contact) cell."),
-        controller: list[str] = typer.Option(None, help="Controllers to evaluate (default: all registered)."),
+        controller: list[str] = typer.Option(None, help="Registered controllers to evaluate, repeatable (default: colf, mappo_aac and lf_mpc, colf_mb.demo.DEMO_CONTROLLERS; colf-mb eval --list names the others)."),
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
     ) -> None:
-        """Rigid versus free contact in miniature, then the registered controllers side by side."""
+        """Rigid versus free contact in miniature, then a learned policy, its baseline and the leader-follower MPC side by side."""
         from colf_mb.demo import format_table, run_demo
 
         summary = run_demo(out, trials=trials, controllers=controller or None, device=device)
@@ -28,5 +28,5 @@ def register(groups: dict) -> None:
             typer.echo("")
             typer.echo(format_table(summary["controllers"]))
         else:
-            typer.echo("No controllers are registered yet (colf_mb.registry).")
+            typer.echo("None of the demo's controllers is registered (colf-mb eval --list).")
         typer.echo(f"Figures and demo.json in {out}/")
