@@ -152,8 +152,7 @@ def plot(rows: list[dict], path) -> None:
     width = max(5.0, 1.05 * len(conditions) + 2.0)
     fig, axes = plt.subplots(len(contacts), 1, figsize=(width, 0.55 * len(names) * len(contacts) + 1.6 * len(contacts)),
                              squeeze=False)
-    cmap = matplotlib.colormaps["RdYlGn"].copy()
-    cmap.set_bad("0.85")
+    cmap = matplotlib.colormaps["RdYlGn"].with_extremes(bad="0.85")
     for ax, contact in zip(axes[:, 0], contacts):
         sr = np.full((len(names), len(conditions)), np.nan)
         for i, name in enumerate(names):
