@@ -31,6 +31,8 @@ class Rollout:
     object_traj: torch.Tensor | None = None
     robot_traj: torch.Tensor | None = None
     goal_pos: torch.Tensor | None = None
+    goal_index: torch.Tensor | None = None
+    """[trials] the landmark assigned to the leader (``env.goal_index[:, 0]``) at the episode's start."""
 
 
 def nearest_goal_distance(object_xy: torch.Tensor, goal_pos: torch.Tensor) -> torch.Tensor:
@@ -51,6 +53,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     losses = torch.zeros(n, device=env.device)
     was_touching = torch.zeros(n, 2, dtype=torch.bool, device=env.device)
     goal_pos = env.goal_pos.clone()
+    goal_index = env.goal_index[:, 0].clone()
     obj_traj, robot_traj = [], []
     start = time.perf_counter()
     steps = 0
@@ -86,4 +89,5 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
         object_traj=torch.stack(obj_traj) if record else None,
         robot_traj=torch.stack(robot_traj) if record else None,
         goal_pos=goal_pos,
+        goal_index=goal_index,
     )

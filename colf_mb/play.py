@@ -1,0 +1,113 @@
+"""An episode as an animation: the top-down view of box, robots and landmarks (``colf-mb play``).
+
+One trial of :func:`colf_mb.evaluation.evaluate` is recorded and drawn frame by frame: the box and
+both robots as their footprints (box 0.59 x 0.59 m, robots 0.60 x 0.30 m with an arrow for their
+heading), the landmarks (r = 0.3 m; the assigned goal solid, others hatched), the box's path so
+far, and the time and distance to the goal. Written as a GIF (Pillow, which matplotlib brings) or,
+for a ``.mp4`` path, through ffmpeg where it is installed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from physics.config import EnvConfig
+from physics.robots import BaseRobotParams
+from physics.scene import BOX_SIZE, LANDMARK_RADIUS
+
+FORMATS = (".gif", ".mp4")
+"""File types :func:`save_animation` writes."""
+
+
+def _footprint(x: float, y: float, yaw: float, half_x: float, half_y: float) -> np.ndarray:
+    """Closed outline [5, 2] of a rectangle of half sizes (half_x, half_y) [m] at (x, y, yaw)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    corners = np.array([[half_x, half_y], [-half_x, half_y], [-half_x, -half_y], [half_x, -half_y], [half_x, half_y]])
+    return corners @ np.array([[c, s], [-s, c]]) + [x, y]
+
+
+def save_animation(object_traj, robot_traj, goal_pos, goal_index: int, path: str | Path, dt: float,
+                   trial: int = 0, every: int = 2, fps: int = 25, title: str = "") -> Path:
+    """Animate one trial: object_traj [T, N, 3], robot_traj [T, N, 2, 3] (x, y [m], yaw [rad]),
+    goal_pos [N, G, 2] [m]; ``goal_index`` the leader's goal; a frame every ``every`` control steps
+    of ``dt`` [s]. Returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    path = Path(path)
+    if path.suffix not in FORMATS:
+        raise ValueError(f"animation path must end in {' or '.join(FORMATS)}, got {str(path)!r}; e.g. results/play/episode.gif")
+    if every < 1 or fps < 1:
+        raise ValueError(f"every and fps must be integers >= 1, got every={every}, fps={fps}")
+    to_np = (lambda v: v.detach().cpu().numpy() if hasattr(v, "detach") else np.asarray(v))
+    obj, rob, goals = to_np(object_traj)[:, trial], to_np(robot_traj)[:, trial], to_np(goal_pos)[trial]
+    robot = BaseRobotParams()
+    everything = np.concatenate([obj[:, :2], rob[:, :, :2].reshape(-1, 2), goals])
+    lo, hi = everything.min(0) - 1.0, everything.max(0) + 1.0
+    fig, ax = plt.subplots(figsize=(6, 6 * (hi[1] - lo[1]) / max(hi[0] - lo[0], 1e-6) + 0.6))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    for g, xy in enumerate(goals):
+        ax.add_patch(plt.Circle(xy, LANDMARK_RADIUS, color="tab:green", alpha=0.5 if g == goal_index else 0.15,
+                                hatch=None if g == goal_index else "//", label="goal" if g == goal_index else None))
+    path_line, = ax.plot([], [], color="tab:red", lw=1.5, alpha=0.6)
+    box_line, = ax.plot([], [], color="tab:red", lw=2.5, label="box")
+    robot_lines = [ax.plot([], [], color=c, lw=2, label=n)[0] for n, c in (("leader", "tab:blue"), ("follower", "tab:orange"))]
+    heading_lines = [ax.plot([], [], color=line.get_color(), lw=1)[0] for line in robot_lines]
+    text = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", fontsize=9)
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="lower right", fontsize=8)
+    frames = list(range(0, len(obj), every)) + ([len(obj) - 1] if (len(obj) - 1) % every else [])
+
+    def draw(k):
+        path_line.set_data(obj[: k + 1, 0], obj[: k + 1, 1])
+        box_line.set_data(*_footprint(*obj[k], 0.5 * BOX_SIZE[0], 0.5 * BOX_SIZE[1]).T)
+        for i in range(2):
+            x, y, yaw = rob[k, i]
+            robot_lines[i].set_data(*_footprint(x, y, yaw, 0.5 * robot.length, 0.5 * robot.width).T)
+            heading_lines[i].set_data([x, x + 0.45 * np.cos(yaw)], [y, y + 0.45 * np.sin(yaw)])
+        distance = float(np.linalg.norm(obj[k, :2] - goals[goal_index]))
+        text.set_text(f"t = {k * dt:5.2f} s   box to goal {distance:4.2f} m")
+        return [path_line, box_line, *robot_lines, *heading_lines, text]
+
+    movie = animation.FuncAnimation(fig, draw, frames=frames, blit=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix == ".gif":
+        writer = animation.PillowWriter(fps=fps)
+    else:
+        if not animation.FFMpegWriter.isAvailable():
+            plt.close(fig)
+            raise ValueError(f"an .mp4 needs ffmpeg on PATH, which is missing; write {path.with_suffix('.gif')} instead")
+        writer = animation.FFMpegWriter(fps=fps)
+    movie.save(str(path), writer=writer)
+    plt.close(fig)
+    return path
+
+
+def play(agent, path: str | Path, scenario: str = "one_goal", contact: str = "free", seed: int = 0,
+         episode_length_s: float = 20.0, device: str = "cpu", every: int = 2, fps: int = 25) -> dict:
+    """Run one recorded episode of ``agent`` (a :class:`physics.controller.Controller`) and write
+    its animation to ``path``; returns the episode's metrics with ``animation`` (the path) and
+    ``frames``."""
+    from colf_mb.evaluation import evaluate
+
+    result = evaluate(agent, scenario, 1, contact=contact, seed=seed, device=device, record=True,
+                      episode_length_s=episode_length_s)
+    rollout = result.pop("rollout")
+    dt = EnvConfig().dt
+    goal_index = int(rollout.goal_index[0])
+    name = getattr(agent, "name", type(agent).__name__)
+    title = f"{name}, {scenario}, {contact} contact, seed {seed}"
+    out = save_animation(rollout.object_traj, rollout.robot_traj, rollout.goal_pos, goal_index, path, dt,
+                         every=every, fps=fps, title=title)
+    steps = rollout.object_traj.shape[0]
+    return {**result, "animation": str(out), "frames": len(range(0, steps, every)) + (1 if (steps - 1) % every else 0)}

@@ -1,0 +1,41 @@
+"""`colf-mb play`: an episode's top-down animation."""
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+from typer.testing import CliRunner
+
+from colf_mb.cli import app
+from colf_mb.play import save_animation
+
+
+def test_animation_has_a_frame_per_every_steps_and_the_last_state(tmp_path):
+    steps = 23
+    obj = np.zeros((steps, 1, 3))
+    obj[:, 0, 0] = np.linspace(-1.0, 0.0, steps)  # the box slides 1 m towards the goal
+    robots = np.zeros((steps, 1, 2, 3))
+    robots[:, 0, :, 0] = obj[:, :, 0] - 0.7
+    robots[:, 0, 1, 1] = 0.6
+    path = save_animation(obj, robots, np.array([[[0.5, 0.0]]]), 0, tmp_path / "a.gif", dt=0.02, every=5, fps=10)
+    image = Image.open(path)
+    assert image.n_frames == 6  # steps 0, 5, 10, 15, 20 and the last one, 22
+    image.seek(image.n_frames - 1)
+    last = np.asarray(image.convert("RGB"))
+    image.seek(0)
+    assert np.abs(np.asarray(image.convert("RGB")).astype(int) - last.astype(int)).sum() > 0  # the scene moved
+    with pytest.raises(ValueError, match=r"\.gif or \.mp4"):
+        save_animation(obj, robots, np.array([[[0.5, 0.0]]]), 0, tmp_path / "a.png", dt=0.02)
+
+
+def test_cli_play_writes_the_animation_and_prints_the_metrics(tmp_path):
+    out = tmp_path / "ff.gif"
+    result = CliRunner().invoke(app, ["play", "--controller", "ff_leader_follower", "--contact", "attached",
+                                      "--episode-length-s", "0.5", "--every", "5", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.output.strip().splitlines()[-1])
+    assert report["animation"] == str(out) and report["trials"] == 1 and report["frames"] == 6  # 25 steps: 0, 5, ..., 20, 24
+    assert Image.open(out).n_frames == report["frames"]
+    bad = CliRunner().invoke(app, ["play"])
+    assert bad.exit_code == 2 and "exactly one of --checkpoint and --controller" in bad.output
