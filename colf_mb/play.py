@@ -21,6 +21,11 @@ FORMATS = (".gif", ".mp4")
 """File types :func:`save_animation` writes."""
 
 
+def frame_steps(steps: int, every: int) -> list[int]:
+    """The control steps drawn from a recording of ``steps``: every ``every``-th and the last."""
+    return list(range(0, steps, every)) + ([steps - 1] if (steps - 1) % every else [])
+
+
 def _footprint(x: float, y: float, yaw: float, half_x: float, half_y: float) -> np.ndarray:
     """Closed outline [5, 2] of a rectangle of half sizes (half_x, half_y) [m] at (x, y, yaw)."""
     c, s = np.cos(yaw), np.sin(yaw)
@@ -66,7 +71,7 @@ def save_animation(object_traj, robot_traj, goal_pos, goal_index: int, path: str
     text = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", fontsize=9)
     ax.set_title(title, fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
-    frames = list(range(0, len(obj), every)) + ([len(obj) - 1] if (len(obj) - 1) % every else [])
+    frames = frame_steps(len(obj), every)
 
     def draw(k):
         path_line.set_data(obj[: k + 1, 0], obj[: k + 1, 1])
@@ -109,5 +114,4 @@ def play(agent, path: str | Path, scenario: str = "one_goal", contact: str = "fr
     title = f"{name}, {scenario}, {contact} contact, seed {seed}"
     out = save_animation(rollout.object_traj, rollout.robot_traj, rollout.goal_pos, goal_index, path, dt,
                          every=every, fps=fps, title=title)
-    steps = rollout.object_traj.shape[0]
-    return {**result, "animation": str(out), "frames": len(range(0, steps, every)) + (1 if (steps - 1) % every else 0)}
+    return {**result, "animation": str(out), "frames": len(frame_steps(rollout.object_traj.shape[0], every))}

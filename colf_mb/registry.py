@@ -22,6 +22,26 @@ def _register_defaults() -> None:
     register_gradient_planner()
 
 
+def check_agent_choice(command: str, checkpoint: str, controller: str) -> None:
+    """What ``colf-mb eval`` and ``colf-mb play`` run: exactly one of a checkpoint and a registered
+    controller name; raises ``ValueError`` otherwise (before anything is loaded)."""
+    if bool(checkpoint) == bool(controller):
+        raise ValueError(f"{command} needs exactly one of --checkpoint and --controller, got "
+                         f"{'both' if checkpoint else 'neither'}; e.g. --checkpoint colf or --controller lf_mpc (colf-mb eval --list)")
+    if controller and controller not in CONTROLLERS:
+        make_controller(controller)  # raises the registry's one-line error with the valid names
+
+
+def make_agent(checkpoint: str, controller: str, device: str = "cpu"):
+    """The checkpoint's :class:`rl.policy.LearnedPolicy`, or the registered controller (see
+    :func:`check_agent_choice`)."""
+    if checkpoint:
+        from rl.policy import LearnedPolicy
+
+        return LearnedPolicy(checkpoint, device=device)
+    return make_controller(controller, device)
+
+
 _register_defaults()
 
-__all__ = ["CONTROLLERS", "DESCRIPTIONS", "make_controller", "register_controller"]
+__all__ = ["CONTROLLERS", "DESCRIPTIONS", "check_agent_choice", "make_agent", "make_controller", "register_controller"]

@@ -24,20 +24,13 @@ def play_command(
     """Run one episode (ground-truth positions) and write the top-down view of box, robots and landmarks as an animation; prints the episode's metrics as JSON."""
     from colf_mb.evaluation import check_evaluation_scenario
     from colf_mb.play import play
-    from colf_mb.registry import make_controller
+    from colf_mb.registry import check_agent_choice, make_agent
     from physics.config import CONTACT_MODES, check_choice
 
-    if bool(checkpoint) == bool(controller):
-        raise ValueError(f"play needs exactly one of --checkpoint and --controller, got {'both' if checkpoint else 'neither'}; "
-                         f"e.g. --controller lf_mpc (colf-mb eval --list)")
+    check_agent_choice("play", checkpoint, controller)
     check_evaluation_scenario(scenario)
     check_choice("contact mode", contact, CONTACT_MODES)
-    if checkpoint:
-        from rl.policy import LearnedPolicy
-
-        agent = LearnedPolicy(checkpoint, device=device)
-    else:
-        agent = make_controller(controller, device)
+    agent = make_agent(checkpoint, controller, device)
     path = out or f"results/play/{getattr(agent, 'name', controller)}_{scenario}_{contact}.gif"
     typer.echo(dumps(play(agent, path, scenario, contact, seed, episode_length_s, device, every, fps)))
 

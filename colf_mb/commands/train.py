@@ -128,28 +128,23 @@ def evaluate_command(
 ) -> None:
     """Evaluate a checkpoint's deterministic (mean) actions or a registered controller, with ground-truth or perceived object and goal positions."""
     from colf_mb.evaluation import check_evaluation_scenario, evaluate
-    from colf_mb.registry import CONTROLLERS, DESCRIPTIONS, make_controller
     from colf_mb.perception.pipeline import PERCEPTION_MODES
+    from colf_mb.registry import CONTROLLERS, DESCRIPTIONS, check_agent_choice, make_agent
     from physics.config import CONTACT_MODES, check_choice, check_number
-    from rl.policy import LearnedPolicy
 
     if list_controllers:
         width = max(map(len, CONTROLLERS))
         for name in CONTROLLERS:
             typer.echo(f"{name:<{width}}  {DESCRIPTIONS.get(name, '')}")
         return
-    if bool(checkpoint) == bool(controller):
-        raise ValueError(f"eval needs exactly one of --checkpoint and --controller, got "
-                         f"{'both' if checkpoint else 'neither'}; e.g. --checkpoint colf or --controller lf_mpc (colf-mb eval --list)")
-    if controller and controller not in CONTROLLERS:
-        make_controller(controller)  # raises the registry's one-line error with the valid names
+    check_agent_choice("eval", checkpoint, controller)
     # before loading anything: what evaluate() would refuse later
     check_evaluation_scenario(scenario)
     check_number("--trials", trials, 1, integer=True)
     check_choice("contact mode", contact, CONTACT_MODES)
     check_choice("perception", perception, PERCEPTION_MODES)
     check_number("--perception-every", perception_every, 1, integer=True)
-    agent = LearnedPolicy(checkpoint, device=device) if checkpoint else make_controller(controller, device)
+    agent = make_agent(checkpoint, controller, device)
     if perception != "oracle":
         from colf_mb.perception.pipeline import PerceptionConfig
 
