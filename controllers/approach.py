@@ -60,11 +60,11 @@ it keeps the comparison of the push controllers fair (same start for all).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import torch
 
-from controllers.options import StrictOptions, check_nonnegative
+from controllers.options import StrictOptions
 
 STAGE, DOCK, PUSH = 0, 1, 2
 
@@ -88,10 +88,7 @@ class ApproachConfig(StrictOptions):
     handover_timeout_s: float = 12.0
 
     option_noun = "approach option"
-
-    def __post_init__(self) -> None:
-        names = [f.name for f in fields(self)]
-        check_nonnegative(self, names, strictly=names)
+    positive = "all"
 
 
 

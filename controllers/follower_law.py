@@ -26,9 +26,9 @@ follower's own base-frame velocity; l (3): its load estimate; clip_c: norm clip 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
-from controllers.options import StrictOptions, check_nonnegative
+from controllers.options import StrictOptions
 
 
 @dataclass(frozen=True)
@@ -48,10 +48,7 @@ class FollowerGains(StrictOptions):
     torque_cap: float = 8.0
 
     option_noun = "follower gain"
-
-    def __post_init__(self) -> None:
-        names = [f.name for f in fields(self)]
-        check_nonnegative(self, names, strictly=[n for n in names if n.endswith("cap")])
+    positive = ("force_cap", "torque_cap")
 
 
 

@@ -37,14 +37,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from controllers.follower_law import FollowerGains, follower_push_unclipped
 from controllers.model import (
-    COMMAND_DIM,
     COMPOSITE_PARAM_DIM,
     PLAN_STATE_DIM,
     TransportParams,
@@ -55,7 +54,7 @@ from controllers.model import (
     unpack_wrench_maps,
     wrench_bounds_rows,
 )
-from controllers.options import StrictOptions, check_nonnegative
+from controllers.options import StrictOptions
 
 MODES = ("leader", "centralised")
 SOLVERS = ("sqpmethod", "ipopt", "fatrop", "osqp_sqp")  # osqp_sqp: controllers/sqp_osqp.py
@@ -117,6 +116,7 @@ class NMPCOptions(StrictOptions):
     w_slack: float = 0.1
 
     option_noun = "NMPC option"
+    positive = ("dt", "tol", "dual_tol", "box_speed_limit")
 
     def __post_init__(self) -> None:
         ints = {"horizon": self.horizon, "substeps": self.substeps, "max_iter": self.max_iter,
@@ -140,9 +140,7 @@ class NMPCOptions(StrictOptions):
             raise ValueError("fatrop needs explicit dynamics: use integrator 'rk4' with solver 'fatrop'")
         if not isinstance(self.warm_retry, bool):
             raise ValueError(f"warm_retry must be a bool, got {self.warm_retry!r}")
-        words = ("solver", "qp_solver", "cold_retry_solver", "integrator", "warm_retry")
-        numbers = [f.name for f in fields(self) if f.name not in ints and f.name not in words]
-        check_nonnegative(self, numbers, strictly=("dt", "tol", "dual_tol", "box_speed_limit"))
+        self.check_numbers()
 
 
 

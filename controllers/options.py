@@ -5,13 +5,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import fields
+from typing import ClassVar
 
 
 class StrictOptions:
-    """Mixin: ``create(**kwargs)`` is the constructor, except that unknown names raise and list the
-    valid ones. Subclasses name what they hold in ``option_noun`` (e.g. ``"NMPC option"``)."""
+    """Mixin of the option dataclasses: ``create(**kwargs)`` is the constructor, except that unknown
+    names raise and list the valid ones. Subclasses name what they hold in ``option_noun`` (e.g.
+    ``"NMPC option"``) and which number fields must be > 0 in ``positive`` (every other ``float``
+    field must be >= 0); the dataclass's ``__post_init__`` checks them (:meth:`check_numbers`)."""
 
-    option_noun = "option"
+    option_noun: ClassVar[str] = "option"
+    positive: ClassVar[tuple[str, ...] | str] = ()
+    """Fields that must be > 0, or ``"all"`` (every float field)."""
+
+    def __post_init__(self) -> None:
+        self.check_numbers()
+
+    def check_numbers(self) -> None:
+        """Every ``float`` field a finite number >= 0, or > 0 where :attr:`positive` names it."""
+        names = [f.name for f in fields(self) if f.type in ("float", float)]
+        check_nonnegative(self, names, strictly=names if self.positive == "all" else self.positive)
 
     @classmethod
     def create(cls, **kwargs):

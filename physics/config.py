@@ -91,7 +91,7 @@ def _positive(name: str, value: float) -> None:
 class EnvConfig:
     """Configuration of :class:`physics.TransportEnv`."""
 
-    num_envs: int = 256
+    num_envs: int = 1024
     """Number of parallel environments (one Newton world each)."""
     device: str = "cpu"
     """Warp/torch device: ``cpu`` or ``cuda:0``."""

@@ -12,11 +12,12 @@ def bench_training(method: str = "colf", num_envs: int = 256, iterations: int = 
     from datetime import datetime, timezone
 
     from physics.bench import device_name
+    from physics.config import EnvConfig
     from rl.config import TrainConfig
     from rl.runner import Runner
 
     with tempfile.TemporaryDirectory() as out:
-        cfg = TrainConfig(method=method, num_envs=num_envs, device=device, torch_threads=torch_threads,
+        cfg = TrainConfig(method=method, env=EnvConfig(num_envs=num_envs), device=device, torch_threads=torch_threads,
                           num_learning_epochs=num_learning_epochs, num_mini_batches=num_mini_batches,
                           update_precision=update_precision, out=out, run_name="bench", progress=False, save_interval=10**9, log_interval=10**9)
         cfg.total_steps = num_envs * cfg.num_steps_per_env  # one warm-up iteration

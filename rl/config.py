@@ -8,14 +8,25 @@ and the MAPPO paper unless a comment says otherwise.
 from __future__ import annotations
 
 import ast
+import copy
 import dataclasses
 import functools
 import inspect
 import textwrap
 from dataclasses import dataclass
 
-from physics.config import check_choice, check_device, check_number
+from physics.config import EnvConfig, check_choice, check_device, check_number
 
+
+RUN_OWNED_ENV_FIELDS = ("device", "seed", "check_nan")
+"""``EnvConfig`` fields that a training run sets itself: ``device`` and ``seed`` from the run's own,
+``check_nan`` from ``env_check_nan``. They are not options of ``colf-mb train`` and not saved with
+the environment in ``config.json``."""
+
+LEGACY_ENV_FIELDS = ("num_envs", "scenario", "contact", "robot", "box_mass", "box_friction", "episode_length_s",
+                     "cuda_graph")
+"""Environment fields that configs saved before :attr:`TrainConfig.env` existed kept at the top level
+(:meth:`TrainConfig.from_dict` moves them into ``env``)."""
 
 UPDATE_PRECISIONS = ("auto", "float32", "bfloat16")
 """Valid ``TrainConfig.update_precision`` values."""
@@ -54,24 +65,12 @@ class TrainConfig:
     """torch.set_num_threads for CPU training; 0 leaves torch's default."""
 
     # --- environment -------------------------------------------------------------------------
-    num_envs: int = 1024
-    """Number of parallel environments."""
-    scenario: str = "train"
-    """Initial-state scenario of the environment: train, one_goal or two_goal."""
-    contact: str = "free"
-    """Robot-box contact mode: free (pushing only) or attached (latching)."""
-    robot: str = "base"
-    """Robot model fidelity of the environment."""
-    box_mass: float = 11.0
-    """Box mass [kg]."""
-    box_friction: float = 0.5
-    """Box-ground friction coefficient [-]."""
-    episode_length_s: float = 20.0
-    """Episode time-out [s]; time-outs bootstrap from the critic (they are not terminal)."""
+    env: EnvConfig = dataclasses.field(default_factory=EnvConfig)
+    """The environment (:class:`physics.config.EnvConfig`; on the CLI each of its fields is an option of
+    the same name, e.g. --num-envs, --scenario). Its device, seed and check_nan follow the run's
+    device, seed and env_check_nan (see :data:`RUN_OWNED_ENV_FIELDS`)."""
     randomize_episode_start: bool = True
     """Start training with each environment's episode step counter drawn uniformly from [0, max_episode_steps), so time-outs are spread over iterations instead of hitting every environment at once (rsl_rl does the same)."""
-    cuda_graph: bool = True
-    """On CUDA, replay the environment's physics substeps from a captured CUDA graph."""
     env_check_nan: str = "auto"
     """Environment's own per-step NaN check (a host sync each step): on, off, or auto (on for cpu, off on a GPU; the learner still checks observations, and reads the environment's record of non-finite states and contact overflows, once per rollout)."""
 
@@ -129,6 +128,27 @@ class TrainConfig:
     overwrite: bool = False
     """Start a fresh run in a --run-name folder that already holds a run, deleting that run's config.json, checkpoints, scalars.jsonl and TensorBoard events first; without it such a folder is refused (continue it with --resume instead)."""
 
+    def __post_init__(self) -> None:
+        if isinstance(self.env, dict):
+            self.env = EnvConfig(**self.env)
+        if not isinstance(self.env, EnvConfig):
+            raise ValueError(f"env must be a physics.config.EnvConfig, got {type(self.env).__name__}")
+        defaults = EnvConfig.__dataclass_fields__
+        for name in ("device", "seed"):
+            value, default = getattr(self.env, name), defaults[name].default
+            if value not in (default, getattr(self, name)):
+                raise ValueError(f"env.{name} must equal the run's {name} ({getattr(self, name)!r}) or be left at its "
+                                 f"default, got {value!r}; set TrainConfig.{name} (CLI: --{name}) instead")
+        # A copy, so the caller's EnvConfig is not changed; EnvConfig's own checks run in validate().
+        self.env = copy.copy(self.env)
+        self.env.device, self.env.seed = self.device, self.seed
+        self.env.check_nan = self.env_nan_check_enabled
+
+    @property
+    def num_envs(self) -> int:
+        """Environments of the run (``env.num_envs``)."""
+        return self.env.num_envs
+
     def validate(self) -> None:
         """Raise ValueError naming the bad field and its valid choices."""
         from rl.methods import METHODS
@@ -137,7 +157,7 @@ class TrainConfig:
         check_choice("schedule", self.schedule, ["adaptive", "fixed"])
         check_choice("env_check_nan", self.env_check_nan, ["auto", "on", "off"])
         check_choice("update_precision", self.update_precision, list(UPDATE_PRECISIONS))
-        for name in ("num_envs", "total_steps", "num_steps_per_env", "num_learning_epochs",
+        for name in ("total_steps", "num_steps_per_env", "num_learning_epochs",
                      "num_mini_batches", "log_interval", "save_interval"):
             check_number(name, getattr(self, name), 1, integer=True)
         if (self.num_envs * self.num_steps_per_env) % self.num_mini_batches:
@@ -168,12 +188,8 @@ class TrainConfig:
             raise ValueError("overwrite must be off with resume, got both; --resume continues a run, --overwrite "
                              "starts a fresh one over it: give one of them")
         check_device(self.device)
-        from physics.config import EnvConfig
-
-        # The environment's own checks (choices, ranges, episode length): the fields make_env passes.
-        EnvConfig(num_envs=self.num_envs, device=self.device, scenario=self.scenario, contact=self.contact,
-                  robot=self.robot, box_mass=self.box_mass, box_friction=self.box_friction,
-                  episode_length_s=self.episode_length_s, cuda_graph=self.cuda_graph)
+        # The environment's own checks (choices, ranges, episode length), on the values the run will use.
+        EnvConfig(**self.env.to_dict())
 
     @property
     def env_nan_check_enabled(self) -> bool:
@@ -182,21 +198,56 @@ class TrainConfig:
         return self.env_check_nan == "on"
 
     def to_dict(self) -> dict:
-        data = dataclasses.asdict(self)
+        """JSON-ready dict; ``env`` holds the environment's fields except :data:`RUN_OWNED_ENV_FIELDS`."""
+        data = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         data["hidden_dims"] = list(self.hidden_dims)
+        data["env"] = {k: v for k, v in self.env.to_dict().items() if k not in RUN_OWNED_ENV_FIELDS}
         return data
 
     @classmethod
+    def from_flat(cls, **options) -> "TrainConfig":
+        """Build from one flat set of options, as ``colf-mb train`` has them: the names of
+        :func:`option_fields` (run fields, and environment fields other than
+        :data:`RUN_OWNED_ENV_FIELDS`). Unknown names are a ``ValueError``."""
+        run_names = {f.name for f in dataclasses.fields(cls)} - {"env"}
+        env_names = {f.name for f in dataclasses.fields(EnvConfig)} - set(RUN_OWNED_ENV_FIELDS)
+        unknown = sorted(set(options) - run_names - env_names)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig options {unknown}; valid: {sorted(run_names | env_names)}")
+        env = EnvConfig(**{k: v for k, v in options.items() if k in env_names})
+        return cls(env=env, **{k: v for k, v in options.items() if k in run_names})
+
+    @classmethod
     def from_dict(cls, data: dict) -> "TrainConfig":
-        """Build from a saved dict; unknown keys are errors (a config from another version)."""
+        """Build from a saved dict; unknown keys are errors (a config from another version). Configs
+        saved before ``env`` existed (environment fields at the top level, :data:`LEGACY_ENV_FIELDS`)
+        load too."""
+        data = dict(data)
+        env = dict(data.pop("env", {}))
+        for name in LEGACY_ENV_FIELDS:
+            if name in data:
+                env.setdefault(name, data.pop(name))
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
+        env_names = {f.name for f in dataclasses.fields(EnvConfig)} - set(RUN_OWNED_ENV_FIELDS)
+        unknown += sorted(f"env.{k}" for k in set(env) - env_names)
         if unknown:
-            raise ValueError(f"unknown TrainConfig fields {unknown}; valid: {sorted(names)}")
-        data = dict(data)
+            raise ValueError(f"unknown TrainConfig fields {unknown}; valid: {sorted(names)} and env.{{{', '.join(sorted(env_names))}}}")
         if "hidden_dims" in data:
             data["hidden_dims"] = tuple(int(w) for w in data["hidden_dims"])
-        return cls(**data)
+        return cls(env=EnvConfig(**env), **data)
+
+
+def option_fields() -> list[tuple[type, dataclasses.Field]]:
+    """The (class, field) pairs behind ``colf-mb train``'s options, in order: TrainConfig's own
+    fields, with ``env`` replaced by EnvConfig's fields except :data:`RUN_OWNED_ENV_FIELDS`."""
+    out: list[tuple[type, dataclasses.Field]] = []
+    for field in dataclasses.fields(TrainConfig):
+        if field.name == "env":
+            out += [(EnvConfig, f) for f in dataclasses.fields(EnvConfig) if f.name not in RUN_OWNED_ENV_FIELDS]
+        else:
+            out.append((TrainConfig, field))
+    return out
 
 
 @functools.lru_cache(maxsize=None)
@@ -213,4 +264,4 @@ def field_docs(cls: type = TrainConfig) -> dict[str, str]:
     return docs
 
 
-__all__ = ["TrainConfig", "UPDATE_PRECISIONS", "field_docs", "resolve_update_precision"]
+__all__ = ["LEGACY_ENV_FIELDS", "RUN_OWNED_ENV_FIELDS", "TrainConfig", "UPDATE_PRECISIONS", "field_docs", "option_fields", "resolve_update_precision"]

@@ -7,6 +7,7 @@ syncs once per minibatch (NaN check, adaptive learning rate).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from datetime import datetime
@@ -26,14 +27,12 @@ ROLES = ("leader", "follower", "critic")
 
 
 def make_env(cfg: TrainConfig, seed: int):
-    """The TransportEnv that ``cfg`` describes."""
-    from physics import EnvConfig, TransportEnv
+    """The TransportEnv that ``cfg.env`` describes, its sampler seeded with ``seed``."""
+    import dataclasses
 
-    return TransportEnv(EnvConfig(num_envs=cfg.num_envs, device=cfg.device, scenario=cfg.scenario,
-                                  contact=cfg.contact, robot=cfg.robot, box_mass=cfg.box_mass,
-                                  box_friction=cfg.box_friction, seed=seed,
-                                  episode_length_s=cfg.episode_length_s, check_nan=cfg.env_nan_check_enabled,
-                                  cuda_graph=cfg.cuda_graph))
+    from physics import TransportEnv
+
+    return TransportEnv(dataclasses.replace(cfg.env, seed=seed))
 
 
 def default_run_name(cfg: TrainConfig) -> str:
@@ -179,7 +178,7 @@ class Runner:
         if total_steps is not None:
             cfg.total_steps = total_steps
         if device is not None:
-            cfg.device = device
+            cfg = dataclasses.replace(cfg, device=device, env=dataclasses.replace(cfg.env, device=device))
         if progress is not None:
             cfg.progress = progress
         run_dir = Path(payload["path"]).resolve().parent.parent

@@ -56,11 +56,12 @@ def checkpoint_for(method: str, seed: int, runs: Path, train_steps: int, num_env
         if seed == 0 and shipped.is_file():
             return shipped
         raise FileNotFoundError(f"no checkpoint for {method} seed {seed} in {runs} and training is off (--quick)")
+    from physics.config import EnvConfig
     from rl.config import TrainConfig
     from rl.runner import Runner
 
     # overwrite: a folder without checkpoints holds at most a run killed before its first one
-    Runner(TrainConfig(method=method, seed=seed, device=device, total_steps=train_steps, num_envs=num_envs,
+    Runner(TrainConfig(method=method, seed=seed, device=device, total_steps=train_steps, env=EnvConfig(num_envs=num_envs),
                        out=str(runs), run_name=run.name, overwrite=True)).learn()
     return run
 

@@ -34,7 +34,7 @@ def _cfg(tmp_path, iterations=2, **kw):
                 total_steps=NUM_ENVS * STEPS * iterations, out=str(tmp_path), run_name="run", progress=False,
                 save_interval=1, hidden_dims=(16, 16))
     base.update(kw)
-    return TrainConfig(**base)
+    return TrainConfig.from_flat(**base)
 
 
 def _trained_run(tmp_path, iterations=2, **kw):
@@ -144,7 +144,7 @@ def test_every_command_checks_device_before_starting(command):
     ("gamma", 0.0, r"gamma must be a finite number in \(0, 1\], got 0\.0"),
     ("gae_lambda", 1.5, r"gae_lambda must be a finite number in \[0, 1\], got 1\.5"),
     ("seed", -3, r"seed must be an integer >= 0, got -3"),
-    ("num_envs", 0, r"num_envs must be an integer >= 1, got 0"),
+    ("num_envs", 0, r"num_envs must be a positive integer, got 0"),
     ("episode_length_s", 0.001, r"episode_length_s must be at least one control step \(0\.02 s at control_hz=50\), got 0\.001"),
     ("box_mass", -1.0, r"box_mass must be a positive finite number"),
     ("scenario", "moon", r"valid choices: train, one_goal"),
@@ -154,7 +154,7 @@ def test_every_command_checks_device_before_starting(command):
 ])
 def test_train_config_fields_are_range_checked(field, value, message):
     with pytest.raises(ValueError, match=message):
-        TrainConfig(**{field: value}).validate()
+        TrainConfig.from_flat(**{field: value}).validate()
 
 
 def test_positive_ce_coef_needs_a_colf_method():

@@ -7,7 +7,8 @@ from typer.testing import CliRunner
 
 from colf_mb.cli import app
 from rl import checkpoint as ckpt
-from rl.config import TrainConfig, field_docs
+from physics.config import EnvConfig
+from rl.config import RUN_OWNED_ENV_FIELDS, TrainConfig, field_docs, option_fields
 
 cli = CliRunner()
 SMALL = ["--num-envs", "4", "--num-steps-per-env", "4", "--num-mini-batches", "2", "--num-learning-epochs", "1",
@@ -19,14 +20,40 @@ def test_every_config_field_is_an_option_with_its_docstring():
 
     train = typer.main.get_command(app).commands["train"]
     options = {p.name: p for p in train.params if p.name != "ctx"}
-    docs = field_docs(TrainConfig)
-    assert set(docs) == set(TrainConfig.__dataclass_fields__) == set(options) - {"help"}
+    docs = {f.name: field_docs(owner)[f.name] for owner, f in option_fields()}
+    env_fields = set(EnvConfig.__dataclass_fields__) - set(RUN_OWNED_ENV_FIELDS)
+    run_fields = set(TrainConfig.__dataclass_fields__) - {"env"}
+    assert not env_fields & run_fields  # one option name, one field
+    assert set(docs) == run_fields | env_fields == set(options) - {"help"}
     for name, doc in docs.items():
         assert "--" + name.replace("_", "-") in options[name].opts
         # help text is the docstring ("[" escaped for rich markup; tuples get a format hint)
         assert options[name].help.replace("\\[", "[").startswith(doc)
     result = cli.invoke(app, ["train", "--help"], env={"COLUMNS": "200"})
-    assert result.exit_code == 0 and "Box mass [kg]." in result.output
+    assert result.exit_code == 0 and "Box mass [kg]." in result.output and "--collision-interval" in result.output
+
+
+def test_environment_options_reach_the_environment_config():
+    cfg = TrainConfig.from_flat(num_envs=64, scenario="one_goal", substeps=2, collision_interval=2, seed=4, device="cpu")
+    cfg.validate()
+    assert (cfg.num_envs, cfg.env.scenario, cfg.env.substeps, cfg.env.seed, cfg.env.device) == (64, "one_goal", 2, 4, "cpu")
+    assert "device" not in cfg.to_dict()["env"] and cfg.to_dict()["env"]["substeps"] == 2
+    assert TrainConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ValueError, match="unknown TrainConfig options"):
+        TrainConfig.from_flat(num_env=64)
+    with pytest.raises(ValueError, match=r"env.seed must equal the run's seed \(0\) or be left at its default, got 5"):
+        TrainConfig(env=EnvConfig(seed=5))
+
+
+def test_a_config_saved_before_the_nested_environment_loads():
+    # config.json as runs wrote it before TrainConfig held an EnvConfig: environment fields at the top.
+    flat = dict(method="colf", seed=2, num_envs=512, scenario="train", contact="attached", robot="base", box_mass=9.0,
+                box_friction=0.4, episode_length_s=12.0, cuda_graph=False, hidden_dims=[64, 64])
+    cfg = TrainConfig.from_dict(flat)
+    assert (cfg.num_envs, cfg.env.contact, cfg.env.box_mass, cfg.env.box_friction, cfg.env.episode_length_s,
+            cfg.env.cuda_graph, cfg.env.seed, cfg.hidden_dims) == (512, "attached", 9.0, 0.4, 12.0, False, 2, (64, 64))
+    with pytest.raises(ValueError, match=r"unknown TrainConfig fields \['env.gravity'\]"):
+        TrainConfig.from_dict({"method": "colf", "env": {"gravity": 1.0}})
 
 
 def test_unknown_option_and_bad_values_are_errors():

@@ -44,7 +44,7 @@ def test_short_colf_run_raises_r_obj(tmp_path, monkeypatch):
     # A test-only scenario, removed again after the test (the registry has no public removal).
     monkeypatch.setitem(scenarios._REGISTRY, "rl_test_push_ahead",
                         Scenario("rl_test_push_ahead", 1, False, _push_ahead, "leader behind the box, goal ahead"))
-    cfg = TrainConfig(method="colf", scenario="rl_test_push_ahead", num_envs=128, total_steps=170_000, seed=0,
+    cfg = TrainConfig.from_flat(method="colf", scenario="rl_test_push_ahead", num_envs=128, total_steps=170_000, seed=0,
                       episode_length_s=3.0, box_mass=4.0, box_friction=0.3, torch_threads=1, progress=False,
                       out=str(tmp_path), run_name="learn", save_interval=1000)
     runner = Runner(cfg)

@@ -34,7 +34,7 @@ def test_cross_entropy_is_batch_mean_and_matches_torch_normal():
 
 def _algorithm_and_batch(method="colf", samples=32, update_precision="float32"):
     torch.manual_seed(0)
-    cfg = TrainConfig(method=method, num_envs=samples, num_steps_per_env=1, num_mini_batches=1,
+    cfg = TrainConfig.from_flat(method=method, num_envs=samples, num_steps_per_env=1, num_mini_batches=1,
                       update_precision=update_precision)
     model = ckpt.build_model(cfg, DIMS)
     alg = MAPPO(model, cfg, ce_coef=0.03 if method == "colf" else 0.0)

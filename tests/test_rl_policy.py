@@ -16,7 +16,7 @@ NUM_ENVS = 4
 
 def _checkpoint(tmp_path, method, env=None, iterations=0):
     env = env or TransportEnv(EnvConfig(num_envs=NUM_ENVS, seed=0))
-    cfg = TrainConfig(method=method, num_envs=NUM_ENVS, num_steps_per_env=8, num_mini_batches=2, num_learning_epochs=1,
+    cfg = TrainConfig.from_flat(method=method, num_envs=NUM_ENVS, num_steps_per_env=8, num_mini_batches=2, num_learning_epochs=1,
                       total_steps=max(iterations, 1) * NUM_ENVS * 8, out=str(tmp_path), run_name=method,
                       progress=False, seed=1)
     runner = Runner(cfg, env=env)

@@ -17,7 +17,7 @@ def _cfg(tmp_path, iterations=2, **kw):
                 total_steps=NUM_ENVS * STEPS * iterations, out=str(tmp_path), run_name="run", progress=False,
                 save_interval=1, hidden_dims=(32, 32), seed=3)
     base.update(kw)
-    return TrainConfig(**base)
+    return TrainConfig.from_flat(**base)
 
 
 class RecordingEnv(PointTransportEnv):
@@ -115,7 +115,7 @@ def test_bad_config_is_refused_with_choices():
     with pytest.raises(ValueError, match="valid choices: colf, colf_no_aac, colf_no_ce, mappo, mappo_aac"):
         TrainConfig(method="ppo").validate()
     with pytest.raises(ValueError, match="divisible"):
-        TrainConfig(num_envs=5, num_steps_per_env=3, num_mini_batches=4).validate()
+        TrainConfig.from_flat(num_envs=5, num_steps_per_env=3, num_mini_batches=4).validate()
     with pytest.raises(ValueError, match="unknown TrainConfig fields"):
         TrainConfig.from_dict({"method": "colf", "lr": 1.0})
     with pytest.raises(ValueError, match="update_precision.*valid choices: auto, float32, bfloat16"):

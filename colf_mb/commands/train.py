@@ -1,15 +1,14 @@
 """``colf-mb train``, ``colf-mb eval`` and ``colf-mb export policy``.
 
-``train``'s options are generated from :class:`rl.config.TrainConfig`: one option per field, its
-help text the field's docstring, so the dataclass stays the single source of hyperparameters.
+``train``'s options are generated from :class:`rl.config.TrainConfig` and the
+:class:`physics.config.EnvConfig` it holds (:func:`rl.config.option_fields`): one option per field,
+its help text the field's docstring, so the dataclasses stay the single source of hyperparameters.
 Heavy imports (torch, physics) happen inside the commands.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import inspect
-import json
 import warnings
 from typing import Annotated
 
@@ -41,8 +40,8 @@ def _config_from_options(options: dict):
 
     values = dict(options)
     values["hidden_dims"] = _parse_widths(values["hidden_dims"])
-    cfg = TrainConfig(**values)
     try:
+        cfg = TrainConfig.from_flat(**values)
         cfg.validate()
     except ValueError as error:
         raise typer.BadParameter(str(error)) from None
@@ -88,14 +87,13 @@ def train(ctx: typer.Context, **options) -> None:
 
 
 def _train_signature() -> inspect.Signature:
-    from rl.config import TrainConfig, field_docs
+    from rl.config import field_docs, option_fields
 
-    docs = field_docs(TrainConfig)
     params = [inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=typer.Context)]
-    for field in dataclasses.fields(TrainConfig):
+    for owner, field in option_fields():
         cli_type = _CLI_TYPES[field.type]
         default = field.default
-        help_text = docs.get(field.name, "")
+        help_text = field_docs(owner).get(field.name, "")
         if field.type == "tuple[int, ...]":
             default = ",".join(str(w) for w in default)
             help_text += " Comma-separated."
