@@ -16,6 +16,7 @@ from torch import nn
 
 from rl.checks import raise_if_nonfinite
 from rl.config import TrainConfig, resolve_update_precision
+from rl.distributed import Local
 from rl.networks import ActorCritic, gaussian_entropy, gaussian_log_prob
 from rl.storage import RolloutStorage
 
@@ -51,12 +52,15 @@ def _as_float32(x: torch.Tensor | None) -> torch.Tensor | None:
 
 
 class MAPPO:
-    """PPO trainer of an :class:`ActorCritic`; ``ce_coef`` is the method's lambda."""
+    """PPO trainer of an :class:`ActorCritic`; ``ce_coef`` is the method's lambda. ``group``
+    (:mod:`rl.distributed`) makes the update data-parallel: gradients, loss statistics, advantage
+    and value statistics over all ranks; default: one process."""
 
-    def __init__(self, model: ActorCritic, cfg: TrainConfig, ce_coef: float):
+    def __init__(self, model: ActorCritic, cfg: TrainConfig, ce_coef: float, group: Local | None = None):
         if ce_coef > 0 and not model.follower.aux_action_dim:
             raise ValueError("ce_coef > 0 needs a follower with the auxiliary leader-action head")
         self.model, self.cfg, self.ce_coef = model, cfg, ce_coef
+        self.group = group if group is not None else Local()
         self.learning_rate = cfg.learning_rate
         # the precision the update's network passes run in (``auto`` resolved for this device)
         self.update_precision = resolve_update_precision(cfg.update_precision, str(next(model.parameters()).device))
@@ -137,12 +141,13 @@ class MAPPO:
         """Run the PPO epochs on a rollout whose returns are computed; mean losses and diagnostics.
 
         One host sync per minibatch: the NaN check of the losses and gradient norms (before the
-        optimiser step) and the adaptive learning rate read the same small tensor.
+        optimiser step) and the adaptive learning rate read the same small tensor. With several
+        ranks, one all-reduce per minibatch averages the gradients and the loss statistics.
         """
-        cfg = self.cfg
-        self.model.value_normalizer.update(storage.returns)
+        cfg, group = self.cfg, self.group
+        self.model.value_normalizer.update(storage.returns, average=group.mean)
         advantages = storage.advantages.flatten(0, 1)
-        adv_mean, adv_std = advantages.mean(0), advantages.std(0)
+        adv_mean, adv_std = group.mean_std(advantages)
         groups = {"leader": self.model.leader, "follower": self.model.follower, "critic": self.model.critic}
         sums: dict[str, float] = {}
         count = 0
@@ -151,9 +156,11 @@ class MAPPO:
             total = self.total_loss(losses)
             self.optimizer.zero_grad(set_to_none=True)
             total.backward()
+            loss_stats = group.average_gradients(self.model.parameters(),
+                                                 torch.stack([value.detach() for value in losses.values()]))
             grad_norms = {f"grad_norm_{name}": nn.utils.clip_grad_norm_(module.parameters(), cfg.max_grad_norm)
                           for name, module in groups.items()}
-            stats = {name: value.detach() for name, value in losses.items()} | grad_norms
+            stats = dict(zip(losses, loss_stats.unbind())) | grad_norms
             values = dict(zip(stats, torch.stack(list(stats.values())).tolist()))
             raise_if_nonfinite(values, f"PPO update, minibatch {count} of this iteration")
             self.optimizer.step()

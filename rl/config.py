@@ -63,6 +63,8 @@ class TrainConfig:
     """Run folder name inside --out; empty: <method>_seed<seed>_<time>."""
     torch_threads: int = 0
     """torch.set_num_threads for CPU training; 0 leaves torch's default."""
+    distributed: bool = False
+    """Data-parallel training under torchrun (torch.distributed): each of the WORLD_SIZE processes runs num_envs environments and a copy of the networks, on cuda:<LOCAL_RANK> with --device cuda or on the CPU (gloo) with --device cpu; gradients, normaliser statistics and the adaptive learning rate's KL are averaged over ranks, total_steps counts all ranks' env-steps, rank 0 alone writes the run folder and the console (see rl/distributed.py)."""
 
     # --- environment -------------------------------------------------------------------------
     env: EnvConfig = dataclasses.field(default_factory=EnvConfig)

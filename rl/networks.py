@@ -55,14 +55,17 @@ class RunningNormalizer(nn.Module):
         return (x - self.mean) / torch.sqrt(self.var + self.eps)
 
     @torch.no_grad()
-    def update(self, x: torch.Tensor) -> None:
-        """Fold a batch [B, dim] into the statistics (no host sync)."""
+    def update(self, x: torch.Tensor, moments=None) -> None:
+        """Fold a batch [B, dim] into the statistics (no host sync). ``moments(x)`` -> (count, mean,
+        biased variance) of the batch; default: this batch's own (with several ranks:
+        :meth:`rl.distributed.ProcessGroup.moments`, all ranks' batches)."""
         if not self.enabled:
             return
         x = x.reshape(-1, self.mean.shape[0])
-        n = float(x.shape[0])
-        batch_mean = x.mean(0)
-        batch_var = x.var(0, unbiased=False)
+        if moments is None:
+            n, batch_mean, batch_var = float(x.shape[0]), x.mean(0), x.var(0, unbiased=False)
+        else:
+            n, batch_mean, batch_var = moments(x)
         total = self.count + n
         delta = batch_mean - self.mean
         self.mean += delta * (n / total)
@@ -93,9 +96,14 @@ class ValueNormalizer(nn.Module):
         return torch.where(started, mean, 0.0), torch.where(started, var, 1.0)
 
     @torch.no_grad()
-    def update(self, targets: torch.Tensor) -> None:
-        self.running_mean.mul_(self.beta).add_((1 - self.beta) * targets.mean())
-        self.running_mean_sq.mul_(self.beta).add_((1 - self.beta) * targets.square().mean())
+    def update(self, targets: torch.Tensor, average=None) -> None:
+        """Fold the mean and mean square of ``targets`` into the statistics; ``average`` (e.g.
+        :meth:`rl.distributed.ProcessGroup.mean`) turns this rank's two numbers into all ranks'."""
+        moments = torch.stack([targets.mean(), targets.square().mean()])
+        if average is not None:
+            moments = average(moments)
+        self.running_mean.mul_(self.beta).add_((1 - self.beta) * moments[0])
+        self.running_mean_sq.mul_(self.beta).add_((1 - self.beta) * moments[1])
         self.debias.mul_(self.beta).add_(1 - self.beta)
 
     def normalize(self, values: torch.Tensor) -> torch.Tensor:
@@ -178,7 +186,9 @@ class ActorCritic(nn.Module):
 
     @torch.no_grad()
     def update_normalizers(self, leader_obs: torch.Tensor, follower_obs: torch.Tensor,
-                           critic_obs: torch.Tensor) -> None:
-        self.leader.normalizer.update(leader_obs)
-        self.follower.normalizer.update(follower_obs)
-        self.critic.normalizer.update(critic_obs)
+                           critic_obs: torch.Tensor, moments=None) -> None:
+        """Fold a rollout's inputs into the running observation statistics (``moments``: see
+        :meth:`RunningNormalizer.update`)."""
+        self.leader.normalizer.update(leader_obs, moments)
+        self.follower.normalizer.update(follower_obs, moments)
+        self.critic.normalizer.update(critic_obs, moments)

@@ -2,7 +2,8 @@
 
 Everything stays on ``cfg.device``. The rollout loop has no host sync; statistics accumulate in
 device tensors and are read once per ``log_interval`` iterations (one ``tolist``), and the update
-syncs once per minibatch (NaN check, adaptive learning rate).
+syncs once per minibatch (NaN check, adaptive learning rate). With ``cfg.distributed`` the process
+is one rank of a torchrun run; what the ranks share lives in :mod:`rl.distributed`.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from rl import run_folder
 from rl.algorithm import MAPPO
 from rl.checks import RolloutFiniteMonitor
 from rl.config import TrainConfig
+from rl.distributed import Local, ProcessGroup, check_launch, rank_seed, resolve_device
 from rl.methods import get_method, resolve_ce_coef, select, source_dim
 from rl.storage import RolloutStorage
 
@@ -85,17 +87,22 @@ class EpisodeStats:
         self._add("count/truncated", (truncated & ~terminated).float().sum())
         self.steps += 1
 
-    def read_and_reset(self) -> dict[str, float]:
-        """Means: per-step terms over steps, episode sums over finished episodes (one host sync)."""
+    def read_and_reset(self, group: Local | None = None) -> dict[str, float]:
+        """Means: per-step terms over steps, episode sums over finished episodes (one host sync);
+        with ``group`` (:mod:`rl.distributed`) over all ranks' environments."""
         if not self.sums:
             return {}
         names = list(self.sums)
-        values = dict(zip(names, torch.stack([self.sums[n] for n in names]).tolist()))
+        stacked = torch.stack([self.sums[n] for n in names])
+        ranks = 1
+        if group is not None:
+            stacked, ranks = group.sum(stacked), group.world_size
+        values = dict(zip(names, stacked.tolist()))
         episodes = values["count/episodes"]
         out = {}
         for name, value in values.items():
             if name.startswith("step/"):
-                out[name] = value / max(self.steps, 1)
+                out[name] = value / (max(self.steps, 1) * ranks)
             elif name.startswith("episode/") and episodes > 0:
                 out[name] = value / episodes
             elif name.startswith("count/"):
@@ -107,13 +114,36 @@ class EpisodeStats:
 
 
 class Runner:
-    """Trains one method on one environment; ``learn()`` runs until ``cfg.total_steps``."""
+    """Trains one method on one environment; ``learn()`` runs until ``cfg.total_steps``.
 
-    def __init__(self, cfg: TrainConfig, env=None, resume_payload: dict | None = None):
+    With ``cfg.distributed`` this process is one rank of a torchrun run (``group``: its
+    :class:`rl.distributed.ProcessGroup`, joined from torchrun's environment when not given): it
+    steps its own ``num_envs`` environments on ``cuda:<LOCAL_RANK>`` (or the CPU), ``total_steps``
+    and ``env_steps`` count every rank's env-steps, and rank 0 alone writes the run folder and the
+    console. ``env`` (tests) replaces the TransportEnv of this rank.
+    """
+
+    def __init__(self, cfg: TrainConfig, env=None, resume_payload: dict | None = None, group: Local | None = None):
+        if cfg.distributed:
+            group = group if group is not None else ProcessGroup.from_environment()
+            device = resolve_device(cfg.device, group.local_rank, torch.cuda.device_count())
+            if device != cfg.device:
+                cfg = dataclasses.replace(cfg, device=device, env=dataclasses.replace(cfg.env, device=device))
+            if device.startswith("cuda"):
+                torch.cuda.set_device(device)
+        else:
+            check_launch()
+            group = Local()
         cfg.validate()
+        self.group = group
         self.run_dir = Path(cfg.out) / (cfg.run_name or default_run_name(cfg))
-        if resume_payload is None:  # before the environment is built: refuse early
+        if resume_payload is None and group.is_main:  # before the environment is built: refuse early
             run_folder.check_fresh(self.run_dir, cfg.overwrite)
+        if resume_payload is not None and resume_payload.get("world_size", 1) != group.world_size:
+            saved = resume_payload.get("world_size", 1)
+            raise ValueError(f"resume must run on the world size the checkpoint was trained on ({saved} rank(s)), got "
+                             f"{group.world_size}; " + (f"resume it with --distributed under torchrun, {saved} processes in all"
+                                                        if saved > 1 else "resume it without torchrun and --distributed"))
         self.cfg = cfg
         self.spec = get_method(cfg.method)
         self.ce_coef = resolve_ce_coef(self.spec, cfg.ce_coef)
@@ -121,38 +151,43 @@ class Runner:
         if cfg.torch_threads > 0:
             torch.set_num_threads(cfg.torch_threads)
         self.iteration, self.env_steps = 0, 0
-        torch.manual_seed(cfg.seed)
+        self.seed = rank_seed(cfg.seed, group.rank)  # the run's seed on rank 0
+        torch.manual_seed(self.seed)
         self.generator = torch.Generator(device=self.device)
-        self.generator.manual_seed(cfg.seed)
+        self.generator.manual_seed(self.seed)
         if resume_payload is not None:
             self.iteration, self.env_steps = resume_payload["iteration"], resume_payload["env_steps"]
         # A resumed run gets a fresh environment; a different seed keeps it from replaying the
         # initial states of the first segment.
-        self.env = env if env is not None else make_env(cfg, seed=cfg.seed + self.iteration)
+        self.env = env if env is not None else make_env(cfg, seed=self.seed + self.iteration)
         if self.env.num_envs != cfg.num_envs:
             raise ValueError(f"environment has {self.env.num_envs} envs, config says {cfg.num_envs}")
         self.sources = {"leader": self.spec.leader_obs, "follower": self.spec.follower_obs,
                         "critic": self.spec.critic_obs}
         self.input_dims = {role: source_dim(self.env.obs_dims, src) for role, src in self.sources.items()}
         self.model = ckpt.build_model(cfg, self.input_dims).to(self.device)
-        self.algorithm = MAPPO(self.model, cfg, self.ce_coef)
+        self.algorithm = MAPPO(self.model, cfg, self.ce_coef, group)
         self.storage = RolloutStorage(cfg.num_steps_per_env, cfg.num_envs, self.input_dims, device=self.device)
         self.monitor = RolloutFiniteMonitor(self.device)
         self.stats = EpisodeStats(cfg.num_envs, self.device)
         if resume_payload is not None:
             self._restore(resume_payload)
-        elif cfg.overwrite:
+        elif cfg.overwrite and group.is_main:
             run_folder.clear(self.run_dir)
+        group.broadcast_module(self.model)  # every rank starts from rank 0's parameters
         self.writer = None
 
     # --- checkpoints ---------------------------------------------------------------------------
     def state(self) -> dict:
+        """The checkpoint payload (with several ranks a collective: it gathers their random states)."""
+        rng = {"torch": torch.get_rng_state(), "generator": self.generator.get_state()}
         return {"format_version": ckpt.FORMAT_VERSION, "config": self.cfg.to_dict(), "method": self.cfg.method,
                 "ce_coef": self.ce_coef, "input_dims": self.input_dims, "sources": self.sources,
                 "action_limit": self.env.action_limit.detach().cpu().tolist(), "dt": float(self.env.dt),
-                "iteration": self.iteration, "env_steps": self.env_steps, "model": self.model.state_dict(),
-                "optimizer": self.algorithm.optimizer.state_dict(), "learning_rate": self.algorithm.learning_rate,
-                "rng": {"torch": torch.get_rng_state(), "generator": self.generator.get_state()}}
+                "iteration": self.iteration, "env_steps": self.env_steps, "world_size": self.group.world_size,
+                "model": self.model.state_dict(), "optimizer": self.algorithm.optimizer.state_dict(),
+                "learning_rate": self.algorithm.learning_rate, "rng": rng,
+                "rank_rng": self.group.gather_object(rng)}
 
     def _restore(self, payload: dict) -> None:
         ckpt.load_weights(self.model, payload["model"], payload)
@@ -160,30 +195,45 @@ class Runner:
         self.algorithm.learning_rate = payload["learning_rate"]
         for group in self.algorithm.optimizer.param_groups:
             group["lr"] = payload["learning_rate"]
-        torch.set_rng_state(payload["rng"]["torch"].cpu())
-        self.generator.set_state(payload["rng"]["generator"].cpu())
+        rng = payload["rank_rng"][self.group.rank] if "rank_rng" in payload else payload["rng"]
+        torch.set_rng_state(rng["torch"].cpu())
+        self.generator.set_state(rng["generator"].cpu())
 
     def save(self, final: bool = False) -> Path:
-        path = ckpt.save_atomic(self.state(), self.run_dir / "checkpoints" / ckpt.checkpoint_name(self.iteration))
-        if final:
-            ckpt.save_atomic(self.state(), self.run_dir / "checkpoints" / "final.pt")
+        """Write ``model_<iteration>.pt`` (and ``final.pt``) from rank 0; every rank must call it."""
+        state = self.state()
+        path = self.run_dir / "checkpoints" / ckpt.checkpoint_name(self.iteration)
+        if self.group.is_main:
+            ckpt.save_atomic(state, path)
+            if final:
+                ckpt.save_atomic(state, self.run_dir / "checkpoints" / "final.pt")
         return path
 
     @classmethod
     def resume(cls, path: str | Path, total_steps: int | None = None, device: str | None = None,
-               progress: bool | None = None, env=None) -> "Runner":
-        """Continue the run of checkpoint ``path`` (file or run folder) in its own folder."""
-        payload = ckpt.load(path, device=device or "cpu", fallback=True)  # warns if it skips a corrupt latest checkpoint
+               progress: bool | None = None, env=None, distributed: bool = False,
+               group: Local | None = None) -> "Runner":
+        """Continue the run of checkpoint ``path`` (file or run folder) in its own folder.
+        ``distributed``: one rank of a torchrun run; rank 0 reads the checkpoint and sends it to
+        the others, and the world size must be the checkpoint's."""
+        if distributed:
+            group = group if group is not None else ProcessGroup.from_environment()
+            payload = _load_on_main(group, path)
+        else:
+            payload = ckpt.load(path, device=device or "cpu", fallback=True)  # warns if it skips a corrupt latest checkpoint
         cfg = ckpt.config_from_checkpoint(payload)
         if total_steps is not None:
             cfg.total_steps = total_steps
+        if device is None and distributed:  # each rank resolves it to its own GPU
+            device = "cuda" if cfg.device.startswith("cuda") else "cpu"
+        cfg = dataclasses.replace(cfg, distributed=distributed)
         if device is not None:
             cfg = dataclasses.replace(cfg, device=device, env=dataclasses.replace(cfg.env, device=device))
         if progress is not None:
             cfg.progress = progress
         run_dir = Path(payload["path"]).resolve().parent.parent
         cfg.out, cfg.run_name = str(run_dir.parent), run_dir.name
-        return cls(cfg, env=env, resume_payload=payload)
+        return cls(cfg, env=env, resume_payload=payload, group=group)
 
     # --- rollout -------------------------------------------------------------------------------
     def inputs(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
@@ -252,13 +302,32 @@ class Runner:
             check()
 
     def explained_variance(self) -> torch.Tensor:
+        """1 - Var(returns - values) / Var(returns) over the rollout (all ranks')."""
         returns, values = self.storage.returns, self.storage.values
-        return 1.0 - (returns - values).var() / returns.var().clamp(min=1e-8)
+        _, std = self.group.mean_std(torch.stack([returns - values, returns], -1).flatten(0, 1))
+        return 1.0 - std[0].square() / std[1].square().clamp(min=1e-8)
 
     # --- training loop -------------------------------------------------------------------------
     @property
     def steps_per_iteration(self) -> int:
-        return self.cfg.num_envs * self.cfg.num_steps_per_env
+        """Env-steps of one iteration, summed over ranks."""
+        return self.cfg.num_envs * self.cfg.num_steps_per_env * self.group.world_size
+
+    def update(self) -> dict[str, float]:
+        """One PPO update on the stored rollout, then the running observation statistics (all
+        ranks' rollouts); returns the update's mean losses and diagnostics."""
+        losses = self.algorithm.update(self.storage, self.generator)
+        # Statistics change only between iterations, so collection and update of one
+        # rollout see the same normalised inputs (the PPO ratio starts at exactly 1).
+        self.model.update_normalizers(*(self.storage.obs[role].flatten(0, 1) for role in ROLES),
+                                      moments=self.group.moments)
+        return losses
+
+    def _out_of_time(self, deadline: float) -> bool:
+        """Past ``deadline`` (``max_wall_s``); the ranks stop together, when the first of them is past it."""
+        if deadline == float("inf"):
+            return False
+        return self.group.any(time.perf_counter() >= deadline)
 
     def _open_logs(self) -> None:
         from torch.utils.tensorboard import SummaryWriter
@@ -273,29 +342,28 @@ class Runner:
         """Train until ``total_steps``; returns the last logged scalars."""
         from tqdm import tqdm
 
-        cfg = self.cfg
-        self._open_logs()
+        cfg, main = self.cfg, self.group.is_main
+        if main:
+            self._open_logs()
         obs = self.env.reset()
         if cfg.randomize_episode_start:
             self._randomize_episode_start()
         target_iterations = -(-cfg.total_steps // self.steps_per_iteration)
+        ranks = f", {self.group.world_size} ranks" if self.group.world_size > 1 else ""
         bar = tqdm(total=target_iterations * self.steps_per_iteration, initial=self.env_steps, unit="step",
-                   unit_scale=True, disable=not cfg.progress, desc=f"{cfg.method} seed {cfg.seed}")
+                   unit_scale=True, disable=not (cfg.progress and main), desc=f"{cfg.method} seed {cfg.seed}{ranks}")
         logged: dict[str, float] = {}
         last_time, last_steps = time.perf_counter(), self.env_steps
         deadline = time.perf_counter() + cfg.max_wall_s if cfg.max_wall_s > 0 else float("inf")
         try:
-            while self.iteration < target_iterations and time.perf_counter() < deadline:
+            while self.iteration < target_iterations and not self._out_of_time(deadline):
                 start = time.perf_counter()
                 obs = self.collect(obs)
                 self.monitor.raise_if_bad(self.iteration)
                 self._check_env_health()
                 explained_variance = self.explained_variance()
                 collected = time.perf_counter()
-                losses = self.algorithm.update(self.storage, self.generator)
-                # Statistics change only between iterations, so collection and update of one
-                # rollout see the same normalised inputs (the PPO ratio starts at exactly 1).
-                self.model.update_normalizers(*(self.storage.obs[role].flatten(0, 1) for role in ROLES))
+                losses = self.update()
                 self.iteration += 1
                 self.env_steps += self.steps_per_iteration
                 bar.update(self.steps_per_iteration)
@@ -312,12 +380,14 @@ class Runner:
             self.save(final=True)
         finally:
             bar.close()
-            self.writer.close()
+            if self.writer is not None:
+                self.writer.close()
         return logged
 
     def _log(self, losses: dict[str, float], explained_variance: torch.Tensor, wall_s: float, steps: int,
              collect_s: float, update_s: float) -> dict[str, float]:
-        scalars = self.stats.read_and_reset()
+        """The logged scalars (all ranks': every rank calls this), written by rank 0."""
+        scalars = self.stats.read_and_reset(self.group)
         scalars["value/explained_variance"] = float(explained_variance)
         for name, value in losses.items():
             group = "loss" if not name.startswith(("approx_kl", "clip_fraction", "grad_norm", "learning_rate")) \
@@ -328,9 +398,26 @@ class Runner:
         scalars["perf/steps_per_s"] = steps / max(wall_s, 1e-9)
         scalars["perf/collect_s"], scalars["perf/update_s"] = collect_s, update_s
         scalars["train/iteration"] = self.iteration
+        if not self.group.is_main:
+            return scalars
         for name, value in scalars.items():
             self.writer.add_scalar(name, value, self.env_steps)
         # the same scalars as JSON lines: learning curves without a TensorBoard reader
         with open(self.run_dir / "scalars.jsonl", "a") as f:
             f.write(json.dumps({"env_steps": self.env_steps, **scalars}) + "\n")
         return scalars
+
+
+def _load_on_main(group: Local, path: str | Path) -> dict:
+    """Rank 0 reads the checkpoint (to the CPU) and sends it to every rank; an unusable one raises
+    the same error on every rank."""
+    reply = None
+    if group.is_main:
+        try:
+            reply = ("payload", ckpt.load(path, device="cpu", fallback=True))
+        except (ValueError, OSError) as error:
+            reply = ("error", error)
+    kind, value = group.broadcast_object(reply)
+    if kind == "error":
+        raise value
+    return value

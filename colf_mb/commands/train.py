@@ -20,7 +20,7 @@ from colf_mb.jsonout import dumps
 # CLI type of each TrainConfig annotation (the dataclass uses postponed annotations: strings).
 _CLI_TYPES = {"str": str, "int": int, "float": float, "bool": bool, "tuple[int, ...]": str}
 # Options a resumed run may change; everything else is the saved run's configuration.
-_RESUME_OVERRIDES = {"total_steps", "device", "progress", "torch_threads", "resume"}
+_RESUME_OVERRIDES = {"total_steps", "device", "progress", "torch_threads", "resume", "distributed"}
 
 
 def _option_name(field_name: str) -> str:
@@ -54,7 +54,9 @@ def _explicit_options(ctx: typer.Context, names) -> list[str]:
 
 
 def train(ctx: typer.Context, **options) -> None:
-    """Train a MAPPO/CoLF policy pair on the transport environment (every option: a TrainConfig field)."""
+    """Train a MAPPO/CoLF policy pair on the transport environment (every option: a TrainConfig field).
+
+    Data-parallel over several GPUs or hosts: torchrun --nproc_per_node=N -m colf_mb train ... --distributed."""
     from rl.checkpoint import CheckpointFallbackWarning
     from rl.runner import Runner
 
@@ -73,17 +75,26 @@ def train(ctx: typer.Context, **options) -> None:
             runner = Runner.resume(options["resume"],
                                    total_steps=options["total_steps"] if "total_steps" in given else None,
                                    device=options["device"] if "device" in given else None,
-                                   progress=options["progress"] if "progress" in given else None)
+                                   progress=options["progress"] if "progress" in given else None,
+                                   distributed=options["distributed"])
         for warning in caught:  # announced fallbacks to an earlier checkpoint: one line each
             typer.echo(f"warning: {warning.message}", err=True)
     else:
         runner = Runner(_config_from_options(options))
-    typer.echo(f"run folder: {runner.run_dir}  (iteration {runner.iteration}, {runner.env_steps} env-steps so far)")
-    logged = runner.learn()
-    typer.echo(dumps({"final_checkpoint": str(runner.run_dir / "checkpoints" / "final.pt"),
-                           "env_steps": runner.env_steps, "iteration": runner.iteration,
-                           "steps_per_s": logged.get("perf/steps_per_s"),
-                           "r_obj_per_step": logged.get("step/r_obj")}))
+    main = runner.group.is_main  # with --distributed, rank 0 alone prints
+    try:
+        if main:
+            typer.echo(f"run folder: {runner.run_dir}  (iteration {runner.iteration}, {runner.env_steps} env-steps so far"
+                       + (f", {runner.group.world_size} ranks)" if runner.group.world_size > 1 else ")"))
+        logged = runner.learn()
+    finally:
+        runner.group.close()
+    if main:
+        typer.echo(dumps({"final_checkpoint": str(runner.run_dir / "checkpoints" / "final.pt"),
+                          "env_steps": runner.env_steps, "iteration": runner.iteration,
+                          "world_size": runner.group.world_size,
+                          "steps_per_s": logged.get("perf/steps_per_s"),
+                          "r_obj_per_step": logged.get("step/r_obj")}))
 
 
 def _train_signature() -> inspect.Signature:
