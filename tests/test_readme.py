@@ -16,7 +16,8 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 
 
 def _readme_commands() -> list[str]:
-    """``colf-mb ...`` commands of the README's bash blocks (after ``&&`` too, comments dropped)."""
+    """``colf-mb ...`` commands of the README's bash blocks (after ``&&`` too, comments dropped; of a
+    ``torchrun ... -m colf_mb ...`` line the part after ``-m colf_mb``)."""
     commands, in_bash = [], False
     for line in README.read_text().splitlines():
         if line.startswith("```"):
@@ -25,6 +26,8 @@ def _readme_commands() -> list[str]:
         if in_bash:
             for part in line.split("&&"):
                 part = part.split(" #")[0].strip()
+                if part.startswith("torchrun") and " -m colf_mb " in part:  # torchrun's own options aside
+                    part = "colf-mb " + part.split(" -m colf_mb ", 1)[1]
                 if part.startswith("colf-mb"):
                     commands.append(part)
     return commands
