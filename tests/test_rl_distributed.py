@@ -195,9 +195,9 @@ def test_one_seed_per_rank_and_rank_0_keeps_the_run_seed():
     assert Local().world_size == 1 and Local().is_main
 
 
-@pytest.mark.skipif(shutil.which("torchrun") is None, reason="torchrun is not on PATH")
 def test_train_distributed_under_torchrun_on_the_real_environment(tmp_path):
-    command = ["torchrun", "--nproc_per_node=2", "--master_port", str(_free_port()), "-m", "colf_mb", "train",
+    # python -m torch.distributed.run is the torchrun console script's module
+    command = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node=2", "--master_port", str(_free_port()), "-m", "colf_mb", "train",
                "--distributed", "--num-envs", "8", "--num-steps-per-env", "8", "--num-mini-batches", "2",
                "--total-steps", "256", "--hidden-dims", "32,32", "--torch-threads", "1", "--no-progress",
                "--out", str(tmp_path), "--run-name", "torchrun"]
