@@ -36,7 +36,7 @@ case $phase in
 env|check)
   nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$keep/gpu.txt"
   python3 -c "import torch, warp, newton; print('torch', torch.__version__, 'warp', warp.__version__, 'newton', newton.__version__)" 2>&1 | tail -1 | tee -a "$keep/gpu.txt"
-  timeout 240 python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
+  timeout 480 python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
   grep -E "PASSED|FAILED|passed|failed|^E  " "$keep/gpu_tests.txt" | tail -12
   stamp "tests done"
   mkdir -p /tmp/colf-gpu/env && cp "$keep/gpu_tests.txt" /tmp/colf-gpu/env/ 2>/dev/null
@@ -127,7 +127,7 @@ perf)
   # then the same at Newton's own contact-buffer estimate (30 per world) for comparison; most
   # important first, each result copied to OUT as it is written
   nvidia-smi --query-gpu=name,driver_version --format=csv,noheader | tee "$keep/gpu.txt"
-  timeout 240 python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
+  timeout 480 python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
   grep -E "PASSED|FAILED|passed|failed|^E  " "$keep/gpu_tests.txt" | tail -8
   mkdir -p /tmp/colf-gpu/env && cp "$keep/gpu_tests.txt" "$out/" && cp "$keep/gpu_tests.txt" /tmp/colf-gpu/env/
   stamp "tests done"

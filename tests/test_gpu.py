@@ -100,3 +100,28 @@ def test_every_registered_scenario_resets_inside_the_captured_step():
             _, _, _, truncated, _ = env.step(zeros)
         assert env._graph_step is not None, name
         assert torch.isfinite(env.body_q).all(), name
+
+
+def test_train_distributed_runs_on_cuda_under_torchrun(tmp_path):
+    """The NCCL path of colf-mb train --distributed (tests/test_rl_distributed.py holds the CPU ranks
+    to one-rank training): one rank per GPU, up to 2."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from rl import checkpoint as ckpt
+
+    ranks = min(2, torch.cuda.device_count())
+    command = [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={ranks}", "-m", "colf_mb",
+               "train", "--distributed", "--device", "cuda", "--num-envs", "64", "--num-steps-per-env", "8",
+               "--total-steps", str(ranks * 64 * 8 * 2), "--hidden-dims", "32,32", "--no-progress", "--out", str(tmp_path),
+               "--run-name", "nccl"]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=300, env=dict(os.environ),
+                            cwd=Path(__file__).resolve().parent.parent)
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads(next(line for line in result.stdout.splitlines() if line.startswith("{")))
+    assert (summary["world_size"], summary["iteration"]) == (ranks, 2)
+    final = ckpt.load(tmp_path / "nccl" / "checkpoints" / "final.pt")
+    assert (final["world_size"], final["env_steps"], final["config"]["device"]) == (ranks, ranks * 64 * 8 * 2, "cuda:0")
