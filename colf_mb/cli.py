@@ -5,6 +5,8 @@ Sub-commands live in :mod:`colf_mb.commands`, one module per topic; each module 
 ``bench``, ``export``). Modules are discovered at start-up, so adding a command never edits
 this file. Every registered command reports bad input alike (:mod:`colf_mb.cli_errors`): a
 ``ValueError`` becomes a one-line usage error with exit code 2, and ``--device`` is checked first.
+Before any command runs, the real-world counterpart scenarios are registered
+(:func:`colf_mb.scenarios.register_real_world`), so every ``--scenario`` accepts them.
 """
 
 from __future__ import annotations
@@ -30,6 +32,15 @@ app.add_typer(bench_app, name="bench")
 app.add_typer(export_app, name="export")
 
 GROUPS = {"root": app, "bench": bench_app, "export": export_app}
+
+
+@app.callback()
+def _before_every_command() -> None:
+    # Every --scenario of every command accepts the real-world counterparts: register them here,
+    # explicitly, once (colf_mb.scenarios; importing a module registers nothing).
+    from colf_mb.scenarios import register_real_world
+
+    register_real_world()
 
 
 def _register_commands() -> None:

@@ -40,8 +40,10 @@ def metrics(result: Rollout) -> dict:
 
 def check_evaluation_scenario(scenario: str) -> None:
     """Raise ``ValueError`` unless ``scenario`` is an evaluation scenario (physical landmarks)."""
-    import colf_mb.scenarios  # noqa: F401  (registers the real-world counterparts)
+    from colf_mb.scenarios import register_real_world
     from physics.scenarios import get_scenario, scenario_names
+
+    register_real_world()  # the real-world counterparts are evaluation scenarios too
 
     valid = [name for name in scenario_names() if get_scenario(name).landmarks_collide]
     if scenario not in valid:

@@ -171,9 +171,9 @@ class EnvConfig:
         if not isinstance(self.collision_interval, int) or not 1 <= self.collision_interval <= self.substeps:
             raise ValueError(f"collision_interval must be an integer from 1 to substeps={self.substeps}, got {self.collision_interval!r}")
         from physics.robots import ROBOT_MODELS
-        from physics.scenarios import scenario_names
+        from physics.scenarios import get_scenario
 
-        check_choice("scenario", self.scenario, scenario_names())
+        get_scenario(self.scenario)  # "unknown scenario ...; valid choices: ..." otherwise
         check_choice("contact mode", self.contact, CONTACT_MODES)
         check_choice("robot model", self.robot, tuple(ROBOT_MODELS))
         check_choice("solver", self.solver, SOLVERS)

@@ -22,7 +22,8 @@ Built-in scenarios (CoLF paper, Sec. V):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Callable
 
 import torch
@@ -42,6 +43,10 @@ Sampler = Callable[[int, torch.Generator, str], tuple[torch.Tensor, torch.Tensor
 
 @dataclass(frozen=True)
 class Scenario:
+    """Everything that defines a scenario, in one place: the initial-state sampler, the landmarks'
+    and props' shapes, and the text instruction with the looks that the perception layer renders
+    and grounds (``colf_mb.perception.tasks.get_task`` reads them from here)."""
+
     name: str
     num_landmarks: int
     landmarks_collide: bool
@@ -51,13 +56,26 @@ class Scenario:
     """Per landmark, the shapes that replace its default cylinder (r 0.3 m, h 0.8 m); empty: cylinders."""
     props: tuple[ShapeSpec, ...] = ()
     """Static shapes (distractors, furniture) in every world, world frame."""
+    object_text: str = "Red box"
+    """Instruction text naming the object to push."""
+    goal_text: str = "Green cylinder"
+    """Instruction text naming the goal landmark."""
+    looks: Mapping[str, object] = field(default_factory=dict)
+    """Shape label -> look (category, colour, height class: ``colf_mb.perception.objects.ObjectLook``)
+    of the scenario's own labelled shapes; the box, robots, default landmarks and the floor have the
+    perception layer's ``ENV_LOOKS``. Physics does not read it."""
 
 
 _REGISTRY: dict[str, Scenario] = {}
+_ELSEWHERE = "the real-world counterparts are registered by colf_mb.scenarios.register_real_world()"
 
 
 def register_scenario(scenario: Scenario) -> None:
-    """Add a scenario (e.g. the perception layer's real-world counterparts)."""
+    """Add ``scenario`` under its name (``colf_mb.scenarios.register_real_world`` adds the real-world
+    counterparts this way). A name registered already with a different definition is an error."""
+    current = _REGISTRY.get(scenario.name)
+    if current is not None and current != scenario:
+        raise ValueError(f"scenario {scenario.name!r} is registered already with another definition; pick another name")
     _REGISTRY[scenario.name] = scenario
 
 
@@ -67,7 +85,7 @@ def scenario_names() -> tuple[str, ...]:
 
 def get_scenario(name: str) -> Scenario:
     if name not in _REGISTRY:
-        raise ValueError(f"unknown scenario {name!r}; valid choices: {', '.join(_REGISTRY)}")
+        raise ValueError(f"unknown scenario {name!r}; valid choices: {', '.join(_REGISTRY)} ({_ELSEWHERE})")
     return _REGISTRY[name]
 
 
@@ -117,10 +135,13 @@ def fixed_goals(points) -> Sampler:
     return sample
 
 
-register_scenario(Scenario("train", 1, False, _sample_train, "randomised robots, object and point goal"))
-register_scenario(Scenario("one_goal", 1, True, fixed_goals([(0.5, 0.0)]), "paper's one-goal scenario"))
+# The built-in scenarios' instruction is the default one ("Red box", "Green cylinder"); their
+# landmarks are the default green cylinders.
+register_scenario(Scenario("train", 1, False, _sample_train, "randomised robots, object and point goal (the landmark is not rendered)"))
+register_scenario(Scenario("one_goal", 1, True, fixed_goals([(0.5, 0.0)]), "paper's one-goal scenario: one green landmark cylinder"))
 register_scenario(
-    Scenario("two_goal", 2, True, fixed_goals([(0.5, -1.5), (0.5, 1.5)]), "paper's two-goal scenario")
+    Scenario("two_goal", 2, True, fixed_goals([(0.5, -1.5), (0.5, 1.5)]),
+             "paper's two-goal scenario: two identical green cylinders, the text is ambiguous")
 )
 register_scenario(
     Scenario(

@@ -89,7 +89,9 @@ def test_every_registered_scenario_resets_inside_the_captured_step():
     """A sampler that makes a host tensor in the step cannot be captured (it would also be a
     blocking copy every step): each registered scenario, the real-world counterparts included,
     steps through time-outs and resets inside the step's CUDA graph."""
-    import colf_mb.scenarios  # noqa: F401 (registers the real-world counterpart scenarios)
+    from colf_mb.scenarios import register_real_world
+
+    register_real_world()  # the real-world counterparts too
     from physics.scenarios import scenario_names
 
     for name in scenario_names():

@@ -7,7 +7,7 @@ from colf_mb.perception.debug import make_scene, perceive_once
 from colf_mb.perception.grounding import BuiltinGrounder
 from colf_mb.perception.scene_objects import named_objects
 from colf_mb.perception.tasks import get_task
-from colf_mb.scenarios import REAL_WORLD, SUCCESS_MARGIN, success_rate
+from colf_mb.scenarios import REAL_WORLD, SUCCESS_MARGIN, register_real_world, success_rate
 from physics import EnvConfig, TransportEnv
 from physics.scenarios import scenario_names
 from physics.scene import ShapeSpec
@@ -19,6 +19,38 @@ GOAL_OBJECTS = {
     "single_fridge": ["fridge"],
     "clustered_cases": ["case_orange"],
 }
+
+
+register_real_world()  # explicit: importing colf_mb.scenarios registers nothing
+
+
+def test_importing_registers_nothing_and_registration_is_explicit():
+    import subprocess
+    import sys
+
+    code = ("import colf_mb.scenarios as s, physics.scenarios as p\n"
+            "from physics import EnvConfig\n"
+            "assert 'single_fridge' not in p.scenario_names()\n"
+            "try:\n    EnvConfig(num_envs=1, scenario='single_fridge')\nexcept ValueError as e:\n    print(e)\n"
+            "assert s.register_real_world() == s.register_real_world() == tuple(s.REAL_WORLD)\n"
+            "print(EnvConfig(num_envs=1, scenario='single_fridge').scenario)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    error, name = out.stdout.strip().splitlines()[-2:]
+    assert "unknown scenario 'single_fridge'" in error and "colf_mb.scenarios.register_real_world()" in error
+    assert name == "single_fridge"
+
+
+def test_a_scenario_is_one_definition_and_its_task_is_read_from_it():
+    from physics.scenarios import Scenario, get_scenario, register_scenario
+
+    fridge = get_scenario("single_fridge")
+    task = get_task("single_fridge")
+    assert (task.object_text, task.goal_text, task.looks) == (fridge.object_text, "Fridge", dict(fridge.looks))
+    assert get_task("two_goal").goal_text == "Green cylinder"
+    register_scenario(fridge)  # the same definition again: no change
+    with pytest.raises(ValueError, match="'single_fridge' is registered already with another definition"):
+        register_scenario(Scenario("single_fridge", 1, True, fridge.sample, "another fridge"))
 
 
 def test_five_scenarios_are_registered_with_their_instructions():

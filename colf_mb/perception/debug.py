@@ -13,8 +13,10 @@ from colf_mb.perception.localize import LocalizeConfig, localize
 def make_scene(scenario: str, seed: int = 0, face: str | None = None, num_envs: int = 1):
     """A reset environment of ``scenario``; ``face`` = ``object`` / ``goal`` turns each robot toward
     the box / its goal landmark first."""
-    import colf_mb.scenarios  # noqa: F401  (registers the real-world counterparts)
+    from colf_mb.scenarios import register_real_world
     from physics import EnvConfig, TransportEnv
+
+    register_real_world()  # the real-world counterparts are evaluation scenarios too
 
     env = TransportEnv(EnvConfig(num_envs=num_envs, scenario=scenario, seed=seed))
     env.reset()

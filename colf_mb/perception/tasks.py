@@ -1,8 +1,10 @@
-"""Text instructions and object looks per scenario.
+"""Text instructions and object looks per scenario, as the perception layer uses them.
 
 A :class:`Task` says what each robot must find: ``object_text`` (the object to push) and
 ``goal_text`` (the goal landmark), plus the looks of the scenario's own labelled shapes (the
 environment's box, robots, landmarks and floor have :data:`~colf_mb.perception.objects.ENV_LOOKS`).
+It is a view of the scenario's one definition (:class:`physics.scenarios.Scenario`: sampler,
+shapes, instruction text, looks), read by :func:`get_task`; there is no second registry.
 """
 
 from __future__ import annotations
@@ -20,32 +22,11 @@ class Task:
     description: str = ""
 
 
-_TASKS: dict[str, Task] = {}
-
-
-def register_task(scenario: str, task: Task) -> None:
-    _TASKS[scenario] = task
-
-
 def get_task(scenario: str) -> Task:
-    if scenario not in _TASKS:
-        _load_real_world()
-        if scenario not in _TASKS:
-            raise ValueError(f"no perception task for scenario {scenario!r}; valid choices: {', '.join(_TASKS)}")
-    return _TASKS[scenario]
+    """The instruction and looks of registered scenario ``scenario`` (``ValueError`` naming the
+    registered ones otherwise; the real-world counterparts need
+    :func:`colf_mb.scenarios.register_real_world` first, which the CLI and :mod:`colf_mb.evaluation` call)."""
+    from physics.scenarios import get_scenario
 
-
-def task_names() -> tuple[str, ...]:
-    _load_real_world()
-    return tuple(_TASKS)
-
-
-def _load_real_world() -> None:
-    import colf_mb.scenarios  # noqa: F401  (registers the real-world counterparts and their tasks)
-
-
-register_task("train", Task("Red box", "Green cylinder", description="point goal (the landmark is not rendered)"))
-register_task("one_goal", Task("Red box", "Green cylinder", description="one green landmark cylinder"))
-register_task(
-    "two_goal", Task("Red box", "Green cylinder", description="two identical green cylinders: the text is ambiguous")
-)
+    sc = get_scenario(scenario)
+    return Task(sc.object_text, sc.goal_text, dict(sc.looks), sc.description)
