@@ -26,7 +26,6 @@ The task layer around the physics is five Warp kernels, one thread per environme
 
 from __future__ import annotations
 
-import contextlib
 import math
 from dataclasses import dataclass
 
@@ -34,11 +33,11 @@ import newton
 import numpy as np
 import torch
 import warp as wp
-from torch.utils._pytree import tree_flatten, tree_unflatten
 
 from physics import kernels, observations, rewards
 from physics.observations import GROUP_SHAPES
 from physics.config import EnvConfig
+from physics.graphs import PeriodGraph, Streams, capture_step
 from physics.robots import ROBOT_MODELS
 from physics.scenarios import ARENA_HALF_SIZE, get_scenario
 from physics.scene import BOX_SIZE, CONTACT_DAMPING_PER_KG, CONTACT_STIFFNESS_PER_KG, FRICTION_GAIN_PER_KG, LANDMARK_HEIGHT, PARKED_Z, build_scene, movable_contact_pairs
@@ -195,12 +194,11 @@ class TransportEnv:
         self.episode_step = torch.zeros(n, dtype=torch.long, device=self.device)
         self.goal_pos = torch.zeros(n, self.scenario.num_landmarks, 2, device=self.device)
         self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
-        self._stream = wp.Stream(self.device) if self.device.startswith("cuda") else None
-        self._warp_streams: dict[int, tuple] = {}  # torch stream handle -> (torch stream, its Warp stream)
-        self._graph = None  # CUDA or CPU graph of one control period of physics (see simulate)
-        self._warm = False
-        # a taped environment (physics.diff) must run its launches eagerly
-        self._physics_graph = (cfg.cuda_graph if self._stream is not None else cfg.cpu_graph) and not requires_grad
+        self._streams = Streams(self.device)
+        # One control period of physics replayed from a graph (see simulate); a taped environment
+        # (physics.diff) must run its launches eagerly.
+        self._period = PeriodGraph(self.device, self._streams.physics, self._simulate,
+                                   enabled=(cfg.cuda_graph if self._streams.cuda else cfg.cpu_graph) and not requires_grad)
         self._graph_step = None  # the whole step captured (see step)
         self._steps_since_check = 0
         self._bad_actions = torch.zeros(n, dtype=torch.bool, device=self.device)
@@ -398,54 +396,16 @@ class TransportEnv:
         (the first loads the kernels) and replayed from then on. A capture records without running,
         on either device, so the replay right after it runs the captured period.
         """
-        with self._physics_stream():
-            if not self._physics_graph or not self._warm:
-                self._simulate()
-                self._warm = True
-            else:
-                if self._graph is None:
-                    with wp.ScopedCapture(device=self.device, stream=self._stream) as capture:
-                        self._simulate()
-                    self._graph = capture.graph
-                wp.capture_launch(self._graph, stream=self._stream)
-
-    @contextlib.contextmanager
-    def _physics_stream(self):
-        """Run Warp work on the physics stream, ordered with torch's current stream (CUDA only).
-
-        CUDA graphs cannot be captured on torch's legacy default stream, hence a stream of our own.
-        """
-        if self._stream is None:
-            yield
-            return
-        torch_stream = self._warp_stream(torch.cuda.current_stream(self.device))
-        self._stream.wait_stream(torch_stream)
-        with wp.ScopedStream(self._stream):
-            yield
-        torch_stream.wait_stream(self._stream)
+        with self._streams.on_physics():
+            self._period()
 
     # ------------------------------------------------------------------ resets
-    def _launch(self, kernel, dim, inputs) -> None:
-        """Launch a task kernel on torch's current stream, so that it is ordered with the torch work
-        around it (and captured with it in the step's CUDA graph)."""
-        stream = self._warp_stream(torch.cuda.current_stream(self.device)) if self._stream is not None else None
-        wp.launch(kernel, dim=dim, inputs=inputs, device=self.device, stream=stream, record_tape=False)
-
-    def _warp_stream(self, torch_stream) -> wp.Stream:
-        """The Warp stream of a torch CUDA stream, made once per stream: Warp unregisters an external
-        stream's handle when any of its wrappers is deleted, so a temporary wrapper would break the
-        later ones (capture fails with "unknown stream")."""
-        key = torch_stream.cuda_stream
-        if key not in self._warp_streams:
-            self._warp_streams[key] = (torch_stream, wp.stream_from_torch(torch_stream))
-        return self._warp_streams[key][1]
-
     def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos, goal_index) -> None:
         """Place object [N, 3], robots [N, 2, 3] and landmarks [N, G, 2] of the environments in ``mask``
         [N] (bool) at rest, with their goal_index [N, 2] (see ``kernels.write_reset_state``)."""
         t = self._task
         mark_z = 0.5 * LANDMARK_HEIGHT if self.scenario.landmarks_collide else PARKED_Z
-        self._launch(kernels.write_reset_state, self.num_envs, [
+        self._streams.launch(kernels.write_reset_state, self.num_envs, [
             _wp(mask), _wp(object_pose.contiguous()), _wp(robot_pose.contiguous()), _wp(goal_pos.contiguous()),
             _wp(goal_index.contiguous()), 0.5 * BOX_SIZE[2], self.robot_model.params.stance_height, mark_z,
             t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.latched, t.episode_step,
@@ -499,7 +459,7 @@ class TransportEnv:
 
         index = self.goal_index if goal_index is None else scatter(goal_index, self.goal_index)
         self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos), index)
-        with self._physics_stream():
+        with self._streams.on_physics():
             self._flags.zero_()
             self._detect_contacts(self.state_0, self.contacts, self._latched)
         return self.observe()
@@ -583,7 +543,7 @@ class TransportEnv:
         kernel into ``buffers`` (a dict of the ``GROUP_SHAPES`` tensors; fresh ones when None)."""
         buffers = buffers if buffers is not None else _carve(self.num_envs, self.device, torch.float32, GROUP_SHAPES)
         t = self._task
-        self._launch(observations.observe_envs, (self.num_envs, 2),
+        self._streams.launch(observations.observe_envs, (self.num_envs, 2),
                      [t.body_q, t.body_qd, t.goal_pos, t.goal_index, *(_wp(buffers[k]) for k in GROUP_SHAPES)])
         return observations.groups_from_buffers(buffers)
 
@@ -635,10 +595,10 @@ class TransportEnv:
         n, t = self.num_envs, self._task
         f = _carve(n, self.device, torch.float32, _STEP_FLOATS)
         b = _carve(n, self.device, torch.bool, _STEP_BOOLS)
-        self._launch(kernels.prepare_commands, (n, 2), [_wp(actions.contiguous()), self._action_limit_wp,
+        self._streams.launch(kernels.prepare_commands, (n, 2), [_wp(actions.contiguous()), self._action_limit_wp,
                                                          self._commands, t.bad_actions])
         physics()
-        self._launch(kernels.evaluate_step, n, [
+        self._streams.launch(kernels.evaluate_step, n, [
             t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.flags, t.latched, self.max_episode_steps, self.cfg.fall_tilt_rad,
             self._robot_weights_wp, t.episode_step, t.bad_state,
             *(_wp(f[k]) for k in ("reward", "r_rob", "r_obj", "r_term")),
@@ -666,9 +626,7 @@ class TransportEnv:
         """
         actions = self._shaped_actions(actions)
         if self._graph_step is not None:
-            self._graph_step.inputs.copy_(actions)
-            self._graph_step.graph.replay()
-            out = self._graph_step.outputs.read()
+            out = self._graph_step.replay(actions)
             self._steps_since_check += 1
             if self.cfg.check_nan and self._steps_since_check >= self.cfg.nan_check_interval:
                 self._steps_since_check = 0
@@ -676,65 +634,11 @@ class TransportEnv:
             return out
         if self.cfg.check_nan:
             self._reject_nonfinite(actions)
-        if self._stream is not None and self.cfg.cuda_graph:
-            return self._capture_step(actions)
+        if self._streams.cuda and self.cfg.cuda_graph:
+            first, self._graph_step = capture_step(self._streams, self.generator,
+                                                   lambda inputs: self._step_tensors(inputs, self._simulate), actions)
+            return first
         out = self._step_tensors(actions, self.simulate)
         if self.cfg.check_nan:
             self.check_health()
         return out
-
-    def _capture_step(self, actions: torch.Tensor):
-        """Run one step eagerly on a side stream (torch's warm-up before capture; it also loads the
-        Warp kernels), then capture the same step, Warp and torch work together, in one CUDA graph."""
-        if not hasattr(torch.cuda.CUDAGraph, "register_generator_state"):
-            raise RuntimeError(
-                f"capturing the step needs torch >= 2.5 (graph-safe custom generators), found {torch.__version__}; "
-                "set EnvConfig(cuda_graph=False)"
-            )
-        stream = torch.cuda.Stream(self.device)
-        warp_stream = self._warp_stream(stream)
-        inputs = actions.clone()
-        stream.wait_stream(torch.cuda.current_stream(self.device))
-        with torch.cuda.stream(stream), wp.ScopedStream(warp_stream):
-            first = self._step_tensors(inputs, self._simulate)
-        graph = torch.cuda.CUDAGraph()
-        graph.register_generator_state(self.generator)
-        with wp.ScopedStream(warp_stream), torch.cuda.graph(graph, stream=stream):
-            wp.capture_begin(device=self.device, stream=warp_stream, force_module_load=False, external=True)
-            try:
-                captured = self._step_tensors(inputs, self._simulate)
-            finally:
-                wp.capture_end(device=self.device, stream=warp_stream)
-        torch.cuda.current_stream(self.device).wait_stream(stream)
-        self._graph_step = _GraphStep(graph, inputs, _StaticOutputs(captured))
-        return first
-
-
-class _GraphStep:
-    """A captured step: its CUDA graph, its static action input [N, 2, 3] and its outputs."""
-
-    def __init__(self, graph, inputs: torch.Tensor, outputs: "_StaticOutputs"):
-        self.graph, self.inputs, self.outputs = graph, inputs, outputs
-
-
-class _StaticOutputs:
-    """The tensors that the captured step writes at every replay (a tree; they live in the graph's
-    memory pool, one float and one bool buffer, see ``_carve``). Handing out a replay's results clones
-    each underlying buffer once and rebuilds the views on the copies."""
-
-    def __init__(self, tree):
-        leaves, self.spec = tree_flatten(tree)
-        self.storages, self.layout, index = [], [], {}
-        for t in leaves:
-            storage = t.untyped_storage()
-            k = index.setdefault(storage.data_ptr(), len(self.storages))
-            if k == len(self.storages):
-                self.storages.append(storage)
-            self.layout.append((k, t.dtype, t.storage_offset(), tuple(t.shape), t.stride()))
-        self.device = leaves[0].device
-
-    def read(self):
-        copies = [s.clone() for s in self.storages]
-        leaves = [torch.empty(0, dtype=dtype, device=self.device).set_(copies[k], offset, shape, stride)
-                  for k, dtype, offset, shape, stride in self.layout]
-        return tree_unflatten(leaves, self.spec)

@@ -23,7 +23,6 @@ torch kernels. The torch helpers below serve the code outside the step (percepti
 from __future__ import annotations
 
 import functools
-import math
 
 import torch
 import warp as wp

@@ -156,7 +156,7 @@ def test_cpu_graph_replays_the_eager_physics_exactly(contact):
 
     eager_env, eager = rollout(False)
     graph_env, graph = rollout(True)
-    assert eager_env._graph is None and graph_env._graph is not None  # the graph was recorded and replayed
+    assert eager_env._period.graph is None and graph_env._period.graph is not None  # the graph was recorded and replayed
     assert eager[49, :, 0].max() > 0.2  # the box was pushed
     assert torch.equal(graph, eager)
 
@@ -258,7 +258,8 @@ def test_contact_buffer_overflow_stops_with_the_count():
 def test_static_outputs_hand_out_copies_of_the_step_buffers():
     """The CUDA-graph step hands out its results by cloning each underlying buffer once; views
     (strided ones included) come back with their values, and later replays leave them unchanged."""
-    from physics.env import _StaticOutputs, _carve
+    from physics.env import _carve
+    from physics.graphs import StaticOutputs
 
     f = _carve(2, "cpu", torch.float32, {"a": (3,), "c": (2,)})
     b = _carve(2, "cpu", torch.bool, {"x": (), "d": (1,)})
@@ -267,7 +268,7 @@ def test_static_outputs_hand_out_copies_of_the_step_buffers():
     b["x"].copy_(torch.tensor([True, False]))
     b["d"].copy_(torch.tensor([[False], [True]]))
     tree = ({"a": f["a"], "a0": f["a"][:, 0]}, b["x"], {"b": {"c": f["c"]}, "d": b["d"]})
-    pack = _StaticOutputs(tree)
+    pack = StaticOutputs(tree)
     assert len(pack.storages) == 2  # one float and one bool buffer
     out = pack.read()
     assert torch.equal(out[0]["a"], torch.arange(6.0).view(2, 3)) and torch.equal(out[0]["a0"], torch.tensor([0.0, 3.0]))
