@@ -4,7 +4,9 @@ One trial of :func:`colf_mb.evaluation.evaluate` is recorded and drawn frame by 
 both robots as their footprints (box 0.59 x 0.59 m, robots 0.60 x 0.30 m with an arrow for their
 heading), the landmarks (r = 0.3 m; the assigned goal solid, others hatched), the box's path so
 far, and the time and distance to the goal. Written as a GIF (Pillow, which matplotlib brings) or,
-for a ``.mp4`` path, through ffmpeg where it is installed.
+for a ``.mp4`` path, through ffmpeg where it is installed. With a ``usd`` path the same episode is
+also written as a time-sampled USD stage through Newton's ``ViewerUSD`` (the scene's own shapes in
+3-D; needs ``usd-core``: ``pip install -e ".[usd]"``), for a 3-D look in usdview, Omniverse or Blender.
 """
 
 from __future__ import annotations
@@ -98,11 +100,67 @@ def save_animation(object_traj, robot_traj, goal_pos, goal_index: int, path: str
     return path
 
 
+def _yaw_quat(yaw):
+    import torch
+
+    half = 0.5 * yaw
+    zero = torch.zeros_like(half)
+    return torch.stack([zero, zero, half.sin(), half.cos()], -1)
+
+
+def check_usd_path(path: str | Path) -> Path:
+    """``path`` as a Path if it ends in .usd, .usda or .usdc and usd-core is installed, else ``ValueError``."""
+    path = Path(path)
+    if path.suffix not in (".usd", ".usda", ".usdc"):
+        raise ValueError(f"usd must be a .usd, .usda or .usdc path, got {str(path)!r}")
+    try:
+        import pxr  # noqa: F401
+    except ImportError:
+        raise ValueError(f"usd needs the usd-core package, which is not installed (got --usd {str(path)!r}); "
+                         "install it with: pip install -e \".[usd]\"") from None
+    return path
+
+
+def save_usd(rollout, scenario: str, contact: str, seed: int, path: str | Path, dt: float, trial: int = 0,
+             every: int = 2) -> Path:
+    """Write trial ``trial`` of a recorded ``rollout`` as a USD stage at ``path`` through Newton's
+    ``ViewerUSD``: the scenario's model (box, robots, landmarks, props, ground) posed at the frames
+    of :func:`frame_steps` (every ``every``-th control step of ``dt`` [s] and the last), one time
+    code each, played at 1 / (dt * every) frames per second. Box and robots move in the plane (x, y, yaw from the
+    recording; their heights and roll/pitch stay those of the first frame). Returns the path."""
+    from newton.viewer import ViewerUSD
+
+    from physics import TransportEnv
+
+    path = check_usd_path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    env = TransportEnv(EnvConfig(num_envs=1, scenario=scenario, contact=contact, seed=seed, device="cpu"))
+    t = slice(trial, trial + 1)
+    env.reset_to(rollout.object_traj[0, t].cpu(), rollout.robot_traj[0, t].cpu(), rollout.goal_pos[t].cpu(),
+                 goal_index=None if rollout.goal_index is None else rollout.goal_index[t].cpu()[:, None].expand(1, 2))
+    steps = frame_steps(rollout.object_traj.shape[0], every)
+    viewer = ViewerUSD(str(path), fps=max(1, round(1.0 / (dt * every))), num_frames=None)
+    viewer.set_model(env.model)
+    for frame, k in enumerate(steps):  # one USD time code per drawn frame (the last may be a partial interval)
+        planar = [rollout.object_traj[k, trial].cpu()[None], rollout.robot_traj[k, trial].cpu()]
+        for bodies, pose in zip((slice(0, 1), slice(1, 3)), planar):
+            env.body_q[0, bodies, :2] = pose[:, :2]
+            env.body_q[0, bodies, 3:7] = _yaw_quat(pose[:, 2])
+        viewer.begin_frame(frame / viewer.fps)
+        viewer.log_state(env.state_0)
+        viewer.end_frame()
+    viewer.close()
+    return path
+
+
 def play(agent, path: str | Path, scenario: str = "one_goal", contact: str = "free", seed: int = 0,
-         episode_length_s: float = 20.0, device: str = "cpu", every: int = 2, fps: int = 25) -> dict:
+         episode_length_s: float = 20.0, device: str = "cpu", every: int = 2, fps: int = 25,
+         usd: str | Path | None = None) -> dict:
     """Run one recorded episode of ``agent`` (a :class:`physics.controller.Controller`) and write
-    its animation to ``path``; returns the episode's metrics with ``animation`` (the path) and
-    ``frames``."""
+    its animation to ``path`` (and, with ``usd``, a USD stage: :func:`save_usd`); returns the
+    episode's metrics with ``animation`` (the path), ``frames`` and, with ``usd``, ``usd``."""
+    if usd:
+        check_usd_path(usd)  # before the episode runs
     from colf_mb.evaluation import evaluate
 
     result = evaluate(agent, scenario, 1, contact=contact, seed=seed, device=device, record=True,
@@ -114,4 +172,5 @@ def play(agent, path: str | Path, scenario: str = "one_goal", contact: str = "fr
     title = f"{name}, {scenario}, {contact} contact, seed {seed}"
     out = save_animation(rollout.object_traj, rollout.robot_traj, rollout.goal_pos, goal_index, path, dt,
                          every=every, fps=fps, title=title)
-    return {**result, "animation": str(out), "frames": len(frame_steps(rollout.object_traj.shape[0], every))}
+    extra = {"usd": str(save_usd(rollout, scenario, contact, seed, usd, dt, every=every))} if usd else {}
+    return {**result, "animation": str(out), "frames": len(frame_steps(rollout.object_traj.shape[0], every)), **extra}

@@ -39,3 +39,33 @@ def test_cli_play_writes_the_animation_and_prints_the_metrics(tmp_path):
     assert Image.open(out).n_frames == report["frames"]
     bad = CliRunner().invoke(app, ["play"])
     assert bad.exit_code == 2 and "exactly one of --checkpoint and --controller" in bad.output
+
+
+def test_play_writes_a_usd_stage_with_a_time_sample_per_frame(tmp_path):
+    from pxr import Usd, UsdGeom
+
+    from colf_mb.play import play
+    from colf_mb.registry import make_agent
+
+    agent = make_agent("", "ff_leader_follower", "cpu")
+    report = play(agent, tmp_path / "ff.gif", contact="attached", episode_length_s=0.5, every=5, usd=tmp_path / "ff.usda")
+    stage = Usd.Stage.Open(report["usd"])
+    assert (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (0, report["frames"] - 1)
+    last = report["frames"] - 1
+    ends, moved = [], 0  # every posed shape's final planar position; how many shapes moved
+    for prim in stage.Traverse():
+        translate = prim.GetAttribute("xformOp:translate")
+        if translate and translate.GetNumTimeSamples() == report["frames"]:
+            first, end = translate.Get(0), translate.Get(last)
+            ends.append((end[0], end[1]))
+            moved += (end - first).GetLength() > 1e-3
+    from colf_mb.evaluation import evaluate
+
+    rollout = evaluate(agent, "one_goal", 1, contact="attached", episode_length_s=0.5, record=True)["rollout"]
+    # The stage ends where the recorded episode ends: the box and both robots (which walked towards it).
+    for x_end, y_end in [rollout.object_traj[-1, 0, :2].tolist(), *rollout.robot_traj[-1, 0, :, :2].tolist()]:
+        assert min(abs(x - x_end) + abs(y - y_end) for x, y in ends) < 1e-4
+    assert moved >= 2
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
+    with pytest.raises(ValueError, match=r"usd must be a \.usd, \.usda or \.usdc path, got"):
+        play(agent, tmp_path / "x.gif", usd=tmp_path / "x.obj")
