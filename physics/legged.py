@@ -1,0 +1,348 @@
+"""The ``legged`` robot model: a Go1-class quadruped with 12 actuated joints and its locomotion controller.
+
+The robot is described in ``physics/assets/go1_class.xml`` (MJCF; every number and its public
+source in the file's header comment). Newton loads it with ``ModelBuilder.add_mjcf`` and Pinocchio
+from the same file (``tests/test_legged_model.py`` checks that their mass matrices and gravity
+torques agree). Newton's ``SolverMuJoCo`` simulates it: MuJoCo's C library on the CPU
+(``use_mujoco_cpu=True``), MuJoCo Warp on CUDA (see docs/physics.md, "Legged robots").
+
+Locomotion controller (:func:`trot_controller`, one Warp thread per robot, run at every physics
+substep): a model-based trot. Diagonal leg pairs alternate (gait frequency ``gait_hz``, duty 0.5);
+each foot's target follows from the (vx, vy, wz) command in the robot's heading frame (yaw only):
+stance feet move backwards under the body at the commanded foot velocity, swing feet travel on a
+raised arc to the Raibert touchdown point (half a stance stride ahead of the nominal foot position
+plus ``raibert_gain`` times the velocity error). The targets are expressed in the trunk frame
+(so roll and pitch are corrected by the legs), turned into joint angles by closed-form inverse
+kinematics, and tracked by joint-space PD with a feed-forward term: each stance foot pushes down
+with its share of the robot's weight (J^T f), and the target joint velocities follow from the
+foot velocity through the leg Jacobian. Torques are clamped to the description's limits.
+
+SI units throughout: m, kg, s, rad, N, N m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import newton
+import numpy as np
+import warp as wp
+
+GO1_MJCF = Path(__file__).parent / "assets" / "go1_class.xml"
+"""The robot description (MJCF)."""
+
+GRAVITY = 9.81
+
+LEG_NAMES = ("FR", "FL", "RR", "RL")
+"""Leg order in the description (and in the joint coordinates: abduction, hip, knee per leg)."""
+JOINTS_PER_LEG = 3
+LEG_JOINTS = 12
+BODIES_PER_ROBOT = 13
+"""Trunk plus 4 x (hip, thigh, calf)."""
+
+
+@dataclass(frozen=True)
+class LeggedRobotParams:
+    """Constants of the Go1-class robot (geometry and limits as in ``go1_class.xml``) and its controller."""
+
+    # --- geometry and limits (go1_class.xml, sources there)
+    mass: float = 12.744
+    """[kg] total mass of the description (trunk 5.204 kg)."""
+    hip_x: float = 0.1881
+    """[m] hip joints at (+-hip_x, +-hip_y, 0) in the trunk frame."""
+    hip_y: float = 0.04675
+    thigh_offset: float = 0.08
+    """[m] thigh joint outboard of the hip joint."""
+    thigh_length: float = 0.213
+    calf_length: float = 0.213
+    foot_radius: float = 0.023
+    torque_limit_hip: float = 23.7
+    """[N m] abduction and hip (thigh) joints."""
+    torque_limit_knee: float = 35.55
+    abduction_range: tuple[float, float] = (-0.863, 0.863)
+    hip_range: tuple[float, float] = (-0.686, 4.501)
+    knee_range: tuple[float, float] = (-2.818, -0.888)
+    trunk_half_extents: tuple[float, float, float] = (0.19, 0.07, 0.055)
+    """[m] the trunk's collision box."""
+    hip_radius: float = 0.045
+    """[m] the hips' collision spheres."""
+    # --- footprint for placement checks (TransportEnv.reset_to) and the interface of BaseRobotParams
+    length: float = 0.60
+    """[m] standing footprint length (Go1 0.645 m standing)."""
+    width: float = 0.30
+    """[m] standing footprint width (Go1 0.28 m)."""
+    stance_height: float = 0.29
+    """[m] trunk height at which a reset places the robot (legs at the standing pose, feet just touching)."""
+    max_speed: float = 1.0
+    """[m/s] command limit on vx and vy (the CoLF paper's command range)."""
+    max_yaw_rate: float = 1.0
+    """[rad/s] command limit on wz."""
+    # --- controller
+    body_height: float = 0.28
+    """[m] trunk height the controller holds (Go1 nominal 0.27-0.30 m)."""
+    gait_hz: float = 2.5
+    """[Hz] trot frequency (period 0.4 s, 0.2 s stance per leg)."""
+    swing_height: float = 0.05
+    """[m] swing foot apex above the ground."""
+    raibert_gain: float = 0.08
+    """[s] touchdown shift per m/s of velocity error (Raibert heuristic; about sqrt(h/g)/2)."""
+    kp: float = 60.0
+    """[N m/rad] joint position gain."""
+    kd: float = 1.5
+    """[N m s/rad] joint velocity gain (explicit at dt = 5 ms: kd dt / I_joint < 1 with I about 0.016 kg m^2)."""
+    command_tau: float = 0.15
+    """[s] first-order filter of the velocity command (no step change of the foot targets)."""
+    stand_speed: float = 0.02
+    vel_ff: float = 1.0
+    integral_gain: float = 1.5
+    """[1/s] integral gain on the velocity error (vx, vy [m/s], wz [rad/s]) added to the foot velocities."""
+    integral_limit: float = 0.4
+    """[m/s] (rad/s) bound of that integral."""
+    """[-] weight of the target joint velocities from the foot velocity (0: damp towards rest)."""
+    """[m/s] (and rad/s) below this command the robot stands on four feet instead of trotting."""
+    standing_pose: tuple[float, float, float] = (0.0, 0.9, -1.8)
+    """[rad] abduction, hip, knee of every leg at reset (menagerie's 'home' keyframe)."""
+
+
+# ---------------------------------------------------------------------------------- leg kinematics
+@wp.func
+def leg_fk(q: wp.vec3, side: float, l1: float, l2: float, l3: float) -> wp.vec3:
+    """Foot-sphere centre [m] relative to the abduction joint, trunk frame, for joint angles q
+    (abduction about x, hip and knee about y); ``side`` +1 for a left leg, -1 for a right one."""
+    x = -l2 * wp.sin(q[1]) - l3 * wp.sin(q[1] + q[2])
+    y = side * l1
+    z = -l2 * wp.cos(q[1]) - l3 * wp.cos(q[1] + q[2])
+    c = wp.cos(q[0])
+    s = wp.sin(q[0])
+    return wp.vec3(x, y * c - z * s, y * s + z * c)
+
+
+@wp.func
+def leg_ik(p: wp.vec3, side: float, l1: float, l2: float, l3: float) -> wp.vec3:
+    """Joint angles [rad] (knee bent backwards, knee < 0) that put the foot at ``p`` (see ``leg_fk``);
+    an unreachable target gives the nearest reachable pose along the same direction."""
+    d2 = p[1] * p[1] + p[2] * p[2]
+    zl = -wp.sqrt(wp.max(d2 - l1 * l1, 1.0e-6))
+    q0 = wp.atan2(p[2], p[1]) - wp.atan2(zl, side * l1)
+    if q0 > wp.pi:
+        q0 = q0 - 2.0 * wp.pi
+    if q0 < -wp.pi:
+        q0 = q0 + 2.0 * wp.pi
+    x = p[0]
+    r2 = x * x + zl * zl
+    c2 = wp.clamp((r2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3), -1.0, 0.99)
+    q2 = -wp.acos(c2)
+    q1 = wp.atan2(-x, -zl) - wp.atan2(l3 * wp.sin(q2), l2 + l3 * wp.cos(q2))
+    return wp.vec3(q0, q1, q2)
+
+
+@wp.func
+def leg_jacobian(q: wp.vec3, side: float, l1: float, l2: float, l3: float) -> wp.mat33:
+    """d(foot position)/dq [m/rad] of ``leg_fk`` (central differences, 1e-4 rad)."""
+    h = 1.0e-4
+    cols = wp.mat33()
+    for k in range(3):
+        dq = wp.vec3(0.0)
+        dq[k] = h
+        d = (leg_fk(q + dq, side, l1, l2, l3) - leg_fk(q - dq, side, l1, l2, l3)) / (2.0 * h)
+        cols[0, k] = d[0]
+        cols[1, k] = d[1]
+        cols[2, k] = d[2]
+    return cols
+
+
+@wp.struct
+class TrotParams:
+    hip_x: float
+    hip_y: float
+    l1: float
+    l2: float
+    l3: float
+    foot_radius: float
+    body_height: float
+    gait_hz: float
+    swing_height: float
+    raibert_gain: float
+    kp: float
+    kd: float
+    command_tau: float
+    stand_speed: float
+    vel_ff: float
+    integral_gain: float
+    integral_limit: float
+    weight: float
+    tau_hip: float
+    tau_knee: float
+    q_lo: wp.vec3
+    q_hi: wp.vec3
+
+
+@wp.func
+def yaw_quat(q: wp.quat) -> wp.quat:
+    yaw = wp.atan2(2.0 * (q[3] * q[2] + q[0] * q[1]), 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]))
+    return wp.quat(0.0, 0.0, wp.sin(0.5 * yaw), wp.cos(0.5 * yaw))
+
+
+@wp.kernel
+def trot_controller(
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    joint_q: wp.array[float],
+    joint_qd: wp.array[float],
+    commands: wp.array[wp.vec3],
+    trunk_body: wp.array[wp.int32],
+    leg_q_start: wp.array[wp.int32],
+    leg_dof_start: wp.array[wp.int32],
+    p: TrotParams,
+    dt: float,
+    phase_in: wp.array[float],
+    command_in: wp.array[wp.vec3],
+    integral_in: wp.array[wp.vec3],
+    joint_f: wp.array[float],
+    phase_out: wp.array[float],
+    command_out: wp.array[wp.vec3],
+    integral_out: wp.array[wp.vec3],
+):
+    """One substep (``dt`` [s]) of the trot controller for robot ``tid``: writes the 12 leg joint
+    torques [N m] into ``joint_f``; advances the gait phase [cycles] and the filtered command."""
+    tid = wp.tid()
+    X = body_q[trunk_body[tid]]
+    rot = wp.transform_get_rotation(X)
+    q_yaw = yaw_quat(rot)
+    q_rp = wp.mul(wp.quat_inverse(q_yaw), rot)  # roll/pitch part: trunk frame -> heading frame
+    v_world = wp.spatial_top(body_qd[trunk_body[tid]])
+    w_world = wp.spatial_bottom(body_qd[trunk_body[tid]])
+    v_h = wp.quat_rotate_inv(q_yaw, v_world)
+
+    cmd = command_in[tid] + (commands[tid] - command_in[tid]) * wp.min(dt / p.command_tau, 1.0)
+    command_out[tid] = cmd
+    # integral of the velocity error (base frame vx, vy; wz): the foot velocities absorb slip and scuffing
+    err = wp.vec3(cmd[0] - v_h[0], cmd[1] - v_h[1], cmd[2] - w_world[2])
+    integ = integral_in[tid] + err * (p.integral_gain * dt)
+    for k in range(3):
+        integ[k] = wp.clamp(integ[k], -p.integral_limit, p.integral_limit)
+    integral_out[tid] = integ
+    drive = cmd + integ
+    moving = wp.abs(cmd[0]) > p.stand_speed or wp.abs(cmd[1]) > p.stand_speed or wp.abs(cmd[2]) > p.stand_speed
+    phase = phase_in[tid]
+    # stand (phase held at a touchdown) when the command is ~0; trot otherwise
+    if moving or phase > 0.0:
+        phase = phase + dt * p.gait_hz
+        if phase >= 1.0:
+            phase = phase - 1.0
+            if not moving:
+                phase = 0.0
+    phase_out[tid] = phase
+    standing = not moving and phase == 0.0
+    if not moving:
+        integral_out[tid] = wp.vec3(0.0)
+        drive = cmd
+    t_stance = 0.5 / p.gait_hz
+    t_swing = 0.5 / p.gait_hz
+    n_stance = 2.0
+    if standing:
+        n_stance = 4.0
+
+    for leg in range(4):
+        sx = 1.0
+        if leg >= 2:
+            sx = -1.0
+        side = 1.0
+        if leg == 0 or leg == 2:
+            side = -1.0
+        hip = wp.vec3(sx * p.hip_x, side * p.hip_y, 0.0)
+        nom = wp.vec2(hip[0], hip[1] + side * p.l1)
+        v_leg = wp.vec2(drive[0] - drive[2] * nom[1], drive[1] + drive[2] * nom[0])
+        v_act = wp.vec2(v_h[0] - w_world[2] * nom[1], v_h[1] + w_world[2] * nom[0])
+        # FR and RL in phase, FL and RR half a cycle later
+        lp = phase
+        if leg == 1 or leg == 2:
+            lp = phase + 0.5
+            if lp >= 1.0:
+                lp = lp - 1.0
+        off = wp.vec2(0.0)
+        dz = float(0.0)
+        v_foot = wp.vec3(0.0)  # foot velocity relative to the trunk, heading frame
+        stance = standing or lp < 0.5
+        if stance:
+            s = lp / 0.5
+            if standing:
+                s = 0.5
+            off = v_leg * t_stance * (0.5 - s)
+            v_foot = wp.vec3(-v_leg[0], -v_leg[1], 0.0)
+        else:
+            s = (lp - 0.5) / 0.5
+            start = -v_leg * (0.5 * t_stance)
+            end = v_leg * (0.5 * t_stance) + (v_act - v_leg) * p.raibert_gain
+            blend = 0.5 * (1.0 - wp.cos(wp.pi * s))
+            off = start + (end - start) * blend
+            dz = p.swing_height * wp.sin(wp.pi * s)
+            rate = 0.5 * wp.pi * wp.sin(wp.pi * s) / t_swing
+            v_foot = wp.vec3((end[0] - start[0]) * rate, (end[1] - start[1]) * rate,
+                             p.swing_height * wp.pi * wp.cos(wp.pi * s) / t_swing)
+        target_h = wp.vec3(nom[0] + off[0], nom[1] + off[1], -(p.body_height - p.foot_radius) + dz)
+        target_b = target_h - hip  # trunk frame: stance legs hold the trunk parallel to the ground (the targets do not depend on roll and pitch)
+        q_des = leg_ik(target_b, side, p.l1, p.l2, p.l3)
+        for k in range(3):
+            q_des[k] = wp.clamp(q_des[k], p.q_lo[k], p.q_hi[k])
+        qs = leg_q_start[tid] + 3 * leg
+        ds = leg_dof_start[tid] + 3 * leg
+        q = wp.vec3(joint_q[qs], joint_q[qs + 1], joint_q[qs + 2])
+        qd = wp.vec3(joint_qd[ds], joint_qd[ds + 1], joint_qd[ds + 2])
+        J = leg_jacobian(q, side, p.l1, p.l2, p.l3)
+        qd_des = wp.inverse(J) * v_foot * p.vel_ff
+        tau = p.kp * (q_des - q) + p.kd * (qd_des - qd)
+        if stance:
+            f_env = wp.quat_rotate_inv(q_rp, wp.vec3(0.0, 0.0, -p.weight / n_stance))
+            tau = tau + wp.transpose(J) * f_env
+        limits = wp.vec3(p.tau_hip, p.tau_hip, p.tau_knee)
+        for k in range(3):
+            joint_f[ds + k] = wp.clamp(tau[k], -limits[k], limits[k])
+
+
+def trot_params(p: LeggedRobotParams) -> TrotParams:
+    t = TrotParams()
+    t.hip_x, t.hip_y, t.l1, t.l2, t.l3 = p.hip_x, p.hip_y, p.thigh_offset, p.thigh_length, p.calf_length
+    t.foot_radius, t.body_height, t.gait_hz, t.swing_height = p.foot_radius, p.body_height, p.gait_hz, p.swing_height
+    t.raibert_gain, t.kp, t.kd, t.command_tau, t.stand_speed = p.raibert_gain, p.kp, p.kd, p.command_tau, p.stand_speed
+    t.weight = p.mass * GRAVITY
+    t.vel_ff = p.vel_ff
+    t.integral_gain, t.integral_limit = p.integral_gain, p.integral_limit
+    t.tau_hip, t.tau_knee = p.torque_limit_hip, p.torque_limit_knee
+    t.q_lo = wp.vec3(p.abduction_range[0], p.hip_range[0], p.knee_range[0])
+    t.q_hi = wp.vec3(p.abduction_range[1], p.hip_range[1], p.knee_range[1])
+    return t
+
+
+# ---------------------------------------------------------------------------------- scene
+TILE_SPACING = 40.0
+"""[m] distance between neighbouring environments' origins when all environments share one MuJoCo
+world (the CPU path: MuJoCo's C library simulates one world; Newton's separate worlds would
+simulate only the first). Bodies of an environment stay within +-20 m of its origin."""
+
+
+@dataclass(frozen=True)
+class LeggedLayout:
+    """Indices of the legged scene's entities (per world: box, robot 0's 13 bodies, robot 1's, landmarks)."""
+
+    num_envs: int
+    num_landmarks: int
+    bodies_per_world: int
+    joints_coords_per_world: int
+    dofs_per_world: int
+    shapes_per_world: int
+    trunk_local: tuple[int, int]
+    """Local body index of each robot's trunk."""
+    offsets: np.ndarray
+    """[N, 2] world-frame origin [m] of each environment (zero with one Newton world per environment)."""
+
+
+def env_offsets(num_envs: int, tiled: bool) -> np.ndarray:
+    """[N, 2] origin [m] of each environment: a square grid TILE_SPACING apart (tiled) or zeros."""
+    if not tiled:
+        return np.zeros((num_envs, 2), dtype=np.float32)
+    cols = int(math.ceil(math.sqrt(num_envs)))
+    i = np.arange(num_envs)
+    return np.stack([(i % cols) * TILE_SPACING, (i // cols) * TILE_SPACING], -1).astype(np.float32)
