@@ -124,6 +124,13 @@ class _TaskArrays:
 class TransportEnv:
     """Two quadrupeds push a loose box to a goal landmark; ``num_envs`` copies stepped together."""
 
+    def __new__(cls, cfg: EnvConfig | None = None, requires_grad: bool = False):
+        if cls is TransportEnv and cfg is not None and cfg.robot == "legged":
+            from physics.legged_env import LeggedTransportEnv  # the legged robot's scene and solver
+
+            return super().__new__(LeggedTransportEnv)
+        return super().__new__(cls)
+
     def __init__(self, cfg: EnvConfig | None = None, requires_grad: bool = False):
         """``requires_grad``: build the model with gradient buffers, for :mod:`physics.diff` (which
         unrolls :meth:`substep` under a ``wp.Tape``); the environment's own stepping ignores them."""
@@ -141,22 +148,7 @@ class TransportEnv:
         self._robot_weights_wp = wp.vec2(*rewards.ROBOT_WEIGHTS)
         self.obs_dims = dict(observations.OBS_DIMS)
 
-        self.model, self.layout, role, shape_env = build_scene(
-            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device,
-            requires_grad=requires_grad, landmark_shapes=self.scenario.landmark_shapes, props=self.scenario.props,
-            landmarks_collide=self.scenario.landmarks_collide,
-        )
-        self.solver = self._make_solver()
-        self.state_0, self.state_1 = self.model.state(), self.model.state()
-        self.control = self.model.control()
-        # Contact geometry is not differentiated: gradients flow through body_q in the solver's
-        # contact forces (local contact points held fixed within a substep).
-        self.collision = newton.CollisionPipeline(
-            self.model, broad_phase="explicit", shape_pairs_filtered=movable_contact_pairs(self.model),
-            deterministic=cfg.deterministic, requires_grad=False,
-            rigid_contact_max=cfg.contact_capacity,
-        )
-        self.contacts = self.collision.contacts()
+        role, shape_env = self._build_physics(requires_grad)
 
         def ints(values):
             return wp.array(np.asarray(values, dtype=np.int32), dtype=wp.int32, device=self.device)
@@ -179,11 +171,14 @@ class TransportEnv:
         self._rel_pose = wp.zeros(n * 2, dtype=wp.transform, device=self.device)
         self.robot_model.allocate(n * 2, self.device)
 
-        b = self.layout.bodies_per_world
+        task_q, task_qd = self._task_state()
+        b = task_q.shape[0] // n
         if b != observations.LANDMARK0 + self.scenario.num_landmarks:
             raise AssertionError(f"scene has {b} bodies per world, the task kernels expect box, 2 robots and {self.scenario.num_landmarks} landmarks")
-        self._body_q = wp.to_torch(self.state_0.body_q, requires_grad=False).view(n, b, 7)
-        self._body_qd = wp.to_torch(self.state_0.body_qd, requires_grad=False).view(n, b, 6)
+        self._body_q = wp.to_torch(task_q, requires_grad=False).view(n, b, 7)
+        self._body_qd = wp.to_torch(task_qd, requires_grad=False).view(n, b, 6)
+        self._downed = wp.zeros(n * 2, dtype=wp.int32, device=self.device)
+        """Robots whose trunk or hips touch the ground (legged model; always 0 for ``base``), int32 [N*2]."""
         self._commands_t = wp.to_torch(self._commands).view(n, 2, 3)
         self._flags_t = wp.to_torch(self._flags).view(n, 3)
         self._latched_t = wp.to_torch(self._latched).view(n, 2)
@@ -207,13 +202,41 @@ class TransportEnv:
         self._bad_state = torch.zeros(n, dtype=torch.bool, device=self.device)
         # Warp views of the state that the task kernels read and write ([N, ...] per environment)
         self._task = _TaskArrays(
-            body_q=self.state_0.body_q.reshape((n, b)), body_qd=self.state_0.body_qd.reshape((n, b)),
+            body_q=task_q.reshape((n, b)), body_qd=task_qd.reshape((n, b)),
             flags=self._flags.reshape((n, 3)), latched=self._latched.reshape((n, 2)),
             goal_pos=_wp(self.goal_pos, wp.vec2), goal_index=_wp(self.goal_index), episode_step=_wp(self.episode_step),
             bad_actions=_wp(self._bad_actions), bad_state=_wp(self._bad_state),
         )
 
     # ------------------------------------------------------------------ set-up
+    def _build_physics(self, requires_grad: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Build the Newton model, solver, states, control and collision pipeline; return the per-shape
+        role and environment arrays (see :func:`physics.scene.build_scene`). The legged model
+        overrides it (:mod:`physics.legged_env`)."""
+        cfg, n = self.cfg, self.num_envs
+        self.model, self.layout, role, shape_env = build_scene(
+            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device,
+            requires_grad=requires_grad, landmark_shapes=self.scenario.landmark_shapes, props=self.scenario.props,
+            landmarks_collide=self.scenario.landmarks_collide,
+        )
+        self.solver = self._make_solver()
+        self.state_0, self.state_1 = self.model.state(), self.model.state()
+        self.control = self.model.control()
+        # Contact geometry is not differentiated: gradients flow through body_q in the solver's
+        # contact forces (local contact points held fixed within a substep).
+        self.collision = newton.CollisionPipeline(
+            self.model, broad_phase="explicit", shape_pairs_filtered=movable_contact_pairs(self.model),
+            deterministic=cfg.deterministic, requires_grad=False,
+            rigid_contact_max=cfg.contact_capacity,
+        )
+        self.contacts = self.collision.contacts()
+        return role, shape_env
+
+    def _task_state(self) -> tuple[wp.array, wp.array]:
+        """The body poses and velocities [N * B] that the task kernels and ``body_q`` / ``body_qd`` see
+        (per world: box, robot 0, robot 1, landmarks): here Newton's own state."""
+        return self.state_0.body_q, self.state_0.body_qd
+
     def _make_solver(self):
         if self.cfg.solver == "semi_implicit":
             # No artificial angular damping: the closed-form tests compare against undamped physics.
@@ -639,7 +662,8 @@ class TransportEnv:
                                                          self._commands, t.bad_actions])
         physics()
         self._launch(kernels.evaluate_step, n, [
-            t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.flags, t.latched, self.max_episode_steps, self.cfg.fall_tilt_rad,
+            t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.flags, t.latched, self._downed.reshape((n, 2)), self.max_episode_steps,
+            self.cfg.fall_tilt_rad,
             self._robot_weights_wp, t.episode_step, t.bad_state,
             *(_wp(f[k]) for k in ("reward", "r_rob", "r_obj", "r_term")),
             *(_wp(b[k]) for k in ("terminated", "truncated", "fallen", "robots_collided", "box_contact")),

@@ -356,6 +356,7 @@ def evaluate_step(
     goal_index: wp.array2d[wp.int64],
     flags: wp.array2d[wp.int32],
     latched: wp.array2d[wp.int32],
+    downed: wp.array2d[wp.int32],
     max_episode_steps: wp.int64,
     fall_tilt: float,
     robot_weights: wp.vec2,
@@ -377,8 +378,8 @@ def evaluate_step(
     """After the physics of a step, per environment: count the step (``episode_step`` [N] += 1), flag
     a non-finite state (``bad_state`` [N], or-ed in), and write the outcome.
 
-    Terminated: a robot's tilt (angle of its up axis to the vertical) exceeds ``fall_tilt`` [rad] or
-    the robots touched (contact flag slot 2); truncated: the time-out and not terminated; done: either.
+    Terminated: a robot's tilt (angle of its up axis to the vertical) exceeds ``fall_tilt`` [rad], its
+    trunk or hips touch the ground (``downed`` [N, 2], the legged model), or the robots touched (contact flag slot 2); truncated: the time-out and not terminated; done: either.
     Rewards [N, 2] = r_rob_i + r_obj + r_term_i (:mod:`physics.rewards`), each term written too.
     Also box_contact [N, 2] (touched during the step or latched), object_pose [N, 3] (x, y [m], yaw
     [rad]) and goal_xy [N, 2], the leader's goal [m].
@@ -400,7 +401,7 @@ def evaluate_step(
     for i in range(2):
         q = wp.transform_get_rotation(body_q[env, ROBOT0 + i])
         up_z = 1.0 - 2.0 * (q[0] * q[0] + q[1] * q[1])
-        f = wp.acos(wp.clamp(up_z, -1.0, 1.0)) > fall_tilt
+        f = wp.acos(wp.clamp(up_z, -1.0, 1.0)) > fall_tilt or downed[env, i] != 0
         fallen[env, i] = f
         any_fallen = any_fallen or f
         box_contact[env, i] = flags[env, i] != 0 or latched[env, i] != 0

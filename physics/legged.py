@@ -346,3 +346,146 @@ def env_offsets(num_envs: int, tiled: bool) -> np.ndarray:
     cols = int(math.ceil(math.sqrt(num_envs)))
     i = np.arange(num_envs)
     return np.stack([(i % cols) * TILE_SPACING, (i // cols) * TILE_SPACING], -1).astype(np.float32)
+
+
+@wp.kernel
+def gather_task_bodies(
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    slot_body: wp.array[wp.int32],
+    slot_offset: wp.array[wp.vec3],
+    task_q: wp.array[wp.transform],
+    task_qd: wp.array[wp.spatial_vector],
+):
+    """Copy the task-level bodies (per environment: box, trunk 0, trunk 1, landmarks) out of the full
+    state, in each environment's own frame (its origin ``slot_offset`` [m] subtracted)."""
+    k = wp.tid()
+    X = body_q[slot_body[k]]
+    task_q[k] = wp.transform(wp.transform_get_translation(X) - slot_offset[k], wp.transform_get_rotation(X))
+    task_qd[k] = body_qd[slot_body[k]]
+
+
+@wp.kernel
+def scatter_task_bodies(
+    task_q: wp.array[wp.transform],
+    task_qd: wp.array[wp.spatial_vector],
+    slot_body: wp.array[wp.int32],
+    slot_offset: wp.array[wp.vec3],
+    slot_q_start: wp.array[wp.int32],
+    slot_dof_start: wp.array[wp.int32],
+    env_mask: wp.array[wp.bool],
+    slots_per_env: int,
+    standing_pose: wp.vec3,
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    joint_q: wp.array[float],
+    joint_qd: wp.array[float],
+):
+    """Write the task-level bodies back into the full state: the free joints' coordinates (pose of the
+    body origin; velocity (COM linear, angular), world frame, Newton's convention) and the bodies.
+    For the environments in ``env_mask`` also put both robots' legs at ``standing_pose`` [rad] at rest
+    (a reset); slots 1 and 2 of each environment are the trunks, whose 12 leg coordinates follow."""
+    k = wp.tid()
+    X = task_q[k]
+    X = wp.transform(wp.transform_get_translation(X) + slot_offset[k], wp.transform_get_rotation(X))
+    v = task_qd[k]
+    b = slot_body[k]
+    body_q[b] = X
+    body_qd[b] = v
+    qs = slot_q_start[k]
+    ds = slot_dof_start[k]
+    for i in range(7):
+        joint_q[qs + i] = X[i]
+    for i in range(6):
+        joint_qd[ds + i] = v[i]
+    local = k % slots_per_env
+    if (local == 1 or local == 2) and env_mask[k / slots_per_env]:
+        for j in range(LEG_JOINTS):
+            joint_q[qs + 7 + j] = standing_pose[j % 3]
+            joint_qd[ds + 6 + j] = 0.0
+
+
+@wp.kernel
+def ground_touch(
+    body_q: wp.array[wp.transform],
+    trunk_body: wp.array[wp.int32],
+    trunk_half: wp.vec3,
+    hip_radius: float,
+    tolerance: float,
+    downed: wp.array[wp.int32],
+):
+    """downed[robot] = 1 when the trunk box's lowest corner or a hip sphere's lowest point is within
+    ``tolerance`` [m] of the ground plane z = 0 (a fall); 0 otherwise."""
+    r = wp.tid()
+    b = trunk_body[r]
+    X = body_q[b]
+    low = float(1.0e6)
+    for c in range(8):
+        sx = float(1.0)
+        sy = float(1.0)
+        sz = float(1.0)
+        if c % 2 == 1:
+            sx = -1.0
+        if (c / 2) % 2 == 1:
+            sy = -1.0
+        if c >= 4:
+            sz = -1.0
+        p = wp.transform_point(X, wp.vec3(sx * trunk_half[0], sy * trunk_half[1], sz * trunk_half[2]))
+        low = wp.min(low, p[2])
+    for leg in range(4):
+        low = wp.min(low, wp.transform_get_translation(body_q[b + 1 + 3 * leg])[2] - hip_radius)
+    hit = int(0)
+    if low < tolerance:
+        hit = 1
+    downed[r] = hit
+
+
+class LeggedRobot:
+    """The ``legged`` robot model (``EnvConfig(robot="legged")``): the Go1-class description and its
+    trot controller. It follows :class:`physics.robots.RobotModel`; the environment that uses it is
+    :class:`physics.legged_env.LeggedTransportEnv` (its own scene and solver)."""
+
+    name = "legged"
+    bodies_per_robot = BODIES_PER_ROBOT
+
+    def __init__(self, params: LeggedRobotParams | None = None):
+        self.params = params or LeggedRobotParams()
+        self._trot = trot_params(self.params)
+
+    def add_to_builder(self, builder: newton.ModelBuilder, x: float, y: float, label: str, shape_cfg=None) -> int:
+        """Add the description at (x, y) [m]; return the trunk's body index."""
+        first = builder.body_count
+        builder.add_mjcf(str(GO1_MJCF), xform=wp.transform((x, y, 0.0), wp.quat_identity()), enable_self_collisions=False)
+        if builder.body_count - first != BODIES_PER_ROBOT:
+            raise RuntimeError(f"{GO1_MJCF.name} gave {builder.body_count - first} bodies, expected {BODIES_PER_ROBOT}")
+        return first
+
+    def bind(self, control: newton.Control, trunk_body: wp.array, leg_q_start: wp.array, leg_dof_start: wp.array) -> None:
+        """Where the controller reads and writes: trunk body, first leg coordinate and first leg dof per robot [N*2]."""
+        self._control, self._trunk, self._leg_q, self._leg_dof = control, trunk_body, leg_q_start, leg_dof_start
+
+    def allocate(self, num_robots: int, device: str) -> None:
+        self.drive = self.new_drive_state(num_robots, device)
+        self._drive_views = [wp.to_torch(a, requires_grad=False) for a in self.drive]
+
+    def new_drive_state(self, num_robots: int, device: str, requires_grad: bool = False) -> tuple[wp.array, ...]:
+        """Gait phase [cycles] (float), filtered command (vec3) and velocity-error integral (vec3), [num_robots] each."""
+        return (wp.zeros(num_robots, dtype=float, device=device), wp.zeros(num_robots, dtype=wp.vec3, device=device),
+                wp.zeros(num_robots, dtype=wp.vec3, device=device))
+
+    def reset(self, robot_mask) -> None:
+        for view in self._drive_views:
+            view.masked_fill_(robot_mask.view(-1, *[1] * (view.dim() - 1)), 0.0)
+
+    def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt, drive_in=None, drive_out=None) -> None:
+        """Write the leg torques [N m] for ``commands`` [N*2] (vec3: vx, vy [m/s] base frame, wz [rad/s])
+        into the bound control's ``joint_f``; advance the controller state by ``dt`` [s]."""
+        phase, command, integral = self.drive if drive_in is None else drive_in
+        out = self.drive if drive_out is None else drive_out
+        wp.launch(
+            trot_controller, dim=commands.shape[0],
+            inputs=[state.body_q, state.body_qd, state.joint_q, state.joint_qd, commands, self._trunk, self._leg_q,
+                    self._leg_dof, self._trot, dt, phase, command, integral],
+            outputs=[self._control.joint_f, *out],
+            device=model.device,
+        )

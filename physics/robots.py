@@ -4,8 +4,10 @@ A robot model adds its bodies and shapes to the per-world :class:`newton.ModelBu
 the velocity command (vx, vy in the base frame [m/s], wz [rad/s]) into forces on its bodies each
 physics substep. ``EnvConfig.robot`` picks the model from :data:`ROBOT_MODELS`.
 
-Only ``base`` exists: the robot is one rigid floating body. A leg-level model (``legged``) plugs in
-here by subclassing :class:`RobotModel`; it is not part of the package yet.
+``base``: the robot is one rigid floating body with a force-law locomotion layer (below).
+``legged``: a Go1-class quadruped with 12 actuated joints that walks on its own feet under a
+model-based trot controller (:mod:`physics.legged`; its scene and solver, Newton's SolverMuJoCo,
+are in :mod:`physics.legged_env`).
 """
 
 from __future__ import annotations
@@ -205,5 +207,11 @@ class BaseRobot(RobotModel):
         )
 
 
-ROBOT_MODELS: dict[str, type[RobotModel]] = {"base": BaseRobot}
-"""Robot fidelity levels by name (``EnvConfig.robot``)."""
+def _legged_robot() -> RobotModel:
+    from physics.legged import LeggedRobot  # imports physics.robots; loaded on first use
+
+    return LeggedRobot()
+
+
+ROBOT_MODELS: dict[str, type[RobotModel]] = {"base": BaseRobot, "legged": _legged_robot}
+"""Robot fidelity levels by name (``EnvConfig.robot``): a class or factory that makes the model."""

@@ -1,0 +1,266 @@
+"""The transport environment with legged robots (``EnvConfig(robot="legged")``).
+
+Same interface as :class:`physics.env.TransportEnv` (``TransportEnv(EnvConfig(robot="legged"))``
+returns this subclass): actions (vx, vy, wz) per robot, the same observation groups (computed from
+the trunks), rewards, contact modes and resets. What differs:
+
+- Scene: per environment the box (free joint), two Go1-class robots (:mod:`physics.legged`, 13
+  bodies each) and the landmarks (kinematic bodies); one shared ground plane.
+- Solver: Newton's ``SolverMuJoCo``. On the CPU MuJoCo's C library (``use_mujoco_cpu=True``),
+  which simulates one MuJoCo world: the environments are placed in one Newton world on a grid
+  ``physics.legged.TILE_SPACING`` apart, and every position the environment reports or accepts is in
+  its own environment's frame. On CUDA, MuJoCo Warp with one world per environment.
+- The task kernels see a compact copy of the task-level bodies (box, trunk 0, trunk 1, landmarks)
+  that is gathered after the physics of each step and written back (free joints and bodies) before
+  it, so ``env.body_q`` / ``env.body_qd`` stay writable views as with ``base``.
+- The locomotion controller (:func:`physics.legged.trot_controller`) runs at every physics substep
+  and writes the leg torques into ``control.joint_f``.
+- A fall: trunk tilt beyond ``fall_tilt_rad``, or the trunk box or a hip sphere touching the ground
+  (checked at the end of each control step), terminates with r_term.
+- Contact flags (box contact, ``attached`` latching, robot-robot termination) come from Newton's
+  collision pipeline run on the trunk and hip shapes only (feet and shins touching the box or the
+  other robot are not flagged). ``attached`` latches the trunk to the box (``hold_attachment``, as
+  for ``base``).
+
+Not supported (clear errors): ``requires_grad`` / :mod:`physics.diff` (MuJoCo is not
+differentiated), ``solver`` other than the default, ``set_box_params`` (see there).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import newton
+import torch
+import warp as wp
+
+from physics import kernels, legged
+from physics.env import TransportEnv, _wp
+from physics.legged import BODIES_PER_ROBOT, LeggedRobot
+from physics.scene import BOX_SIZE, LANDMARK_HEIGHT, LANDMARK_RADIUS, PARKED_Z, ShapeSpec, add_shape_spec
+
+GROUND_TOUCH_TOLERANCE = 0.005
+"""[m] a trunk corner or hip sphere this close to the ground counts as touching it (a fall)."""
+FLAG_GAP = 0.05
+"""[m] Newton collision gap of the trunk, hip and box shapes for the contact flags (Newton's
+pipeline only; MuJoCo's contacts do not use it)."""
+
+
+class LeggedLayout:
+    """Where each entity of the legged scene sits in Newton's arrays. Per world, bodies: box, robot 0
+    (trunk, then FR/FL/RR/RL hip, thigh, calf), robot 1, landmarks; shapes: box, robot 0's, robot
+    1's, landmark shapes, props. The ground is shape 0, shared by all worlds."""
+
+    CORE_SHAPES = ("ground", "box", "robot0", "robot1")
+
+    def __init__(self, num_envs: int, num_landmarks: int, shapes_per_robot: int, scenery_per_world: int):
+        self.num_envs, self.num_landmarks = num_envs, num_landmarks
+        self.shapes_per_robot = shapes_per_robot
+        self.bodies_per_world = 1 + 2 * BODIES_PER_ROBOT + num_landmarks
+        self.shapes_per_world = 1 + 2 * shapes_per_robot + scenery_per_world
+        self.scenery_per_world = scenery_per_world
+
+    def box_bodies(self) -> np.ndarray:
+        return np.arange(self.num_envs) * self.bodies_per_world
+
+    def robot_bodies(self) -> np.ndarray:
+        """Trunk body index for robot ``env * 2 + i``."""
+        return (self.box_bodies()[:, None] + np.array([1, 1 + BODIES_PER_ROBOT])[None, :]).reshape(-1)
+
+    def landmark_bodies(self) -> np.ndarray:
+        return self.box_bodies()[:, None] + 1 + 2 * BODIES_PER_ROBOT + np.arange(self.num_landmarks)[None, :]
+
+    def shape_index(self, name: str) -> np.ndarray:
+        """Shape indices [num_envs]: the (shared) ground, the box, each robot's trunk box."""
+        first = 1 + np.arange(self.num_envs) * self.shapes_per_world
+        return {"ground": np.zeros(self.num_envs, dtype=np.int64), "box": first, "robot0": first + 1,
+                "robot1": first + 1 + self.shapes_per_robot}[name]
+
+    def robot_shapes(self, robot: int) -> np.ndarray:
+        """[num_envs, shapes_per_robot] shape indices of robot ``robot``."""
+        start = self.shape_index("robot0" if robot == 0 else "robot1")
+        return start[:, None] + np.arange(self.shapes_per_robot)[None, :]
+
+    def scenery_shapes(self) -> tuple[np.ndarray, int]:
+        first = 1 + np.arange(self.num_envs) * self.shapes_per_world + 1 + 2 * self.shapes_per_robot
+        return first, self.scenery_per_world
+
+
+class LeggedTransportEnv(TransportEnv):
+    """:class:`physics.env.TransportEnv` with the legged robots (module docstring)."""
+
+    def __init__(self, cfg=None, requires_grad: bool = False):
+        if requires_grad:
+            raise ValueError("robot='legged' is not differentiable (Newton's SolverMuJoCo has no adjoint); "
+                             "use robot='base' for physics.diff")
+        if cfg is not None and cfg.solver != "semi_implicit":
+            raise ValueError(f"robot='legged' runs on Newton's SolverMuJoCo; solver={cfg.solver!r} is not supported "
+                             "(leave EnvConfig.solver at its default)")
+        super().__init__(cfg, requires_grad=False)
+        # MuJoCo's C library steps from Python: nothing to record in a Warp CPU graph
+        self._physics_graph = self._physics_graph and self._stream is not None
+
+    # ------------------------------------------------------------------ set-up
+    def _build_physics(self, requires_grad: bool):
+        cfg, n, device = self.cfg, self.num_envs, self.cfg.device
+        robot: LeggedRobot = self.robot_model
+        scenario = self.scenario
+        g = scenario.num_landmarks
+        on_cpu = not device.startswith("cuda")
+        cfg_shape = newton.ModelBuilder.ShapeConfig
+
+        world = newton.ModelBuilder()
+        hx, hy, hz = (0.5 * s for s in BOX_SIZE)
+        box = world.add_body(xform=wp.transform((0.0, 0.0, hz), wp.quat_identity()), label="box")
+        world.add_shape_box(box, hx=hx, hy=hy, hz=hz, label="box",
+                            cfg=cfg_shape(mu=cfg.box_friction, density=float(cfg.box_mass / np.prod(BOX_SIZE))))
+        shapes_before = world.shape_count
+        for i, y in enumerate((-1.5, 1.5)):
+            robot.add_to_builder(world, -2.0, y, f"robot{i}")
+        shapes_per_robot = (world.shape_count - shapes_before) // 2
+        # MuJoCo combines a pair's friction by the larger value: the robot's non-foot shapes get
+        # robot_box_friction, so a robot-box pair has max(robot_box_friction, box_friction)
+        mu = world.shape_material_mu
+        for s in range(shapes_before, world.shape_count):
+            if not world.shape_label[s].endswith("_foot"):
+                mu[s] = cfg.robot_box_friction
+        scenery_start = world.shape_count
+        for k in range(g):
+            mark = world.add_body(xform=wp.transform((3.0, 2.0 * k, PARKED_Z), wp.quat_identity()), is_kinematic=True,
+                                  label=f"landmark{k}")
+            default = (ShapeSpec("cylinder", (LANDMARK_RADIUS, 0.5 * LANDMARK_HEIGHT), (0.0, 0.0, 0.5 * LANDMARK_HEIGHT), label="landmark"),)
+            for spec in scenario.landmark_shapes[k] if scenario.landmark_shapes else default:
+                spec = ShapeSpec(spec.kind, spec.size, spec.pos, spec.yaw, spec.label, spec.collide and scenario.landmarks_collide, spec.visible)
+                add_shape_spec(world, mark, spec, cfg_shape(mu=cfg.box_friction), z_offset=-0.5 * LANDMARK_HEIGHT)
+        for spec in scenario.props:
+            add_shape_spec(world, -1, spec, cfg_shape(mu=cfg.box_friction))
+        scenery = world.shape_count - scenery_start
+
+        self._offsets = legged.env_offsets(n, tiled=on_cpu)
+        builder = newton.ModelBuilder()
+        builder.add_ground_plane(cfg=cfg_shape(mu=cfg.box_friction), label="ground")
+        builder.replicate(world, n, separate_worlds=not on_cpu,
+                          xforms=[wp.transform((float(x), float(y), 0.0), wp.quat_identity()) for x, y in self._offsets])
+        self.model = model = builder.finalize(device=device)
+        self.layout = layout = LeggedLayout(n, g, shapes_per_robot, scenery)
+        if model.body_count != n * layout.bodies_per_world or model.shape_count != 1 + n * layout.shapes_per_world:
+            raise RuntimeError("Newton's replicated legged scene differs from LeggedLayout; the scene cannot be indexed")
+        self.solver = newton.solvers.SolverMuJoCo(model, use_mujoco_cpu=on_cpu)
+        self.state_0, self.state_1 = model.state(), model.state()
+        self.control = model.control()
+
+        # Newton's collision pipeline serves only the contact flags: trunk and hip shapes against the
+        # box and against the other robot's
+        gap = model.shape_gap.numpy()
+        r0, r1 = layout.robot_shapes(0), layout.robot_shapes(1)
+        box_shapes = layout.shape_index("box")
+        label = np.array(model.shape_label)
+        upper = np.array([not (lbl.endswith("_foot") or lbl.endswith("_calf") or lbl.endswith("_thigh")) for lbl in label])
+        pairs = []
+        for e in range(n):
+            a0 = [s for s in r0[e] if upper[s]]
+            a1 = [s for s in r1[e] if upper[s]]
+            pairs += [(min(s, box_shapes[e]), max(s, box_shapes[e])) for s in a0 + a1]
+            pairs += [(min(s, t), max(s, t)) for s in a0 for t in a1]
+            gap[a0 + a1 + [box_shapes[e]]] = FLAG_GAP
+        model.shape_gap.assign(gap)  # after the solver is built: MuJoCo keeps its own margins
+        self.collision = newton.CollisionPipeline(
+            model, broad_phase="explicit", shape_pairs_filtered=wp.array(np.array(pairs, dtype=np.int32), dtype=wp.vec2i, device=device),
+            requires_grad=False, rigid_contact_max=max(cfg.contact_capacity, 8 * len(pairs) + 256),
+        )
+        self.contacts = self.collision.contacts()
+
+        role = np.full(model.shape_count, int(kernels.ROLE_OTHER), dtype=np.int32)
+        role[box_shapes] = int(kernels.ROLE_BOX)
+        role[r0[upper[r0]]] = int(kernels.ROLE_ROBOT0)
+        role[r1[upper[r1]]] = int(kernels.ROLE_ROBOT1)
+        shape_env = np.zeros(model.shape_count, dtype=np.int32)
+        shape_env[1:] = np.arange(model.shape_count - 1) // layout.shapes_per_world
+
+        # the task-level bodies and their free joints
+        slots = np.concatenate([layout.box_bodies()[:, None], layout.robot_bodies().reshape(n, 2), layout.landmark_bodies()], 1)
+        body_joint = np.full(model.body_count, -1)
+        body_joint[model.joint_child.numpy()] = np.arange(model.joint_count)
+        joints = body_joint[slots.reshape(-1)]
+        ints = lambda v: wp.array(np.asarray(v, dtype=np.int32), dtype=wp.int32, device=device)  # noqa: E731
+        self._slot_body = ints(slots.reshape(-1))
+        self._slot_q = ints(model.joint_q_start.numpy()[joints])
+        self._slot_dof = ints(model.joint_qd_start.numpy()[joints])
+        offset3 = np.concatenate([self._offsets, np.zeros((n, 1), np.float32)], 1)
+        self._slot_offset = wp.array(np.repeat(offset3, slots.shape[1], 0), dtype=wp.vec3, device=device)
+        self._slots_per_env = slots.shape[1]
+        self._task_q = wp.zeros(slots.size, dtype=wp.transform, device=device)
+        self._task_qd = wp.zeros(slots.size, dtype=wp.spatial_vector, device=device)
+        self._all_envs = wp.ones(n, dtype=wp.bool, device=device)
+        self._no_envs = wp.zeros(n, dtype=wp.bool, device=device)
+        trunks = layout.robot_bodies()
+        trunk_joints = body_joint[trunks]
+        robot.bind(self.control, ints(trunks), ints(model.joint_q_start.numpy()[trunk_joints] + 7),
+                   ints(model.joint_qd_start.numpy()[trunk_joints] + 6))
+        # stand every robot on its feet (the first reset places them in the environments' scenes)
+        self._gather()
+        self._scatter(self._all_envs)
+        newton.eval_fk(model, self.state_0.joint_q, self.state_0.joint_qd, self.state_0)
+        self._gather()
+        return role, shape_env
+
+    def _task_state(self):
+        return self._task_q, self._task_qd
+
+    # ------------------------------------------------------------------ gather / scatter
+    def _gather(self) -> None:
+        wp.launch(legged.gather_task_bodies, dim=self._task_q.shape[0], device=self.device,
+                  inputs=[self.state_0.body_q, self.state_0.body_qd, self._slot_body, self._slot_offset],
+                  outputs=[self._task_q, self._task_qd])
+
+    def _scatter(self, env_mask: wp.array) -> None:
+        s = self.state_0
+        wp.launch(legged.scatter_task_bodies, dim=self._task_q.shape[0], device=self.device,
+                  inputs=[self._task_q, self._task_qd, self._slot_body, self._slot_offset, self._slot_q, self._slot_dof,
+                          env_mask, self._slots_per_env, wp.vec3(*self.robot_model.params.standing_pose)],
+                  outputs=[s.body_q, s.body_qd, s.joint_q, s.joint_qd])
+
+    # ------------------------------------------------------------------ physics
+    def substep(self, state_in, state_out, commands=None, contacts=None, drive_in=None, drive_out=None, latched=None,
+                detect: bool = True) -> None:
+        """One physics substep: clear forces, contact flags (and latching), the trot controller's leg
+        torques and the attachment forces, then SolverMuJoCo (its own collision detection)."""
+        contacts = self.contacts if contacts is None else contacts
+        latched = self._latched if latched is None else latched
+        state_in.clear_forces()
+        if detect:
+            self._detect_contacts(state_in, contacts, latched)
+        self._apply_forces(state_in, self._commands if commands is None else commands, drive_in, drive_out, latched)
+        self.solver.step(state_in, state_out, self.control, None, self.sim_dt)
+
+    def _simulate(self) -> None:
+        """One control step: write the task-level bodies into the state, ``substeps`` solver steps,
+        the ground-touch check, and read the task-level bodies back."""
+        self._scatter(self._no_envs)
+        self._flags.zero_()
+        s0, s1 = self.state_0, self.state_1
+        for k in range(self.cfg.substeps):
+            self.substep(s0, s1, detect=self.cfg.detects_at(k))
+            s0, s1 = s1, s0
+        if s0 is not self.state_0:
+            self.state_0.assign(s0)
+        p = self.robot_model.params
+        wp.launch(legged.ground_touch, dim=self.num_envs * 2, device=self.device,
+                  inputs=[self.state_0.body_q, self._robot_body, wp.vec3(*p.trunk_half_extents), p.hip_radius, GROUND_TOUCH_TOLERANCE],
+                  outputs=[self._downed])
+        self._gather()
+
+    def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos, goal_index) -> None:
+        """As for ``base``, then the placed bodies go into the full state with both robots' legs at
+        the standing pose at rest, and the bodies' poses follow by forward kinematics."""
+        super()._write_state(mask, object_pose, robot_pose, goal_pos, goal_index)
+        mask_wp = _wp(mask.contiguous())
+        self._scatter(mask_wp)
+        newton.eval_fk(self.model, self.state_0.joint_q, self.state_0.joint_qd, self.state_0)
+        self._downed.zero_()
+
+    def set_box_params(self, mass=None, friction=None, robot_box_friction=None) -> None:
+        """Not supported for ``robot='legged'`` yet: MuJoCo shares one ground geom among the
+        environments on the CPU, and its contact constants follow Newton's per-shape values only
+        through ``notify_model_changed``. Set ``EnvConfig.box_mass`` / ``box_friction`` instead."""
+        raise NotImplementedError("set_box_params is not supported for robot='legged'; set EnvConfig.box_mass, "
+                                  "box_friction and robot_box_friction when building the environment")
