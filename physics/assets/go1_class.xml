@@ -26,6 +26,8 @@
       <freejoint name="root"/>
       <inertial pos="0.0223 0 0" mass="5.204" diaginertia="0.0168 0.0630 0.0717"/>
       <geom name="trunk" type="box" size="0.19 0.07 0.055" friction="0.5"/>
+      <!-- head: [S2] has a collision box at x = 0.25 m in front of the trunk; it is the front the robot pushes with -->
+      <geom name="head" type="box" pos="0.25 0 0" size="0.025 0.06 0.045" friction="0.5"/>
 
       <body name="FR_hip" pos="0.1881 -0.04675 0">
         <inertial pos="-0.0049 0.0076 0" mass="0.68" diaginertia="0.000399 0.000733 0.000468"/>

@@ -1,0 +1,120 @@
+"""EnvConfig(robot="legged"): the Go1-class robots on Newton's SolverMuJoCo with the trot controller.
+
+Small and seeded (3 environments, a few seconds of simulated time); tolerances, not exact values.
+"""
+
+import math
+
+import pytest
+import torch
+
+pytest.importorskip("mujoco")
+
+from physics import EnvConfig, TransportEnv  # noqa: E402
+from physics.legged_env import LeggedTransportEnv  # noqa: E402
+from physics.rewards import TERMINATION_PENALTY  # noqa: E402
+
+GOALS = torch.tensor([[[5.0, 5.0]]] * 3)
+
+
+@pytest.fixture(scope="module")
+def env():
+    return TransportEnv(EnvConfig(num_envs=3, robot="legged", scenario="train", episode_length_s=100.0, seed=0))
+
+
+def _place(env, robots, boxes=None):
+    boxes = torch.tensor([[4.0, -4.0, 0.0]] * 3) if boxes is None else boxes
+    return env.reset_to(boxes, torch.as_tensor(robots, dtype=torch.float32), GOALS)
+
+
+def _far(n=3):
+    return [[[-3.0, -2.0 + 0.0 * e, 0.0], [-3.0, 2.0, 0.0]] for e in range(n)]
+
+
+def test_legged_env_is_a_transport_env_with_the_same_interface(env):
+    assert isinstance(env, LeggedTransportEnv) and isinstance(env, TransportEnv)
+    obs = env.reset()
+    assert obs["leader"].shape == (3, 13) and obs["follower"].shape == (3, 11) and obs["critic_aac"].shape == (3, 23)
+    out = env.step(torch.zeros(3, 2, 3))
+    assert out[1].shape == (3, 2) and out[2].shape == (3,) and torch.isfinite(out[1]).all()
+    # o_rest: gravity in the trunk frame of a robot standing level points down
+    obs = _place(env, _far())
+    assert torch.allclose(obs["leader"][:, 9], torch.full((3,), -1.0), atol=0.02)
+
+
+def test_standing_still_for_5_s_stays_up(env):
+    _place(env, _far())
+    zero = torch.zeros(3, 2, 3)
+    start = env.robot_pose.clone()
+    for _ in range(250):
+        _, _, terminated, _, _ = env.step(zero)
+        assert not terminated.any()
+    assert env.robot_tilt.max() < 0.1
+    z = env.body_q[:, 1:3, 2]
+    assert ((z > 0.24) & (z < 0.32)).all()
+    assert (env.robot_pose[..., :2] - start[..., :2]).norm(dim=-1).max() < 0.05
+
+
+def test_fall_terminates_with_the_penalty(env):
+    _place(env, _far())
+    roll = torch.tensor([math.sin(0.75), 0.0, 0.0, math.cos(0.75)])  # 1.5 rad roll: on its side
+    env.body_q[1, 1, 3:7] = roll
+    _, reward, terminated, _, info = env.step(torch.zeros(3, 2, 3))
+    assert terminated.tolist() == [False, True, False]
+    assert info["fallen"][1, 0] and not info["fallen"][0].any()
+    assert info["terms"]["r_term"][1].tolist() == [TERMINATION_PENALTY] * 2
+    assert (info["terms"]["r_term"][0] == 0).all()
+
+
+def test_trot_tracks_forward_sideways_and_turning_commands(env):
+    _place(env, _far())
+    commands = torch.zeros(3, 2, 3)
+    commands[0, 0, 0] = 0.5  # forward
+    commands[1, 0, 1] = 0.3  # sideways
+    commands[2, 0, 2] = 0.8  # turning
+    velocities = []
+    for k in range(150):
+        _, _, terminated, _, _ = env.step(commands)
+        assert not terminated.any()
+        if k >= 50:
+            yaw = env.robot_pose[:, 0, 2]
+            v = env.robot_velocity[:, 0]
+            c, s = yaw.cos(), yaw.sin()
+            velocities.append(torch.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]], -1))
+    mean = torch.stack(velocities).mean(0)
+    assert mean[0, 0] == pytest.approx(0.5, rel=0.2)
+    assert mean[1, 1] == pytest.approx(0.3, rel=0.2)
+    assert mean[2, 2] == pytest.approx(0.8, rel=0.2)
+    assert env.robot_tilt.max() < 0.3
+
+
+def test_box_slides_to_a_stop_at_mu_g():
+    """Closed form under SolverMuJoCo: a box given 1 m/s on mu = 0.5 stops after v^2 / (2 mu g)."""
+    env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", episode_length_s=100.0))
+    env.reset_to(torch.zeros(1, 3), torch.tensor([[[-3.0, -2.0, 0.0], [-3.0, 2.0, 0.0]]]), torch.tensor([[[5.0, 5.0]]]))
+    env.body_qd[0, 0, 0] = 1.0
+    for _ in range(60):
+        env.step(torch.zeros(1, 2, 3))
+    expected = 1.0 / (2 * 0.5 * 9.81)
+    assert float(env.object_pose[0, 0]) == pytest.approx(expected, rel=0.05)
+    assert abs(float(env.object_velocity[0, 0])) < 1e-3
+
+
+def test_attached_mode_latches_the_trunk_to_the_box():
+    env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", contact="attached", episode_length_s=100.0))
+    # robot 0's head 2.5 cm from the box's face: within the touch distance after Newton's gap
+    env.reset_to(torch.zeros(1, 3), torch.tensor([[[-0.60, 0.0, 0.0], [-3.0, 3.0, 0.0]]]), torch.tensor([[[5.0, 5.0]]]))
+    command = torch.zeros(1, 2, 3)
+    command[0, 0, 0] = 0.3
+    for _ in range(40):
+        _, _, terminated, _, info = env.step(command)
+        assert not terminated.any()
+    assert env.latched[0, 0] and not env.latched[0, 1]
+    assert info["box_contact"][0, 0]
+
+
+def test_legged_refuses_what_it_does_not_support():
+    with pytest.raises(ValueError, match="not differentiable"):
+        TransportEnv(EnvConfig(num_envs=1, robot="legged"), requires_grad=True)
+    with pytest.raises(ValueError, match="SolverMuJoCo"):
+        TransportEnv(EnvConfig(num_envs=1, robot="legged", solver="xpbd"))
