@@ -21,6 +21,7 @@ def _register_env(groups: dict) -> None:
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
         contact: str = typer.Option("free", help="free or attached."),
         solver: str = typer.Option("semi_implicit", help="semi_implicit or xpbd."),
+        robot: str = typer.Option("base", help="Robot model: base or legged; a comma-separated list (legged,base) times each at every size."),
         bare: bool = typer.Option(False, help="Time only the Newton substeps (no observations, rewards, resets)."),
         collision_interval: int = typer.Option(0, help="Substeps per collision detection, 1 (every substep) to 4 (once per step); 0: EnvConfig's default."),
         contacts_per_world: int = typer.Option(0, help="Rigid-contact buffer slots per environment; 0: automatic (EnvConfig.contacts_per_world)."),
@@ -53,8 +54,12 @@ def _register_env(groups: dict) -> None:
                     typer.echo(f"  {k['ms_per_step']:8.4f} ms  {k['launches_per_step']:5.1f}x  {100 * k['share']:5.1f} %  {k['kernel']}")
             return
         results = []
-        for n in sizes:
-            r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, cpu_graph=cpu_graph, **physics)
+        robots = [r.strip() for r in robot.split(",") if r.strip()]
+        for n, robot_name in ((n, r) for n in sizes for r in robots):
+            r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, cpu_graph=cpu_graph, robot=robot_name, **physics)
+            r["robot"] = robot_name
+            if robot_name == "legged":
+                r["solver"] = "SolverMuJoCo (MuJoCo C on the CPU, MuJoCo Warp on CUDA)"
             results.append(r)
             if peer:
                 from physics.peers import bench_vmas_transport
@@ -66,8 +71,8 @@ def _register_env(groups: dict) -> None:
             if not as_json:
                 extra = f", VMAS transport {r['vmas_env_steps_per_s']:,.0f}" if peer else ""
                 typer.echo(
-                    f"{r['env_steps_per_s']:,.0f} env-steps/s ({r['mode']}, {n} envs, {r['device_name']}, "
-                    f"{solver}, {r['substeps']} substeps){extra}"
+                    f"{r['env_steps_per_s']:,.0f} env-steps/s ({r['mode']}, {n} envs, robot {robot_name}, {r['device_name']}, "
+                    f"{'SolverMuJoCo' if robot_name == 'legged' else solver}, {r['substeps']} substeps){extra}"
                 )
         if plot:
             from colf_mb.plots import save_scaling_plot
