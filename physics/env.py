@@ -66,6 +66,10 @@ class AttachmentGains:
     d_rot_per_kg = 20.0 / 11.0
 
 
+ROBOT_ENVS: dict[str, type] = {}
+"""TransportEnv subclasses by ``EnvConfig.robot`` for robot models that bring their own scene and
+solver; ``physics.legged_env`` registers ``legged`` (``physics/__init__`` imports it)."""
+
 FOOTPRINT_TOLERANCE = 1e-4
 """[m] overlap of two footprints that ``reset_to`` still accepts (touching placements, rounding)."""
 
@@ -125,10 +129,8 @@ class TransportEnv:
     """Two quadrupeds push a loose box to a goal landmark; ``num_envs`` copies stepped together."""
 
     def __new__(cls, cfg: EnvConfig | None = None, requires_grad: bool = False):
-        if cls is TransportEnv and cfg is not None and cfg.robot == "legged":
-            from physics.legged_env import LeggedTransportEnv  # the legged robot's scene and solver
-
-            return super().__new__(LeggedTransportEnv)
+        if cls is TransportEnv and cfg is not None and cfg.robot in ROBOT_ENVS:
+            return super().__new__(ROBOT_ENVS[cfg.robot])  # a robot model with its own scene and solver
         return super().__new__(cls)
 
     def __init__(self, cfg: EnvConfig | None = None, requires_grad: bool = False):

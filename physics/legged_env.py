@@ -34,7 +34,7 @@ import torch
 import warp as wp
 
 from physics import kernels, legged
-from physics.env import TransportEnv, _wp
+from physics.env import ROBOT_ENVS, TransportEnv, _wp
 from physics.legged import BODIES_PER_ROBOT, LeggedRobot
 from physics.scene import BOX_SIZE, LANDMARK_HEIGHT, LANDMARK_RADIUS, PARKED_Z, ShapeSpec, add_shape_spec
 
@@ -264,3 +264,6 @@ class LeggedTransportEnv(TransportEnv):
         through ``notify_model_changed``. Set ``EnvConfig.box_mass`` / ``box_friction`` instead."""
         raise NotImplementedError("set_box_params is not supported for robot='legged'; set EnvConfig.box_mass, "
                                   "box_friction and robot_box_friction when building the environment")
+
+
+ROBOT_ENVS["legged"] = LeggedTransportEnv
