@@ -175,7 +175,7 @@ def test_actions_are_clipped_to_the_command_limits():
         ({"box_mass": 0.0}, "box_mass"),
         ({"scenario": "moon"}, "valid choices: train, one_goal, two_goal"),
         ({"contact": "glued"}, "valid choices: free, attached"),
-        ({"robot": "legged"}, "valid choices: base"),
+        ({"robot": "wheeled"}, "valid choices: base, legged"),
         ({"solver": "euler"}, "valid choices"),
         ({"num_envs": 0}, "num_envs"),
         ({"box_friction": float("nan")}, "box_friction"),
