@@ -26,7 +26,6 @@ The task layer around the physics is five Warp kernels, one thread per environme
 
 from __future__ import annotations
 
-import contextlib
 import math
 from dataclasses import dataclass
 
@@ -34,11 +33,11 @@ import newton
 import numpy as np
 import torch
 import warp as wp
-from torch.utils._pytree import tree_flatten, tree_unflatten
 
 from physics import kernels, observations, rewards
 from physics.observations import GROUP_SHAPES
 from physics.config import EnvConfig
+from physics.graphs import PeriodGraph, Streams, capture_step
 from physics.robots import ROBOT_MODELS
 from physics.scenarios import ARENA_HALF_SIZE, get_scenario
 from physics.scene import BOX_SIZE, CONTACT_DAMPING_PER_KG, CONTACT_STIFFNESS_PER_KG, FRICTION_GAIN_PER_KG, LANDMARK_HEIGHT, PARKED_Z, build_scene, movable_contact_pairs
@@ -65,6 +64,10 @@ class AttachmentGains:
     k_rot_per_kg = 2.0e3 / 11.0
     d_rot_per_kg = 20.0 / 11.0
 
+
+ROBOT_ENVS: dict[str, type] = {}
+"""TransportEnv subclasses by ``EnvConfig.robot`` for robot models that bring their own scene and
+solver; ``physics/__init__`` adds ``legged`` (:class:`physics.legged_env.LeggedTransportEnv`)."""
 
 FOOTPRINT_TOLERANCE = 1e-4
 """[m] overlap of two footprints that ``reset_to`` still accepts (touching placements, rounding)."""
@@ -124,6 +127,11 @@ class _TaskArrays:
 class TransportEnv:
     """Two quadrupeds push a loose box to a goal landmark; ``num_envs`` copies stepped together."""
 
+    def __new__(cls, cfg: EnvConfig | None = None, requires_grad: bool = False):
+        if cls is TransportEnv and cfg is not None and cfg.robot in ROBOT_ENVS:
+            return super().__new__(ROBOT_ENVS[cfg.robot])  # a robot model with its own scene and solver
+        return super().__new__(cls)
+
     def __init__(self, cfg: EnvConfig | None = None, requires_grad: bool = False):
         """``requires_grad``: build the model with gradient buffers, for :mod:`physics.diff` (which
         unrolls :meth:`substep` under a ``wp.Tape``); the environment's own stepping ignores them."""
@@ -141,22 +149,7 @@ class TransportEnv:
         self._robot_weights_wp = wp.vec2(*rewards.ROBOT_WEIGHTS)
         self.obs_dims = dict(observations.OBS_DIMS)
 
-        self.model, self.layout, role, shape_env = build_scene(
-            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device,
-            requires_grad=requires_grad, landmark_shapes=self.scenario.landmark_shapes, props=self.scenario.props,
-            landmarks_collide=self.scenario.landmarks_collide,
-        )
-        self.solver = self._make_solver()
-        self.state_0, self.state_1 = self.model.state(), self.model.state()
-        self.control = self.model.control()
-        # Contact geometry is not differentiated: gradients flow through body_q in the solver's
-        # contact forces (local contact points held fixed within a substep).
-        self.collision = newton.CollisionPipeline(
-            self.model, broad_phase="explicit", shape_pairs_filtered=movable_contact_pairs(self.model),
-            deterministic=cfg.deterministic, requires_grad=False,
-            rigid_contact_max=cfg.contact_capacity,
-        )
-        self.contacts = self.collision.contacts()
+        role, shape_env = self._build_physics(requires_grad)
 
         def ints(values):
             return wp.array(np.asarray(values, dtype=np.int32), dtype=wp.int32, device=self.device)
@@ -179,11 +172,14 @@ class TransportEnv:
         self._rel_pose = wp.zeros(n * 2, dtype=wp.transform, device=self.device)
         self.robot_model.allocate(n * 2, self.device)
 
-        b = self.layout.bodies_per_world
+        task_q, task_qd = self._task_state()
+        b = task_q.shape[0] // n
         if b != observations.LANDMARK0 + self.scenario.num_landmarks:
             raise AssertionError(f"scene has {b} bodies per world, the task kernels expect box, 2 robots and {self.scenario.num_landmarks} landmarks")
-        self._body_q = wp.to_torch(self.state_0.body_q, requires_grad=False).view(n, b, 7)
-        self._body_qd = wp.to_torch(self.state_0.body_qd, requires_grad=False).view(n, b, 6)
+        self._body_q = wp.to_torch(task_q, requires_grad=False).view(n, b, 7)
+        self._body_qd = wp.to_torch(task_qd, requires_grad=False).view(n, b, 6)
+        self._downed = wp.zeros(n * 2, dtype=wp.int32, device=self.device)
+        """Robots whose trunk or hips touch the ground (legged model; always 0 for ``base``), int32 [N*2]."""
         self._commands_t = wp.to_torch(self._commands).view(n, 2, 3)
         self._flags_t = wp.to_torch(self._flags).view(n, 3)
         self._latched_t = wp.to_torch(self._latched).view(n, 2)
@@ -195,25 +191,52 @@ class TransportEnv:
         self.episode_step = torch.zeros(n, dtype=torch.long, device=self.device)
         self.goal_pos = torch.zeros(n, self.scenario.num_landmarks, 2, device=self.device)
         self.goal_index = torch.zeros(n, 2, dtype=torch.long, device=self.device)
-        self._stream = wp.Stream(self.device) if self.device.startswith("cuda") else None
-        self._warp_streams: dict[int, tuple] = {}  # torch stream handle -> (torch stream, its Warp stream)
-        self._graph = None  # CUDA or CPU graph of one control period of physics (see simulate)
-        self._warm = False
-        # a taped environment (physics.diff) must run its launches eagerly
-        self._physics_graph = (cfg.cuda_graph if self._stream is not None else cfg.cpu_graph) and not requires_grad
+        self._streams = Streams(self.device)
+        # One control period of physics replayed from a graph (see simulate); a taped environment
+        # (physics.diff) must run its launches eagerly.
+        self._period = PeriodGraph(self.device, self._streams.physics, self._simulate,
+                                   enabled=(cfg.cuda_graph if self._streams.cuda else cfg.cpu_graph) and not requires_grad)
         self._graph_step = None  # the whole step captured (see step)
         self._steps_since_check = 0
         self._bad_actions = torch.zeros(n, dtype=torch.bool, device=self.device)
         self._bad_state = torch.zeros(n, dtype=torch.bool, device=self.device)
         # Warp views of the state that the task kernels read and write ([N, ...] per environment)
         self._task = _TaskArrays(
-            body_q=self.state_0.body_q.reshape((n, b)), body_qd=self.state_0.body_qd.reshape((n, b)),
+            body_q=task_q.reshape((n, b)), body_qd=task_qd.reshape((n, b)),
             flags=self._flags.reshape((n, 3)), latched=self._latched.reshape((n, 2)),
             goal_pos=_wp(self.goal_pos, wp.vec2), goal_index=_wp(self.goal_index), episode_step=_wp(self.episode_step),
             bad_actions=_wp(self._bad_actions), bad_state=_wp(self._bad_state),
         )
 
     # ------------------------------------------------------------------ set-up
+    def _build_physics(self, requires_grad: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Build the Newton model, solver, states, control and collision pipeline; return the per-shape
+        role and environment arrays (see :func:`physics.scene.build_scene`). The legged model
+        overrides it (:mod:`physics.legged_env`)."""
+        cfg, n = self.cfg, self.num_envs
+        self.model, self.layout, role, shape_env = build_scene(
+            n, self.scenario.num_landmarks, self.robot_model, cfg.box_mass, cfg.box_friction, cfg.robot_box_friction, cfg.device,
+            requires_grad=requires_grad, landmark_shapes=self.scenario.landmark_shapes, props=self.scenario.props,
+            landmarks_collide=self.scenario.landmarks_collide,
+        )
+        self.solver = self._make_solver()
+        self.state_0, self.state_1 = self.model.state(), self.model.state()
+        self.control = self.model.control()
+        # Contact geometry is not differentiated: gradients flow through body_q in the solver's
+        # contact forces (local contact points held fixed within a substep).
+        self.collision = newton.CollisionPipeline(
+            self.model, broad_phase="explicit", shape_pairs_filtered=movable_contact_pairs(self.model),
+            deterministic=cfg.deterministic, requires_grad=False,
+            rigid_contact_max=cfg.contact_capacity,
+        )
+        self.contacts = self.collision.contacts()
+        return role, shape_env
+
+    def _task_state(self) -> tuple[wp.array, wp.array]:
+        """The body poses and velocities [N * B] that the task kernels and ``body_q`` / ``body_qd`` see
+        (per world: box, robot 0, robot 1, landmarks): here Newton's own state."""
+        return self.state_0.body_q, self.state_0.body_qd
+
     def _make_solver(self):
         if self.cfg.solver == "semi_implicit":
             # No artificial angular damping: the closed-form tests compare against undamped physics.
@@ -398,54 +421,16 @@ class TransportEnv:
         (the first loads the kernels) and replayed from then on. A capture records without running,
         on either device, so the replay right after it runs the captured period.
         """
-        with self._physics_stream():
-            if not self._physics_graph or not self._warm:
-                self._simulate()
-                self._warm = True
-            else:
-                if self._graph is None:
-                    with wp.ScopedCapture(device=self.device, stream=self._stream) as capture:
-                        self._simulate()
-                    self._graph = capture.graph
-                wp.capture_launch(self._graph, stream=self._stream)
-
-    @contextlib.contextmanager
-    def _physics_stream(self):
-        """Run Warp work on the physics stream, ordered with torch's current stream (CUDA only).
-
-        CUDA graphs cannot be captured on torch's legacy default stream, hence a stream of our own.
-        """
-        if self._stream is None:
-            yield
-            return
-        torch_stream = self._warp_stream(torch.cuda.current_stream(self.device))
-        self._stream.wait_stream(torch_stream)
-        with wp.ScopedStream(self._stream):
-            yield
-        torch_stream.wait_stream(self._stream)
+        with self._streams.on_physics():
+            self._period()
 
     # ------------------------------------------------------------------ resets
-    def _launch(self, kernel, dim, inputs) -> None:
-        """Launch a task kernel on torch's current stream, so that it is ordered with the torch work
-        around it (and captured with it in the step's CUDA graph)."""
-        stream = self._warp_stream(torch.cuda.current_stream(self.device)) if self._stream is not None else None
-        wp.launch(kernel, dim=dim, inputs=inputs, device=self.device, stream=stream, record_tape=False)
-
-    def _warp_stream(self, torch_stream) -> wp.Stream:
-        """The Warp stream of a torch CUDA stream, made once per stream: Warp unregisters an external
-        stream's handle when any of its wrappers is deleted, so a temporary wrapper would break the
-        later ones (capture fails with "unknown stream")."""
-        key = torch_stream.cuda_stream
-        if key not in self._warp_streams:
-            self._warp_streams[key] = (torch_stream, wp.stream_from_torch(torch_stream))
-        return self._warp_streams[key][1]
-
     def _write_state(self, mask: torch.Tensor, object_pose, robot_pose, goal_pos, goal_index) -> None:
         """Place object [N, 3], robots [N, 2, 3] and landmarks [N, G, 2] of the environments in ``mask``
         [N] (bool) at rest, with their goal_index [N, 2] (see ``kernels.write_reset_state``)."""
         t = self._task
         mark_z = 0.5 * LANDMARK_HEIGHT if self.scenario.landmarks_collide else PARKED_Z
-        self._launch(kernels.write_reset_state, self.num_envs, [
+        self._streams.launch(kernels.write_reset_state, self.num_envs, [
             _wp(mask), _wp(object_pose.contiguous()), _wp(robot_pose.contiguous()), _wp(goal_pos.contiguous()),
             _wp(goal_index.contiguous()), 0.5 * BOX_SIZE[2], self.robot_model.params.stance_height, mark_z,
             t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.latched, t.episode_step,
@@ -499,7 +484,7 @@ class TransportEnv:
 
         index = self.goal_index if goal_index is None else scatter(goal_index, self.goal_index)
         self._write_state(mask, scatter(object_pose, self.object_pose), scatter(robot_pose, self.robot_pose), scatter(goal_pos, self.goal_pos), index)
-        with self._physics_stream():
+        with self._streams.on_physics():
             self._flags.zero_()
             self._detect_contacts(self.state_0, self.contacts, self._latched)
         return self.observe()
@@ -583,7 +568,7 @@ class TransportEnv:
         kernel into ``buffers`` (a dict of the ``GROUP_SHAPES`` tensors; fresh ones when None)."""
         buffers = buffers if buffers is not None else _carve(self.num_envs, self.device, torch.float32, GROUP_SHAPES)
         t = self._task
-        self._launch(observations.observe_envs, (self.num_envs, 2),
+        self._streams.launch(observations.observe_envs, (self.num_envs, 2),
                      [t.body_q, t.body_qd, t.goal_pos, t.goal_index, *(_wp(buffers[k]) for k in GROUP_SHAPES)])
         return observations.groups_from_buffers(buffers)
 
@@ -635,11 +620,12 @@ class TransportEnv:
         n, t = self.num_envs, self._task
         f = _carve(n, self.device, torch.float32, _STEP_FLOATS)
         b = _carve(n, self.device, torch.bool, _STEP_BOOLS)
-        self._launch(kernels.prepare_commands, (n, 2), [_wp(actions.contiguous()), self._action_limit_wp,
+        self._streams.launch(kernels.prepare_commands, (n, 2), [_wp(actions.contiguous()), self._action_limit_wp,
                                                          self._commands, t.bad_actions])
         physics()
-        self._launch(kernels.evaluate_step, n, [
-            t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.flags, t.latched, self.max_episode_steps, self.cfg.fall_tilt_rad,
+        self._streams.launch(kernels.evaluate_step, n, [
+            t.body_q, t.body_qd, t.goal_pos, t.goal_index, t.flags, t.latched, self._downed.reshape((n, 2)), self.max_episode_steps,
+            self.cfg.fall_tilt_rad,
             self._robot_weights_wp, t.episode_step, t.bad_state,
             *(_wp(f[k]) for k in ("reward", "r_rob", "r_obj", "r_term")),
             *(_wp(b[k]) for k in ("terminated", "truncated", "fallen", "robots_collided", "box_contact")),
@@ -666,9 +652,7 @@ class TransportEnv:
         """
         actions = self._shaped_actions(actions)
         if self._graph_step is not None:
-            self._graph_step.inputs.copy_(actions)
-            self._graph_step.graph.replay()
-            out = self._graph_step.outputs.read()
+            out = self._graph_step.replay(actions)
             self._steps_since_check += 1
             if self.cfg.check_nan and self._steps_since_check >= self.cfg.nan_check_interval:
                 self._steps_since_check = 0
@@ -676,65 +660,11 @@ class TransportEnv:
             return out
         if self.cfg.check_nan:
             self._reject_nonfinite(actions)
-        if self._stream is not None and self.cfg.cuda_graph:
-            return self._capture_step(actions)
+        if self._streams.cuda and self.cfg.cuda_graph:
+            first, self._graph_step = capture_step(self._streams, self.generator,
+                                                   lambda inputs: self._step_tensors(inputs, self._simulate), actions)
+            return first
         out = self._step_tensors(actions, self.simulate)
         if self.cfg.check_nan:
             self.check_health()
         return out
-
-    def _capture_step(self, actions: torch.Tensor):
-        """Run one step eagerly on a side stream (torch's warm-up before capture; it also loads the
-        Warp kernels), then capture the same step, Warp and torch work together, in one CUDA graph."""
-        if not hasattr(torch.cuda.CUDAGraph, "register_generator_state"):
-            raise RuntimeError(
-                f"capturing the step needs torch >= 2.5 (graph-safe custom generators), found {torch.__version__}; "
-                "set EnvConfig(cuda_graph=False)"
-            )
-        stream = torch.cuda.Stream(self.device)
-        warp_stream = self._warp_stream(stream)
-        inputs = actions.clone()
-        stream.wait_stream(torch.cuda.current_stream(self.device))
-        with torch.cuda.stream(stream), wp.ScopedStream(warp_stream):
-            first = self._step_tensors(inputs, self._simulate)
-        graph = torch.cuda.CUDAGraph()
-        graph.register_generator_state(self.generator)
-        with wp.ScopedStream(warp_stream), torch.cuda.graph(graph, stream=stream):
-            wp.capture_begin(device=self.device, stream=warp_stream, force_module_load=False, external=True)
-            try:
-                captured = self._step_tensors(inputs, self._simulate)
-            finally:
-                wp.capture_end(device=self.device, stream=warp_stream)
-        torch.cuda.current_stream(self.device).wait_stream(stream)
-        self._graph_step = _GraphStep(graph, inputs, _StaticOutputs(captured))
-        return first
-
-
-class _GraphStep:
-    """A captured step: its CUDA graph, its static action input [N, 2, 3] and its outputs."""
-
-    def __init__(self, graph, inputs: torch.Tensor, outputs: "_StaticOutputs"):
-        self.graph, self.inputs, self.outputs = graph, inputs, outputs
-
-
-class _StaticOutputs:
-    """The tensors that the captured step writes at every replay (a tree; they live in the graph's
-    memory pool, one float and one bool buffer, see ``_carve``). Handing out a replay's results clones
-    each underlying buffer once and rebuilds the views on the copies."""
-
-    def __init__(self, tree):
-        leaves, self.spec = tree_flatten(tree)
-        self.storages, self.layout, index = [], [], {}
-        for t in leaves:
-            storage = t.untyped_storage()
-            k = index.setdefault(storage.data_ptr(), len(self.storages))
-            if k == len(self.storages):
-                self.storages.append(storage)
-            self.layout.append((k, t.dtype, t.storage_offset(), tuple(t.shape), t.stride()))
-        self.device = leaves[0].device
-
-    def read(self):
-        copies = [s.clone() for s in self.storages]
-        leaves = [torch.empty(0, dtype=dtype, device=self.device).set_(copies[k], offset, shape, stride)
-                  for k, dtype, offset, shape, stride in self.layout]
-        return tree_unflatten(leaves, self.spec)
