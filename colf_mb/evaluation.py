@@ -1,11 +1,14 @@
 """Closed-loop evaluation of any :class:`physics.controller.Controller` in the Newton scene.
 
 ``trials`` environments run in parallel, one episode each (until termination or time-out); the
-metrics are those of the CoLF paper, measured from the box centre to the landmark centre (with two
-landmarks, to the nearer one):
+metrics are those of the CoLF paper, measured from the box centre to the landmark centre:
 
-- ``sr_065``, ``sr_075``: success rates at a final object-goal distance below 0.65 m / 0.75 m;
-- ``ogd_mean``, ``ogd_std``: final object-goal distance [m];
+- ``sr_065``, ``sr_075``: success rates at a final object-goal distance below 0.65 m / 0.75 m,
+  toward the **correct** landmark, the one assigned to the leader (``goal_index``): pushing the box
+  to another landmark is a failure (the paper's "transport toward the correct goal landmark");
+- ``ogd_mean``, ``ogd_std``: final distance [m] to that landmark;
+- ``sr_any_065``, ``sr_any_075``, ``ogd_any_mean``: the same toward the *nearer* landmark (any
+  landmark counts). With one landmark both sets are equal;
 - ``terminated``: fraction of episodes ended by a fall or a robot-robot collision, split into
   ``fallen`` (a robot tilted over) and ``robots_collided`` (the two robots touched); an episode
   can count in both when both happen in its last step;
@@ -15,19 +18,32 @@ landmarks, to the nearer one):
 
 from __future__ import annotations
 
+import torch
+
 from physics import EnvConfig, TransportEnv
-from physics.closed_loop import Rollout, nearest_goal_distance, rollout  # noqa: F401  (the loop the metrics read)
+from physics.closed_loop import Rollout, assigned_goal_distance, nearest_goal_distance, rollout  # noqa: F401  (the loop the metrics read)
 
 SUCCESS_THRESHOLDS = (0.65, 0.75)
 
 
+def correct_goal_distance(result: Rollout) -> torch.Tensor:
+    """Final distance [m] [trials] of the box to the landmark assigned to the leader."""
+    if result.final_object_xy is None or result.goal_index is None or result.goal_pos is None:
+        raise ValueError("the rollout has no final box position, goal positions or goal_index; "
+                         "run it with physics.closed_loop.rollout")
+    return assigned_goal_distance(result.final_object_xy, result.goal_pos, result.goal_index)
+
+
 def metrics(result: Rollout) -> dict:
     """The paper's metrics (see module docstring) of a :class:`Rollout`."""
-    d = result.final_distance.float()
+    d = correct_goal_distance(result).float()
+    d_any = result.final_distance.float()
     out = {f"sr_{int(round(t * 100)):03d}": float((d < t).float().mean()) for t in SUCCESS_THRESHOLDS}
+    out.update({f"sr_any_{int(round(t * 100)):03d}": float((d_any < t).float().mean()) for t in SUCCESS_THRESHOLDS})
     out.update(
         ogd_mean=float(d.mean()),
         ogd_std=float(d.std(unbiased=False)),
+        ogd_any_mean=float(d_any.mean()),
         trials=int(d.numel()),
         terminated=float(result.terminated.float().mean()),
         fallen=float(result.fallen.float().mean()),

@@ -19,7 +19,11 @@ from physics.env import TransportEnv
 
 @dataclass
 class Rollout:
-    """Per-trial outcomes and, if recorded, trajectories [T, trials, ...]."""
+    """Per-trial outcomes and, if recorded, trajectories [T, trials, ...].
+
+    ``final_distance`` is the box's final distance to the *nearer* landmark (any landmark counts);
+    :mod:`colf_mb.evaluation` scores success toward the leader's assigned landmark from
+    ``final_object_xy`` and ``goal_index`` (:func:`assigned_goal_distance`)."""
 
     final_distance: torch.Tensor
     terminated: torch.Tensor
@@ -33,11 +37,19 @@ class Rollout:
     goal_pos: torch.Tensor | None = None
     goal_index: torch.Tensor | None = None
     """[trials] the landmark assigned to the leader (``env.goal_index[:, 0]``) at the episode's start."""
+    final_object_xy: torch.Tensor | None = None
+    """[trials, 2] the box's final position [m] (where its episode ended)."""
 
 
 def nearest_goal_distance(object_xy: torch.Tensor, goal_pos: torch.Tensor) -> torch.Tensor:
     """Distance [m] from object_xy [N, 2] to the nearest of goal_pos [N, G, 2]."""
     return (goal_pos - object_xy[:, None, :]).norm(dim=-1).min(dim=-1).values
+
+
+def assigned_goal_distance(object_xy: torch.Tensor, goal_pos: torch.Tensor, goal_index: torch.Tensor) -> torch.Tensor:
+    """Distance [m] from object_xy [N, 2] to landmark goal_index [N] of goal_pos [N, G, 2]."""
+    goal = torch.gather(goal_pos, 1, goal_index.long().view(-1, 1, 1).expand(-1, 1, 2))[:, 0]
+    return (goal - object_xy).norm(dim=-1)
 
 
 def rollout(env: TransportEnv, controller, record: bool = False, progress: bool = False) -> Rollout:
@@ -47,6 +59,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     controller.reset(env)
     active = torch.ones(n, dtype=torch.bool, device=env.device)
     final_distance = torch.zeros(n, device=env.device)
+    final_xy = torch.zeros(n, 2, device=env.device)
     terminated_any = torch.zeros(n, dtype=torch.bool, device=env.device)
     fallen_any = torch.zeros(n, dtype=torch.bool, device=env.device)
     collided_any = torch.zeros(n, dtype=torch.bool, device=env.device)
@@ -71,6 +84,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
         was_touching = touching
         done = (terminated | truncated) & active
         final_distance = torch.where(done, nearest_goal_distance(info["object_pose"][:, :2], goal_pos), final_distance)
+        final_xy = torch.where(done[:, None], info["object_pose"][:, :2], final_xy)
         terminated_any |= terminated & active
         fallen_any |= info["fallen"].any(-1) & active
         collided_any |= info["robots_collided"] & active
@@ -78,6 +92,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     bar.close()
     if active.any():  # episodes cut by the step budget end where they are
         final_distance = torch.where(active, nearest_goal_distance(env.object_pose[:, :2], goal_pos), final_distance)
+        final_xy = torch.where(active[:, None], env.object_pose[:, :2], final_xy)
     return Rollout(
         final_distance=final_distance,
         terminated=terminated_any,
@@ -90,4 +105,5 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
         robot_traj=torch.stack(robot_traj) if record else None,
         goal_pos=goal_pos,
         goal_index=goal_index,
+        final_object_xy=final_xy,
     )

@@ -106,7 +106,8 @@ def _envs(result, envs: slice):
     wall time stay the batch's (no row reports them)."""
     return dataclasses.replace(result, final_distance=result.final_distance[envs], terminated=result.terminated[envs],
                                contact_losses=result.contact_losses[envs], goal_pos=result.goal_pos[envs],
-                               goal_index=None if result.goal_index is None else result.goal_index[envs])
+                               goal_index=None if result.goal_index is None else result.goal_index[envs],
+                               final_object_xy=None if result.final_object_xy is None else result.final_object_xy[envs])
 
 
 def _row(name: str, contact: str, friction: float, mass: float, scenario: str, trials: int, result) -> dict:

@@ -27,10 +27,12 @@ def test_evaluation_of_a_robot_pair_that_never_moves_reports_the_start_distance(
     env = TransportEnv(EnvConfig(num_envs=6, scenario="two_goal", seed=4))
     env.reset()
     start = nearest_goal_distance(env.object_pose[:, :2], env.goal_pos)
+    assigned = (env.goal_pos[torch.arange(6), env.goal_index[:, 0]] - env.object_pose[:, :2]).norm(dim=-1)
     out = evaluate(StandStill(), scenario="two_goal", trials=6, seed=4, episode_length_s=0.2)
     assert out["trials"] == 6
-    assert out["ogd_mean"] == pytest.approx(start.mean().item(), abs=2e-3)
-    assert out["ogd_std"] == pytest.approx(start.std(unbiased=False).item(), abs=2e-3)
+    assert out["ogd_mean"] == pytest.approx(assigned.mean().item(), abs=2e-3)
+    assert out["ogd_std"] == pytest.approx(assigned.std(unbiased=False).item(), abs=2e-3)
+    assert out["ogd_any_mean"] == pytest.approx(start.mean().item(), abs=2e-3)
     assert out["sr_065"] == float((start < 0.65).float().mean()) == 0.0
     assert out["terminated"] == 0.0
 
@@ -76,3 +78,37 @@ def test_bench_env_prints_json_with_the_rate():
     result = json.loads(out.stdout)
     assert result["num_envs"] == 8 and result["device"] == "cpu"
     assert result["env_steps_per_s"] > 0
+
+
+def _two_goal_episode_ending_beside(landmark: int, assigned: int) -> dict:
+    """One two_goal trial whose box rests 0.62 m from landmark ``landmark`` (at the cylinder; the box
+    centre cannot come nearer than about 0.6 m) while the leader's goal is landmark ``assigned``."""
+    from physics import EnvConfig, TransportEnv
+
+    env = TransportEnv(EnvConfig(num_envs=1, scenario="two_goal", seed=0, episode_length_s=0.2))
+    env.reset()
+    goal = env.goal_pos[0, landmark]
+    box = torch.tensor([[float(goal[0]) - 0.62, float(goal[1]), 0.0]])
+    robots = torch.tensor([[[-3.0, -2.0, 0.0], [-3.0, 2.0, 0.0]]])
+    env.reset_to(box, robots, env.goal_pos.clone(), goal_index=assigned)
+    return metrics(rollout(env, StandStill()))
+
+
+def test_a_two_goal_episode_ending_at_the_wrong_cylinder_fails_toward_the_correct_landmark():
+    wrong = _two_goal_episode_ending_beside(landmark=1, assigned=0)
+    assert wrong["sr_075"] == wrong["sr_065"] == 0.0  # the paper's metric: toward the leader's landmark
+    assert wrong["sr_any_075"] == wrong["sr_any_065"] == 1.0  # any landmark counts
+    assert wrong["ogd_mean"] == pytest.approx(math.hypot(0.62, 3.0), abs=0.02)
+    assert wrong["ogd_any_mean"] == pytest.approx(0.62, abs=0.02)
+    right = _two_goal_episode_ending_beside(landmark=1, assigned=1)
+    assert right["sr_075"] == right["sr_any_075"] == 1.0 and right["ogd_mean"] == pytest.approx(right["ogd_any_mean"])
+
+
+def test_on_one_goal_success_toward_the_correct_and_the_nearer_landmark_are_equal():
+    from rl.policy import LearnedPolicy
+
+    out = evaluate(LearnedPolicy("colf"), scenario="one_goal", trials=8, seed=3)
+    for t in ("065", "075"):
+        assert out[f"sr_{t}"] == out[f"sr_any_{t}"]
+    assert out["ogd_mean"] == out["ogd_any_mean"]
+    assert 0.0 < out["sr_075"]  # some trials succeed, so the equality is not between two zeros
