@@ -107,6 +107,82 @@ def evaluate(
     return out
 
 
+def seeded_initial_states(scenario: str, trials: int, seed: int, device: str = "cpu") -> tuple:
+    """Object poses [trials, 3], robot poses [trials, 2, 3], goals [trials, G, 2] and goal index
+    [trials, 2] exactly as ``TransportEnv.reset()`` of ``trials`` environments seeded ``seed`` draws
+    them (the scenario's sampler, then the leader's landmark, from one generator). Drawn here rather
+    than read back from a reset environment, whose poses come back through quaternions (1e-8 m off,
+    enough to change single contact-rich episodes); ``tests/test_evaluation.py`` checks both agree."""
+    from physics.scenarios import get_scenario
+
+    sc = get_scenario(scenario)
+    gen = torch.Generator(device=device)
+    gen.manual_seed(seed)
+    obj, robots, goals = sc.sample(trials, gen, device)
+    index = torch.randint(0, sc.num_landmarks, (trials, 1), generator=gen, device=device).expand(-1, 2)
+    return obj, robots, goals, index
+
+
+def evaluate_seeds(
+    controller,
+    scenario: str = "one_goal",
+    trials: int = 100,
+    seeds=(0,),
+    contact: str = "free",
+    device: str = "cpu",
+    record: bool = False,
+    progress: bool = False,
+    perception=None,
+    **env_kwargs,
+) -> list[dict]:
+    """:func:`evaluate` for each of ``seeds``, run as one batched environment of ``len(seeds) *
+    trials`` envs: block k starts from the initial states that ``evaluate(..., seed=seeds[k])``
+    starts from (:func:`seeded_initial_states`), and its metrics are computed from its own trials.
+    The environments are independent, but a batch's size changes the rounding of the policy's
+    matrix products (about 1e-7), which contact can grow into a different single episode: a block
+    holds the same trials as the seed run alone statistically, not bit for bit. One batch keeps a
+    GPU busy where one seed's ``trials`` would not. Perception statistics (``perception``) are the
+    whole batch's; ``record`` adds each block's :class:`Rollout` under ``"rollout"``. Returns one
+    result per seed, in order."""
+    import dataclasses
+
+    from colf_mb.scenarios import REAL_WORLD, success_rate
+
+    seeds = [int(s) for s in seeds]
+    if trials < 1:
+        raise ValueError(f"trials must be at least 1, got {trials}")
+    if not seeds or len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds must be a non-empty list of distinct integers, got {seeds}")
+    check_evaluation_scenario(scenario)
+    starts = [seeded_initial_states(scenario, trials, seed, device) for seed in seeds]
+    perceiving = _with_perception(controller, perception)
+    env = TransportEnv(EnvConfig(num_envs=trials * len(seeds), device=device, scenario=scenario, contact=contact, seed=seeds[0], **env_kwargs))
+    env.reset()
+    obj, robots, goals, index = (torch.cat(parts) for parts in zip(*starts))
+    env.reset_to(obj, robots, goals, goal_index=index)
+    result = rollout(env, perceiving, record=record, progress=progress)
+    stats = perceiving.stats() if perceiving is not controller else None
+    name = getattr(controller, "name", type(controller).__name__)
+    outs = []
+    for k, seed in enumerate(seeds):
+        envs = slice(k * trials, (k + 1) * trials)
+        trajectories = ("object_traj", "robot_traj")  # [T, trials, ...]: the trial axis is the second
+        block = dataclasses.replace(
+            result, **{f.name: (value[:, envs] if f.name in trajectories else value[envs]) for f in dataclasses.fields(result)
+                       if isinstance(value := getattr(result, f.name), torch.Tensor)})
+        out = metrics(block)
+        out.update(scenario=scenario, contact=contact, seed=seed, controller=name, batch_trials=trials * len(seeds))
+        out["perception_mode"] = perceiving.cfg.grounder if perceiving is not controller else "oracle"
+        if scenario in REAL_WORLD:
+            out["sr_min_plus_020"] = success_rate(scenario, block.final_distance.cpu())
+        if stats is not None:
+            out["perception"] = stats
+        if record:
+            out["rollout"] = block
+        outs.append(out)
+    return outs
+
+
 def _with_perception(controller, perception):
     """``controller`` wrapped so that it sees perceived targets (see :func:`evaluate`)."""
     if perception is None or perception == "oracle":

@@ -112,3 +112,40 @@ def test_on_one_goal_success_toward_the_correct_and_the_nearer_landmark_are_equa
         assert out[f"sr_{t}"] == out[f"sr_any_{t}"]
     assert out["ogd_mean"] == out["ogd_any_mean"]
     assert 0.0 < out["sr_075"]  # some trials succeed, so the equality is not between two zeros
+
+
+def test_several_seeds_batched_in_one_environment_start_as_each_seed_alone():
+    """Each block starts from its seed's initial states; over a short episode its metrics are the
+    seed's run alone (later, the batch size's rounding in the policy's matrix products, 1e-7, can
+    grow in contact into different single episodes: the same trials statistically, not bitwise)."""
+    from colf_mb.evaluation import evaluate_seeds, seeded_initial_states
+    from rl.policy import LearnedPolicy
+
+    policy = LearnedPolicy("mappo")
+    batched = evaluate_seeds(policy, "two_goal", trials=3, seeds=[5, 6], episode_length_s=0.6, record=True)
+    assert [b["seed"] for b in batched] == [5, 6] and all(b["batch_trials"] == 6 for b in batched)
+    for b in batched:
+        obj, robots, goals, index = seeded_initial_states("two_goal", 3, b["seed"])
+        r = b["rollout"]
+        assert torch.allclose(r.object_traj[0][:, :2], obj[:, :2], atol=1e-6) and torch.equal(r.goal_index, index[:, 0])
+        assert torch.allclose(r.robot_traj[0][..., :2], robots[..., :2], atol=1e-6)
+        alone = evaluate(policy, "two_goal", trials=3, seed=b["seed"], episode_length_s=0.6)
+        for key in ("ogd_mean", "ogd_any_mean", "sr_075", "sr_any_075", "terminated"):
+            assert b[key] == pytest.approx(alone[key], abs=1e-3), key
+    with pytest.raises(ValueError, match="distinct"):
+        evaluate_seeds(policy, "two_goal", trials=3, seeds=[5, 5])
+
+
+def test_seeded_initial_states_are_those_of_a_seeded_reset():
+    from colf_mb.evaluation import seeded_initial_states
+    from physics import EnvConfig, TransportEnv
+
+    for scenario in ("one_goal", "two_goal"):
+        env = TransportEnv(EnvConfig(num_envs=5, scenario=scenario, seed=11))
+        env.reset()
+        obj, robots, goals, index = seeded_initial_states(scenario, 5, 11)
+        assert torch.equal(index, env.goal_index) and torch.equal(goals, env.goal_pos)
+        assert torch.allclose(obj, env.object_pose, atol=1e-6) and torch.allclose(robots, env.robot_pose, atol=1e-6)
+        body_q = env.body_q.clone()
+        env.reset_to(obj, robots, goals, goal_index=index)
+        assert torch.equal(env.body_q, body_q)  # the very state a reset writes, bit for bit

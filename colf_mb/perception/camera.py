@@ -2,8 +2,11 @@
 
 One camera per robot per environment, rigidly mounted ``mount_height`` = 0.40 m above the robot's
 base (its body origin), looking along the base's x axis (forward). Pinhole model with horizontal and
-vertical fields of view 1.5 rad and 1.0 rad (the CoLF paper's camera, 1280 x 720); the CPU default
-is 96 x 56 px with the same fields of view (square pixels to 0.5 %).
+vertical fields of view 1.5 rad and 1.0 rad. Two presets (:data:`CAMERAS`, ``--camera``):
+
+- ``fast``: 96 x 56 px with the same fields of view (square pixels to 0.5 %), grounded as rendered;
+- ``paper``: the CoLF paper's 1280 x 720 px, the RGB image resized to 224 x 224 (bilinear,
+  antialiased) before grounding, as the paper does for CLIPSeg; depth stays at 1280 x 720.
 
 Conventions (all tensors torch, SI units):
 
@@ -52,10 +55,15 @@ class CameraSpec:
     hfov: float = HFOV
     vfov: float = VFOV
     mount_height: float = MOUNT_HEIGHT
+    grounding_size: tuple[int, int] | None = None
+    """(height, width) [px] the RGB image is resized to before grounding; None: as rendered."""
 
     def __post_init__(self) -> None:
         if not (isinstance(self.width, int) and isinstance(self.height, int) and self.width >= 8 and self.height >= 8):
             raise ValueError(f"camera width and height must be integers >= 8 px, got {self.width} x {self.height}")
+        g = self.grounding_size
+        if g is not None and not (len(g) == 2 and all(isinstance(x, int) and x >= 8 for x in g)):
+            raise ValueError(f"grounding_size must be None or (height, width) integers >= 8 px, got {g!r}")
         for name in ("hfov", "vfov"):
             if not 0.0 < getattr(self, name) < math.pi:
                 raise ValueError(f"{name} must be in (0, pi) rad, got {getattr(self, name)}")
@@ -88,8 +96,39 @@ class CameraSpec:
         return torch.stack([(uu - self.cx) / self.fx, (vv - self.cy) / self.fy, torch.ones_like(uu)], -1)
 
 
-PAPER_CAMERA = CameraSpec(width=1280, height=720)
-"""The paper's resolution with the same fields of view."""
+    @property
+    def label(self) -> str:
+        """``W x H`` (and ``-> h x w`` where the image is resized before grounding)."""
+        size = f"{self.width}x{self.height}"
+        return size if self.grounding_size is None else f"{size}->{self.grounding_size[1]}x{self.grounding_size[0]}"
+
+
+FAST_CAMERA = CameraSpec()
+"""96 x 56 px, grounded as rendered (``--camera fast``)."""
+PAPER_CAMERA = CameraSpec(width=1280, height=720, grounding_size=(224, 224))
+"""The paper's 1280 x 720 px, resized to 224 x 224 before grounding (``--camera paper``)."""
+CAMERAS = {"fast": FAST_CAMERA, "paper": PAPER_CAMERA}
+
+
+def camera_spec(camera: "str | CameraSpec") -> CameraSpec:
+    """A :class:`CameraSpec` from a preset name of :data:`CAMERAS` (or a spec, returned as is)."""
+    if isinstance(camera, CameraSpec):
+        return camera
+    if camera not in CAMERAS:
+        raise ValueError(f"unknown camera {camera!r}; valid choices: {', '.join(CAMERAS)}")
+    return CAMERAS[camera]
+
+
+def grounding_images(rgb: torch.Tensor, spec: CameraSpec) -> torch.Tensor:
+    """uint8 images [V, H, W, 3] as rendered -> the images the grounder sees: resized to
+    ``spec.grounding_size`` (bilinear, antialiased) where it is set, else unchanged."""
+    if spec.grounding_size is None:
+        return rgb
+    from torch.nn import functional as F
+
+    x = rgb.permute(0, 3, 1, 2).float()
+    x = F.interpolate(x, size=spec.grounding_size, mode="bilinear", align_corners=False, antialias=True)
+    return x.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).contiguous()
 
 
 @dataclass

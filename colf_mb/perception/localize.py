@@ -74,6 +74,21 @@ def largest_component(mask: torch.Tensor) -> torch.Tensor:
     return out
 
 
+def masked_quantile(values: torch.Tensor, mask: torch.Tensor, q: float, empty: float) -> torch.Tensor:
+    """Per view, the ``q`` quantile [V] of ``values`` [V, h, w] where ``mask`` [V, h, w] holds (linear
+    interpolation, as :func:`torch.quantile`), ``empty`` where the mask is empty; one batched sort
+    instead of one call per view (no host synchronisation per view on a GPU)."""
+    flat = torch.where(mask, values, torch.full_like(values, float("inf"))).flatten(1)
+    ordered = flat.sort(-1).values
+    count = mask.flatten(1).sum(-1)
+    pos = q * (count - 1).clamp(min=0).to(values.dtype)
+    lo = pos.floor().long()
+    hi = torch.minimum(lo + 1, (count - 1).clamp(min=0))
+    a, b = ordered.gather(1, lo[:, None])[:, 0], ordered.gather(1, hi[:, None])[:, 0]
+    z = a + (b - a) * (pos - lo.to(values.dtype))
+    return torch.where(count > 0, z, torch.full_like(z, empty))
+
+
 def _map_to_image(index: torch.Tensor, size: int, image: int) -> torch.Tensor:
     """Map-grid coordinate (pixel index or fractional centroid) -> image coordinate [px]."""
     return (index + 0.5) * image / size
@@ -105,7 +120,7 @@ def localize(similarity: torch.Tensor, depth: torch.Tensor, pose: CameraPose, sp
     else:
         d_map = F.interpolate(d[:, None], size=(s, s), mode="nearest")[:, 0]
         q = 0.5 if cfg.depth == "median" else NEAR_QUANTILE
-        z = torch.stack([d_map[i][mask[i]].quantile(q) if found[i] else d.new_tensor(DEPTH_RANGE[1]) for i in range(v)])
+        z = masked_quantile(d_map, mask, q, DEPTH_RANGE[1])
     point = backproject(uv, z, pose, spec)
     if cfg.centre == "extent":
         point = _push_to_centre(point, mask, z, pose, spec)

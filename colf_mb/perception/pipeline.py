@@ -1,10 +1,19 @@
 """The perception pipeline of one :class:`physics.TransportEnv`: render, ground, localise, track.
 
-Per perception step, each robot's camera image is scored against the scenario's two texts (the
-object, e.g. "Red box", and the goal landmark, e.g. "Green cylinder"), each similarity map is turned
-into a world point (:mod:`localize`) and the trackers keep the estimates (:mod:`tracker`).
-:meth:`Perception.observe` returns the observation dict with o_obj / o_goal replaced by the
-estimates; the critic groups keep the simulator's state (they exist for training only).
+Per perception step, each robot's camera image (resized first where the camera says so, see
+:data:`camera.CAMERAS`) is scored against the scenario's two texts (the object, e.g. "Red box",
+and the goal landmark, e.g. "Green cylinder"), each similarity map is turned into a world point
+(:mod:`localize`) and the trackers keep the estimates (:mod:`tracker`). :meth:`Perception.observe`
+returns the observation dict with o_obj / o_goal replaced by the estimates; the critic groups keep
+the simulator's state (they exist for training only).
+
+Who searches for what (:meth:`Perception.searching`): a robot rotates in place until it has seen
+every target its policy conditions on: the leader the object and the goal; the follower the
+object, and the goal too where its policy takes one (MAPPO, MAPPO (AAC): ``follower_searches_goal``,
+set by :class:`~colf_mb.perception.wrapper.PerceivingController` from the controller). Every robot
+holds its last estimate when nothing passes the threshold. With ``leader="oracle"`` the leader
+gets the true object and goal (the paper's assumption that the leader recognises both correctly)
+and never searches; the follower still perceives.
 """
 
 from __future__ import annotations
@@ -13,7 +22,7 @@ from dataclasses import dataclass, field
 
 import torch
 
-from colf_mb.perception.camera import CameraPose, CameraSpec, OnboardCameras
+from colf_mb.perception.camera import CameraPose, CameraSpec, OnboardCameras, camera_spec, grounding_images
 from colf_mb.perception.localize import Detection, LocalizeConfig, localize
 from colf_mb.perception.tracker import TargetTracker
 from physics.observations import rotate_to_frame
@@ -21,20 +30,28 @@ from physics.observations import rotate_to_frame
 TARGETS = ("object", "goal")
 PERCEPTION_MODES = ("oracle", "builtin", "clipseg")
 """``oracle``: ground truth (no perception); the others name the grounder."""
+LEADER_MODES = ("perceive", "oracle")
+"""``perceive``: the leader grounds the texts in its own images, as the follower does; ``oracle``:
+the leader gets the true object and goal (the CoLF paper's assumption during execution)."""
 
 
 @dataclass
 class PerceptionConfig:
     grounder: str = "builtin"
     """``builtin`` or ``clipseg`` (see :mod:`grounding`)."""
-    camera: CameraSpec = field(default_factory=CameraSpec)
+    camera: CameraSpec | str = field(default_factory=CameraSpec)
+    """A :class:`CameraSpec` or a preset name of :data:`camera.CAMERAS` (``fast``, ``paper``)."""
     localize: LocalizeConfig = field(default_factory=LocalizeConfig)
     every: int = 1
     """Perceive every ``every`` control steps (1: at 50 Hz); in between estimates are held."""
     search_rate: float = 0.8
     """Yaw rate [rad/s] of the in-place rotation before a robot's first detection."""
-    follower_searches_goal: bool = False
-    """The CoLF follower does not observe the goal, so by default it searches for the object only."""
+    follower_searches_goal: bool | None = None
+    """Whether the follower searches for the goal as well as the object. None (default): the
+    wrapper decides from the controller (yes where the follower's policy takes a goal, MAPPO and
+    MAPPO (AAC); no for the CoLF follower, which never observes it)."""
+    leader: str = "perceive"
+    """:data:`LEADER_MODES`: ``perceive`` or ``oracle``."""
     object_text: str | None = None
     """Instruction naming the object; default: the scenario's task (:mod:`tasks`)."""
     goal_text: str | None = None
@@ -47,6 +64,9 @@ class PerceptionConfig:
             raise ValueError(f"every must be a positive integer, got {self.every!r}")
         if self.search_rate <= 0:
             raise ValueError(f"search_rate must be positive [rad/s], got {self.search_rate}")
+        self.camera = camera_spec(self.camera)
+        if self.leader not in LEADER_MODES:
+            raise ValueError(f"unknown leader perception {self.leader!r}; valid choices: {', '.join(LEADER_MODES)}")
 
 
 class Perception:
@@ -65,6 +85,8 @@ class Perception:
             for text in self.texts:
                 tokenize(text)  # unknown words fail here, not at the first step
         self.cameras = OnboardCameras(env, self.cfg.camera)
+        self.follower_searches_goal = bool(self.cfg.follower_searches_goal)
+        """Set by the wrapper where ``cfg.follower_searches_goal`` is None (see the module docstring)."""
         n = env.num_envs
         self.trackers = {t: TargetTracker(n, env.device) for t in TARGETS}
         self.errors: dict[str, list[torch.Tensor]] = {t: [] for t in (*TARGETS, "goal_nearest")}
@@ -86,7 +108,7 @@ class Perception:
         Returns the detections per target (views flattened to [N * 2])."""
         frame = self.cameras.render()
         n, s = self.env.num_envs, self.cameras.spec
-        rgb = frame.rgb.reshape(n * 2, s.height, s.width, 3)
+        rgb = grounding_images(frame.rgb.reshape(n * 2, s.height, s.width, 3), s)
         maps = self.grounder.similarity_multi(rgb, [list(self.texts)] * (n * 2))
         pose = CameraPose(frame.pose.position.reshape(-1, 3), frame.pose.rotation.reshape(-1, 3, 3))
         depth = frame.depth.reshape(n * 2, s.height, s.width)
@@ -95,7 +117,7 @@ class Perception:
             det = localize(maps[:, k], depth, pose, s, self.cfg.localize)
             detections[target] = det
             found = det.found.view(n, 2)
-            self.trackers[target].update(found, det.point[:, :2].reshape(n, 2, 2), active)
+            self.trackers[target].update(found, det.point[:, :2].reshape(n, 2, 2), active, self.env.episode_step)
         self._record_errors(detections)
         self.last = {"frame": frame, "maps": maps.view(n, 2, len(TARGETS), *maps.shape[-2:]), "detections": detections}
         self.steps += 1
@@ -117,17 +139,27 @@ class Perception:
                 self.errors["goal_nearest"].append(nearest[found].cpu())
 
     def estimates(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """Current (o_obj, o_goal) estimates [N, 2, 2] [m] in each robot's base frame."""
+        """Current (o_obj, o_goal) estimates [N, 2, 2] [m] in each robot's base frame (the leader's
+        row is the truth with ``leader="oracle"``)."""
         xy, yaw = self._robot_frame_state()
-        return self.trackers["object"].in_robot_frame(xy, yaw), self.trackers["goal"].in_robot_frame(xy, yaw)
+        o_obj, o_goal = self.trackers["object"].in_robot_frame(xy, yaw), self.trackers["goal"].in_robot_frame(xy, yaw)
+        if self.cfg.leader == "oracle":
+            true_obj, true_goal = truth_in_robot_frame(self.env)
+            o_obj, o_goal = o_obj.clone(), o_goal.clone()
+            o_obj[:, 0], o_goal[:, 0] = true_obj[:, 0].to(o_obj), true_goal[:, 0].to(o_goal)
+        return o_obj, o_goal
 
     def searching(self) -> torch.Tensor:
-        """[N, 2] bool: robot has not yet seen every target it needs (it should rotate in place)."""
+        """[N, 2] bool: robot has not yet seen every target it needs (it should rotate in place):
+        the leader the object and the goal (never, with ``leader="oracle"``), the follower the
+        object, and the goal where ``follower_searches_goal``."""
         need = self.trackers["object"].seen.clone()
         goal_seen = self.trackers["goal"].seen
         need[:, 0] &= goal_seen[:, 0]
-        if self.cfg.follower_searches_goal:
+        if self.follower_searches_goal:
             need[:, 1] &= goal_seen[:, 1]
+        if self.cfg.leader == "oracle":
+            need[:, 0] = True
         return ~need
 
     def observe(self, obs: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
@@ -137,9 +169,10 @@ class Perception:
 
     def stats(self) -> dict:
         """Detection / hold / search fractions per target and median estimate errors of detections."""
-        out = {"grounder": self.grounder.name, "texts": list(self.texts), "perception_steps": self.steps}
+        out = {"grounder": self.grounder.name, "texts": list(self.texts), "perception_steps": self.steps,
+               "camera": self.cameras.spec.label, "leader": self.cfg.leader, "follower_searches_goal": self.follower_searches_goal}
         for target in TARGETS:
-            out[target] = self.trackers[target].summary()
+            out[target] = self.trackers[target].summary(self.env.dt)
         for name, errs in self.errors.items():
             e = torch.cat(errs) if errs else torch.zeros(0)
             out[f"{name}_error_median_m"] = float(e.median()) if e.numel() else float("nan")

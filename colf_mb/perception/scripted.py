@@ -17,6 +17,8 @@ GAIN = 1.5
 
 class ObservationPusher:
     name = "scripted_pusher"
+    follower_observes_goal = True
+    """Both robots read o_goal (``symmetric``), so under perception both search for the goal."""
 
     def reset(self, env, env_ids=None) -> None:
         pass

@@ -2,9 +2,16 @@
 
 Every ``every`` steps the robots perceive (:class:`~colf_mb.perception.pipeline.Perception`);
 the wrapped controller then sees o_obj / o_goal estimates instead of the truth. A robot that has not
-yet seen what it needs (leader: object and goal; follower: the object) rotates in place at
+yet seen what its policy conditions on (leader: object and goal; follower: the object, and the goal
+where the follower's policy takes one, :func:`follower_observes_goal`) rotates in place at
 ``search_rate`` instead of following the controller. New episodes (``env.episode_step == 0``,
 including the environment's automatic resets) start with no estimates.
+
+The rule per method (shipped policies): MAPPO and MAPPO (AAC) read ``symmetric`` observations
+(object and goal) for both robots, so both robots search for both targets; CoLF, CoLF w/o CE and
+CoLF w/o AAC give the follower ``follower`` observations (no goal), so it searches for the object
+only. Controllers that read the simulator's state (the model-based ones) declare nothing: their
+follower searches for the object only, as before.
 """
 
 from __future__ import annotations
@@ -12,6 +19,22 @@ from __future__ import annotations
 import torch
 
 from colf_mb.perception.pipeline import Perception, PerceptionConfig
+
+GOAL_SOURCES = ("symmetric", "leader")
+"""Observation groups that hold o_goal (:mod:`physics.observations`); ``follower`` does not."""
+
+
+def follower_observes_goal(controller) -> bool:
+    """Whether ``controller``'s follower conditions on a goal: its ``follower_observes_goal``
+    attribute where it has one, else, for learned policies, whether the follower's observation
+    source (``sources["follower"]``, e.g. ``symmetric:1``) is a group holding o_goal; False otherwise."""
+    declared = getattr(controller, "follower_observes_goal", None)
+    if declared is not None:
+        return bool(declared)
+    sources = getattr(controller, "sources", None)
+    if isinstance(sources, dict) and "follower" in sources:
+        return str(sources["follower"]).split(":")[0] in GOAL_SOURCES
+    return False
 
 
 class PerceivingController:
@@ -24,6 +47,8 @@ class PerceivingController:
     def _bind(self, env) -> Perception:
         if self.perception is None or self.perception.env is not env:
             self.perception = Perception(env, self.cfg, self._grounder)
+            if self.cfg.follower_searches_goal is None:
+                self.perception.follower_searches_goal = follower_observes_goal(self.controller)
             self._grounder = self.perception.grounder  # reuse the loaded network for the next env
         return self.perception
 
