@@ -28,13 +28,16 @@ def _host(values) -> np.ndarray:
     return values.detach().cpu().numpy() if hasattr(values, "detach") else np.asarray(values)
 
 
-def trajectory_panel(ax, object_traj, robot_traj, goal_pos, title: str, trial: int = 0) -> None:
+def trajectory_panel(ax, object_traj, robot_traj, goal_pos, title: str, trial: int = 0, goal_index=None) -> None:
     """Draw one trial's paths: object_traj [T, N, 3], robot_traj [T, N, 2, 3], goal_pos [N, G, 2]
-    (tensors on any device, or arrays)."""
+    (tensors on any device, or arrays); ``goal_index`` [N]: the leader's landmark, outlined."""
     obj = _host(object_traj)[:, trial]
     rob = _host(robot_traj)[:, trial]
-    for g in _host(goal_pos)[trial]:
+    assigned = None if goal_index is None else int(_host(goal_index)[trial])
+    for k, g in enumerate(_host(goal_pos)[trial]):
         ax.add_patch(plt.Circle(g, LANDMARK_RADIUS, color="tab:green", alpha=0.4))
+        if k == assigned and len(_host(goal_pos)[trial]) > 1:
+            ax.add_patch(plt.Circle(g, LANDMARK_RADIUS, fill=False, color="black", lw=1.5))
     ax.plot(obj[:, 0], obj[:, 1], color="tab:red", lw=2, label="box")
     half = 0.5 * BOX_SIZE[0]
     for k, alpha in ((0, 0.3), (-1, 0.9)):
@@ -52,13 +55,15 @@ def trajectory_panel(ax, object_traj, robot_traj, goal_pos, title: str, trial: i
     ax.grid(alpha=0.3)
 
 
-def save_trajectory_figure(panels: list[dict], path: str | Path, trial: int = 0) -> Path:
-    """One panel per entry (keys: title, object_traj, robot_traj, goal_pos); returns the path."""
-    cols = min(4, len(panels))
+def save_trajectory_figure(panels: list[dict], path: str | Path, trial: int = 0, cols: int | None = None) -> Path:
+    """One panel per entry (keys: title, object_traj, robot_traj, goal_pos, optional goal_index:
+    the assigned landmark, outlined where there are several), ``cols`` per row (default up to 4);
+    returns the path."""
+    cols = min(cols or 4, len(panels))
     rows = (len(panels) + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
     for ax, p in zip(axes.flat, panels):
-        trajectory_panel(ax, p["object_traj"], p["robot_traj"], p["goal_pos"], p["title"], trial)
+        trajectory_panel(ax, p["object_traj"], p["robot_traj"], p["goal_pos"], p["title"], trial, p.get("goal_index"))
     for ax in list(axes.flat)[len(panels):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")

@@ -1,13 +1,28 @@
 """``paper``: the CoLF paper's simulation results with the same protocol.
 
 Five methods (MAPPO, MAPPO (AAC), CoLF w/o AAC, CoLF w/o CE, CoLF), several training seeds each,
-``trials`` episodes per seed on the one-goal and two-goal scenarios, executed with ground-truth
-positions and (where the perception layer is installed) with perceived positions. Table columns
-as in the paper: SR (delta < 0.65 m), SR (delta < 0.75 m), OGD [m], mean and std over seeds.
-Learning curves of r_obj per method (mean and band over seeds) and trajectory figures from
-identical initial states, one panel per method. ``paper_seeds`` holds each seed's evaluation with
-the reasons episodes ended (robot-robot collision, fall) and the budget of its checkpoint;
-``success_vs_collisions.png`` plots each seed's SR against its collision rate.
+``trials`` episodes per seed on the one-goal and two-goal scenarios, in three executions:
+
+- ``ground_truth``: both robots get the true object and goal positions;
+- ``perception``: each robot grounds the texts in its own onboard images (built-in grounder) and
+  acts on its own estimates; every robot searches for what its policy conditions on (the MAPPO
+  followers for the goal too, see :mod:`colf_mb.perception.wrapper`);
+- ``leader_oracle``: the paper's stated assumption, the leader gets the true object and goal while
+  the follower perceives.
+
+Table columns as in the paper: SR (delta < 0.65 m), SR (delta < 0.75 m), OGD [m] toward the
+**correct** landmark (the leader's assigned one; :mod:`colf_mb.evaluation`), mean and std over
+seeds; ``sr_any_075_mean`` beside them counts any landmark. Learning curves of r_obj per method
+(mean and band over seeds) and trajectory figures from identical initial states, one panel per
+method and scenario. ``paper_seeds`` holds each seed's evaluation with the reasons episodes ended
+(robot-robot collision, fall), the budget of its checkpoint and, under perception, each robot's
+mean search time for the goal; ``success_vs_collisions.png`` plots each seed's SR against its
+collision rate. All seeds of one (method, scenario, execution) run as one batched environment
+(:func:`colf_mb.evaluation.evaluate_seeds`; trial seed 100 + training seed).
+
+``checkpoints="shipped"`` evaluates the shipped seed-0 checkpoint of every method on every seed's
+trials instead of each seed's own run: one training seed, three sets of trials (its std is the
+trials' spread, not the training seeds').
 
 Checkpoints: a run folder ``<runs>/<method>_seed<k>`` that exists is reused, never retrained; a
 missing one is trained with ``train_steps`` at ``num_envs`` (the budget of the shipped seed-0
@@ -35,19 +50,40 @@ METHODS = ("mappo", "mappo_aac", "colf_no_aac", "colf_no_ce", "colf")
 LABELS = {"mappo": "MAPPO", "mappo_aac": "MAPPO (AAC)", "colf_no_aac": "CoLF w/o AAC", "colf_no_ce": "CoLF w/o CE", "colf": "CoLF"}
 PAPER_SR075_ONE_GOAL_COLF = 0.76
 """The paper's CoLF figure on the one-goal scenario, SR(delta < 0.75 m) (quoted, not measured here)."""
-FULL = {"seeds": [0, 1, 2], "trials": 100, "train_steps": 23_592_960, "num_envs": 4096, "executions": ["ground_truth", "perception"],
+EXECUTIONS = ("ground_truth", "perception", "leader_oracle")
+"""See the module docstring; ``--execution`` takes one, a comma-separated list, ``all`` or ``both``
+(ground_truth and perception)."""
+FULL = {"seeds": [0, 1, 2], "trials": 100, "train_steps": 23_592_960, "num_envs": 4096, "executions": list(EXECUTIONS),
         "perception_every": 5}
-EXECUTIONS = ("ground_truth", "perception", "both")
 QUICK = {"seeds": [0], "trials": 4, "train_steps": 0, "num_envs": 0, "executions": ["ground_truth"], "episode_length_s": 8.0}
+CHECKPOINTS = ("runs", "shipped")
 SHIPPED_CURVES = Path(__file__).resolve().parent.parent / "colf_mb" / "assets" / "curves"
-SEED_KEYS = ("sr_065", "sr_075", "ogd_mean", "ogd_std", "terminated", "robots_collided", "fallen")
+SEED_KEYS = ("sr_065", "sr_075", "ogd_mean", "ogd_std", "sr_any_065", "sr_any_075", "ogd_any_mean",
+             "terminated", "robots_collided", "fallen")
 """What ``paper_seeds`` keeps of each seed's evaluation (see colf_mb.evaluation.evaluate)."""
+TRAJECTORY_SEED = 7
+"""Seed of the trajectory figure's initial states (the same for every method)."""
 
 
-def checkpoint_for(method: str, seed: int, runs: Path, train_steps: int, num_envs: int, device: str):
-    """A run folder or shipped checkpoint for (method, seed); trains it when allowed and missing."""
+def parse_executions(execution: str) -> list[str]:
+    """``execution`` (a name of :data:`EXECUTIONS`, a comma-separated list, ``all`` or ``both``) as a list."""
+    if execution == "all":
+        return list(EXECUTIONS)
+    if execution == "both":
+        return ["ground_truth", "perception"]
+    chosen = [e.strip() for e in execution.split(",") if e.strip()]
+    if not chosen or any(e not in EXECUTIONS for e in chosen):
+        raise ValueError(f"unknown execution {execution!r}; valid choices: {', '.join(EXECUTIONS)}, a comma-separated list of them, all or both")
+    return chosen
+
+
+def checkpoint_for(method: str, seed: int, runs: Path, train_steps: int, num_envs: int, device: str, checkpoints: str = "runs"):
+    """A run folder or shipped checkpoint for (method, seed); trains it when allowed and missing.
+    ``checkpoints="shipped"``: the shipped seed-0 checkpoint whatever the seed."""
     from rl.policy import SHIPPED_DIR
 
+    if checkpoints == "shipped":
+        return SHIPPED_DIR / f"{method}.pt"
     run = runs / f"{method}_seed{seed}"
     if (run / "checkpoints").is_dir():
         return run
@@ -77,21 +113,37 @@ def curve(method: str, seed: int, runs: Path):
 
 
 def evaluate_method(method, seeds, runs, cfg, device, execution, scenario) -> tuple[dict, list[dict]]:
-    """The table row of one method (mean and std over seeds) and one row per seed."""
-    from colf_mb.evaluation import evaluate
+    """The table row of one method (mean and std over seeds) and one row per seed; all seeds run
+    in one batched environment where they share a checkpoint (``checkpoints="shipped"``), else one
+    environment per seed (each its own checkpoint)."""
+    from colf_mb.evaluation import evaluate_seeds
     from rl.policy import LearnedPolicy
 
+    checkpoints = cfg.get("checkpoints", "runs")
+    kwargs = {} if execution == "ground_truth" else {"perception": _perception_config(cfg, execution)}
+    extra = {"episode_length_s": cfg["episode_length_s"]} if "episode_length_s" in cfg else {}
+    trial_seeds = [100 + seed for seed in seeds]
+    if checkpoints == "shipped":
+        policy = LearnedPolicy(checkpoint_for(method, seeds[0], runs, 0, 0, device, checkpoints), device)
+        results = [(policy, r) for r in evaluate_seeds(policy, scenario, cfg["trials"], trial_seeds, device=device, **kwargs, **extra)]
+    else:
+        results = []
+        for seed, trial_seed in zip(seeds, trial_seeds):
+            policy = LearnedPolicy(checkpoint_for(method, seed, runs, cfg["train_steps"], cfg["num_envs"], device), device)
+            results.append((policy, evaluate_seeds(policy, scenario, cfg["trials"], [trial_seed], device=device, **kwargs, **extra)[0]))
     seed_rows = []
-    for seed in seeds:
-        policy = LearnedPolicy(checkpoint_for(method, seed, runs, cfg["train_steps"], cfg["num_envs"], device), device)
-        kwargs = {} if execution == "ground_truth" else {"perception": _perception_config(cfg)}
-        extra = {"episode_length_s": cfg["episode_length_s"]} if "episode_length_s" in cfg else {}
-        r = evaluate(policy, scenario=scenario, trials=cfg["trials"], seed=100 + seed, device=device, **kwargs, **extra)
-        seed_rows.append({"method": LABELS[method], "scenario": scenario, "execution": execution, "seed": seed,
-                          **{key: float(r[key]) for key in SEED_KEYS},
-                          "env_steps": policy.env_steps, "num_envs": policy.cfg.num_envs})
+    for seed, (policy, r) in zip(seeds, results):
+        row = {"method": LABELS[method], "scenario": scenario, "execution": execution, "seed": seed,
+               **{key: float(r[key]) for key in SEED_KEYS},
+               "env_steps": policy.env_steps, "num_envs": policy.cfg.num_envs, "checkpoint": checkpoints}
+        if "perception" in r:  # the batch's: mean time to the first goal detection per robot
+            goal = r["perception"]["goal"]
+            row["leader_goal_search_s"] = goal["leader"]["search_time_s"]
+            row["follower_goal_search_s"] = goal["follower"]["search_time_s"]
+            row["camera"] = r["perception"]["camera"]
+        seed_rows.append(row)
     row = {"method": LABELS[method], "scenario": scenario, "execution": execution, "seeds": len(seeds)}
-    for key in ("sr_065", "sr_075", "ogd_mean"):
+    for key in ("sr_065", "sr_075", "ogd_mean", "sr_any_075"):
         values = np.array([r[key] for r in seed_rows])
         row[f"{key}_mean"], row[f"{key}_std"] = float(values.mean()), float(values.std())
     # the spread between seeds and why trials failed are the findings here, so each row carries them
@@ -99,13 +151,15 @@ def evaluate_method(method, seeds, runs, cfg, device, execution, scenario) -> tu
     row["robots_collided_mean"] = float(np.mean([r["robots_collided"] for r in seed_rows]))
     row["env_steps_per_seed"] = "/".join(str(r["env_steps"]) for r in seed_rows)
     row["num_envs"] = "/".join(sorted({str(r["num_envs"]) for r in seed_rows}))
+    row["checkpoint"] = checkpoints
     return row, seed_rows
 
 
-def _perception_config(cfg: dict):
+def _perception_config(cfg: dict, execution: str = "perception"):
     from colf_mb.perception.pipeline import PerceptionConfig
 
-    return PerceptionConfig(grounder="builtin", every=cfg.get("perception_every", 1))
+    return PerceptionConfig(grounder="builtin", every=cfg.get("perception_every", 1), camera=cfg.get("camera", "fast"),
+                            leader="oracle" if execution == "leader_oracle" else "perceive")
 
 
 def perception_available() -> bool:
@@ -156,7 +210,7 @@ def plot_failures(seed_rows: list[dict], path: Path) -> None:
     for ax, scenario in zip(axes, ("one_goal", "two_goal")):
         ax.plot([0, 1], [1, 0], color="0.6", lw=1, ls="--", label="SR = 1 - collisions")
         for i, label in enumerate(labels):
-            for execution, marker in (("ground_truth", "o"), ("perception", "^")):
+            for execution, marker in (("ground_truth", "o"), ("perception", "^"), ("leader_oracle", "s")):
                 pts = [(r["robots_collided"], r["sr_075"]) for r in seed_rows
                        if r["method"] == label and r["scenario"] == scenario and r["execution"] == execution]
                 if pts:
@@ -173,32 +227,50 @@ def plot_failures(seed_rows: list[dict], path: Path) -> None:
 
 
 def trajectory_figure(seeds, runs, cfg, device, path: Path, methods=METHODS) -> None:
-    from colf_mb.evaluation import rollout
+    """One panel per method and scenario (one_goal, two_goal), ground-truth execution: every method
+    starts from the same initial state of each scenario (seed :data:`TRAJECTORY_SEED`, trial 0)."""
+    from colf_mb.evaluation import evaluate_seeds
     from colf_mb.plots import save_trajectory_figure
-    from physics import EnvConfig, TransportEnv
     from rl.policy import LearnedPolicy
 
     panels = []
-    for method in methods:
-        policy = LearnedPolicy(checkpoint_for(method, seeds[0], runs, cfg["train_steps"], cfg["num_envs"], device), device)
-        env = TransportEnv(EnvConfig(num_envs=1, scenario="one_goal", seed=7, device=device, episode_length_s=cfg.get("episode_length_s", 20.0)))
-        env.reset()  # the same seed gives every method the same initial state
-        r = rollout(env, policy, record=True)
-        panels.append({"title": LABELS[method], "object_traj": r.object_traj, "robot_traj": r.robot_traj, "goal_pos": r.goal_pos})
-    save_trajectory_figure(panels, path)
+    for scenario in ("one_goal", "two_goal"):
+        for method in methods:
+            policy = LearnedPolicy(checkpoint_for(method, seeds[0], runs, cfg["train_steps"], cfg["num_envs"], device,
+                                                  cfg.get("checkpoints", "runs")), device)
+            r = evaluate_seeds(policy, scenario, 1, [TRAJECTORY_SEED], device=device, record=True,
+                               episode_length_s=cfg.get("episode_length_s", 20.0))[0]
+            roll = r["rollout"]
+            panels.append({"title": f"{LABELS[method]}, {scenario} (d = {r['ogd_mean']:.2f} m)", "object_traj": roll.object_traj,
+                           "robot_traj": roll.robot_traj, "goal_pos": roll.goal_pos, "goal_index": roll.goal_index})
+    save_trajectory_figure(panels, path, cols=len(methods))
 
 
-def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/paper", execution: str = "both",
-        methods: tuple[str, ...] = METHODS) -> str:
-    """``execution``: ``ground_truth``, ``perception`` or ``both`` (of those the protocol runs);
-    ``methods``: a subset of :data:`METHODS` (e.g. the three that the paper's ordering compares)."""
-    if execution not in EXECUTIONS:
-        raise ValueError(f"unknown execution {execution!r}; valid choices: {', '.join(EXECUTIONS)}")
+def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/paper", execution: str = "all",
+        methods: tuple[str, ...] = METHODS, checkpoints: str = "runs", camera: str = "fast", trials: int | None = None,
+        figures: bool = True) -> str:
+    """``execution``: see :func:`parse_executions` (of those the protocol runs; ``all``: every one);
+    ``methods``: a subset of :data:`METHODS` (e.g. the three that the paper's ordering compares);
+    ``checkpoints``: ``runs`` (each seed's run in ``runs``) or ``shipped`` (the shipped seed-0
+    checkpoints on every seed's trials); ``camera``: ``fast`` or ``paper`` (perception only, see
+    :data:`colf_mb.perception.camera.CAMERAS`); ``trials``: per seed instead of the protocol's;
+    ``figures``: False skips the learning-curve and trajectory figures (a split run's other parts)."""
+    from colf_mb.perception.camera import CAMERAS
+
+    wanted = parse_executions(execution)
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods:
         raise ValueError(f"unknown or no methods {unknown or list(methods)}; valid choices: {', '.join(METHODS)}")
-    cfg = dict(QUICK if quick else FULL)
-    executions = [e for e in cfg["executions"] if (e == "ground_truth" or perception_available()) and execution in (e, "both")]
+    if checkpoints not in CHECKPOINTS:
+        raise ValueError(f"unknown checkpoints {checkpoints!r}; valid choices: {', '.join(CHECKPOINTS)}")
+    if camera not in CAMERAS:
+        raise ValueError(f"unknown camera {camera!r}; valid choices: {', '.join(CAMERAS)}")
+    if trials is not None and (not isinstance(trials, int) or trials < 1):
+        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    cfg = dict(QUICK if quick else FULL) | {"checkpoints": checkpoints, "camera": camera}
+    if trials is not None:
+        cfg["trials"] = trials
+    executions = [e for e in cfg["executions"] if (e == "ground_truth" or perception_available()) and e in wanted]
     if not executions:
         raise ValueError(f"execution {execution!r}: this protocol runs only {', '.join(cfg['executions'])}")
     folder = ResultsFolder.create(out, "paper", {"quick": quick, **cfg, "executions": executions, "runs": runs, "methods": list(methods)}, device)
@@ -213,8 +285,9 @@ def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/pa
     folder.write_rows("paper_table", rows)
     folder.write_rows("paper_seeds", seed_rows)
     plot_failures(seed_rows, folder.path / "success_vs_collisions.png")
-    plot_curves(runs_path, cfg["seeds"], folder.path / "learning_curves.png", methods)
-    trajectory_figure(cfg["seeds"], runs_path, cfg, device, folder.path / "trajectories.png", methods)
+    if figures:
+        plot_curves(runs_path, cfg["seeds"], folder.path / "learning_curves.png", methods)
+        trajectory_figure(cfg["seeds"], runs_path, cfg, device, folder.path / "trajectories.png", methods)
     first = next(r for r in rows if r["scenario"] == "one_goal")
     colf = next((r for r in rows if r["method"] == "CoLF" and r["scenario"] == "one_goal"), first)
     return folder.write_summary(

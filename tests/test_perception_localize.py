@@ -110,3 +110,17 @@ def test_replace_targets_swaps_o_obj_and_o_goal_in_every_group():
     assert (out["follower"][:, :2] == -1).all() and torch.equal(out["follower"][:, 2:], obs["follower"][:, 2:])
     assert torch.equal(out["critic"], obs["critic"])
     assert obs["leader"][0, 0] == 0.0  # the input is not modified
+
+
+def test_the_batched_masked_quantile_is_torch_quantile_per_view():
+    from colf_mb.perception.localize import masked_quantile
+
+    gen = torch.Generator().manual_seed(0)
+    values = torch.rand(40, 12, 18, generator=gen) * 5
+    mask = torch.rand(40, 12, 18, generator=gen) < torch.rand(40, 1, 1, generator=gen) * 0.3
+    mask[3] = False
+    mask[4] = False
+    mask[4, 2, 2] = True  # a single pixel
+    for q in (0.1, 0.5):
+        expected = torch.stack([values[i][mask[i]].quantile(q) if mask[i].any() else torch.tensor(10.0) for i in range(40)])
+        torch.testing.assert_close(masked_quantile(values, mask, q, 10.0), expected, atol=1e-6, rtol=0)

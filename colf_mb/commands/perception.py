@@ -7,6 +7,7 @@ import typer
 from colf_mb.jsonout import dumps
 
 GROUNDER_HELP = "builtin (shipped network) or clipseg (transformers, local weights only)."
+CAMERA_HELP = "fast (96 x 56 px) or paper (1280 x 720 px, resized to 224 x 224 before grounding)."
 
 
 def register(groups: dict) -> None:
@@ -105,15 +106,18 @@ def _register_bench(groups: dict) -> None:
         grounder: str = typer.Option("builtin", help=GROUNDER_HELP),
         threads: int = typer.Option(1, help="torch threads."),
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
+        camera: str = typer.Option("fast", help=CAMERA_HELP),
         as_json: bool = typer.Option(False, "--json"),
     ) -> None:
         """Env-steps/s of perception-based closed-loop evaluation versus ground truth."""
         import torch
 
         from colf_mb.perception.benchmarks import perception_throughput
+        from colf_mb.perception.camera import camera_spec
 
+        camera_spec(camera)  # a bad name fails before the scene is built
         torch.set_num_threads(threads)
-        res = perception_throughput(num_envs, steps, scenario, every, grounder, device=device)
+        res = perception_throughput(num_envs, steps, scenario, every, grounder, device=device, camera=camera)
         typer.echo(dumps(res) if as_json else
                    f"perception {res['perception_env_steps_per_s']:.1f} env-steps/s, oracle {res['oracle_env_steps_per_s']:.0f} "
                    f"({num_envs} envs, every {every})")
@@ -128,15 +132,19 @@ def _register_bench(groups: dict) -> None:
         component: str = typer.Option("all"),
         depth: str = typer.Option("near"),
         centre: str = typer.Option("extent"),
+        camera: str = typer.Option("fast", help=CAMERA_HELP),
+        device: str = typer.Option("cpu", help="cpu or cuda:0."),
         as_json: bool = typer.Option(False, "--json"),
     ) -> None:
         """Median position error of single-frame estimates at a given range, target in view."""
         import torch
 
         from colf_mb.perception.benchmarks import range_error
+        from colf_mb.perception.camera import camera_spec
 
+        spec = camera_spec(camera)
         torch.set_num_threads(1)
-        res = range_error(distance, trials, target, scenario, seed, cfg=_localize_cfg(component, depth, centre))
+        res = range_error(distance, trials, target, scenario, seed, cfg=_localize_cfg(component, depth, centre), spec=spec, device=device)
         typer.echo(dumps(res) if as_json else
                    f"{scenario} '{res['text']}' at {distance} m: median {res['median_error_m']:.3f} m, "
                    f"p90 {res['p90_error_m']:.3f} m, detected {res['detection_rate']:.0%} of {res['views']} views")

@@ -18,12 +18,16 @@ def register(groups: dict) -> None:
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
-        execution: str = typer.Option("both", help="paper only: ground_truth, perception or both."),
+        execution: str = typer.Option("all", help="paper only: ground_truth, perception (both robots perceive), leader_oracle (the leader gets "
+                                      "the true object and goal, the follower perceives), a comma-separated list, all, or both (ground_truth,perception)."),
+        checkpoints: str = typer.Option("runs", help="paper only: runs (each seed's run in --runs) or shipped (the shipped seed-0 checkpoints on every seed's trials)."),
+        camera: str = typer.Option("fast", help="paper only, perception executions: fast (96 x 56) or paper (1280 x 720 resized to 224 x 224 before grounding)."),
+        figures: bool = typer.Option(True, help="paper only: draw the learning-curve and trajectory figures."),
         methods: str = typer.Option("", help="paper, real_scenarios and misalignment: comma-separated subset of the study's methods "
                                     "(paper: mappo, mappo_aac, colf_no_aac, colf_no_ce, colf; default: all)."),
         controllers: str = typer.Option("", help="rigid_vs_free only: comma-separated registry names (default: the study's list)."),
         jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's work units (cells or groups, see --batch) in parallel (1 torch thread each)."),
-        trials: int = typer.Option(0, help="rigid_vs_free only: trials per cell instead of the protocol's (0: the protocol's)."),
+        trials: int = typer.Option(0, help="rigid_vs_free and paper: trials per cell (paper: per seed) instead of the protocol's (0: the protocol's)."),
         scenarios: str = typer.Option("", help="real_scenarios only: comma-separated subset of the five counterpart scenarios (default: all)."),
         merge: str = typer.Option("", help="rigid_vs_free only: comma-separated rigid_vs_free folders whose rows_done.jsonl "
                                   "to merge into one table and figure in --out (runs nothing)."),
@@ -39,7 +43,9 @@ def register(groups: dict) -> None:
             if err.name != f"studies.{name}":
                 raise
             raise typer.BadParameter(f"study {name!r} is not implemented yet") from err
-        paper = {"runs": runs, "execution": execution}
+        paper = {"runs": runs, "execution": execution, "checkpoints": checkpoints, "camera": camera, "trials": trials or None, "figures": figures}
+        if name != "paper" and (execution != "all" or checkpoints != "runs" or camera != "fast" or not figures):
+            raise typer.BadParameter("--execution, --checkpoints, --camera and --no-figures apply to paper only")
         subset = {}
         if methods:
             if name not in ("paper", "real_scenarios", "misalignment"):
@@ -58,8 +64,10 @@ def register(groups: dict) -> None:
                 raise typer.BadParameter("--scenarios applies to real_scenarios only")
             subset["scenarios"] = tuple(x.strip() for x in scenarios.split(",") if x.strip())
         rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None, "batch": batch}
-        if name != "rigid_vs_free" and (controllers or jobs != 1 or trials or batch != "cell"):
-            raise typer.BadParameter("--controllers, --jobs, --trials and --batch apply to rigid_vs_free only")
+        if name != "rigid_vs_free" and (controllers or jobs != 1 or batch != "cell"):
+            raise typer.BadParameter("--controllers, --jobs and --batch apply to rigid_vs_free only")
+        if name not in ("rigid_vs_free", "paper") and trials:
+            raise typer.BadParameter("--trials applies to rigid_vs_free and paper only")
         if jobs < 1:
             raise typer.BadParameter(f"--jobs must be at least 1, got {jobs}")
         kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid}.get(name, {}) | subset

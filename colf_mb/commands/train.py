@@ -123,6 +123,8 @@ def evaluate_command(
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
     perception: Annotated[str, typer.Option(help="oracle (ground-truth positions), builtin or clipseg (onboard cameras and that grounder).")] = "oracle",
     perception_every: Annotated[int, typer.Option(help="With perception: perceive every N control steps.")] = 1,
+    camera: Annotated[str, typer.Option(help="With perception: fast (96 x 56 px) or paper (1280 x 720 px, resized to 224 x 224 before grounding).")] = "fast",
+    leader_perception: Annotated[str, typer.Option(help="With perception: perceive (the leader grounds the texts like the follower) or oracle (the leader gets the true object and goal; the paper's assumption).")] = "perceive",
     episode_length_s: Annotated[float, typer.Option(help="Episode time-out [s] (the paper's protocol, and the default: 20 s).")] = 20.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
@@ -144,11 +146,18 @@ def evaluate_command(
     check_choice("contact mode", contact, CONTACT_MODES)
     check_choice("perception", perception, PERCEPTION_MODES)
     check_number("--perception-every", perception_every, 1, integer=True)
+    from colf_mb.perception.camera import CAMERAS
+    from colf_mb.perception.pipeline import LEADER_MODES
+
+    check_choice("camera", camera, tuple(CAMERAS))
+    check_choice("leader perception", leader_perception, LEADER_MODES)
+    if perception == "oracle" and (camera != "fast" or leader_perception != "perceive"):
+        raise ValueError("--camera and --leader-perception apply with --perception builtin or clipseg, not with oracle (ground truth)")
     agent = make_agent(checkpoint, controller, device)
     if perception != "oracle":
         from colf_mb.perception.pipeline import PerceptionConfig
 
-        perception = PerceptionConfig(grounder=perception, every=perception_every)
+        perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception)
     result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
                       episode_length_s=episode_length_s)
     if checkpoint:

@@ -30,7 +30,7 @@ def place_at_range(env, target: str, distance: float, gen: torch.Generator, yaw_
 
 
 def range_error(distance: float = 3.0, trials: int = 64, target: str = "object", scenario: str = "one_goal", seed: int = 0,
-                grounder=None, cfg: LocalizeConfig = LocalizeConfig(), spec=None) -> dict:
+                grounder=None, cfg: LocalizeConfig = LocalizeConfig(), spec=None, device: str = "cpu") -> dict:
     """Position error [m] of single-frame estimates of the target at ``distance`` [m] (target in view).
 
     Returns the median, 90th percentile and mean error over the robots that detected the target
@@ -43,12 +43,15 @@ def range_error(distance: float = 3.0, trials: int = 64, target: str = "object",
 
     if target not in ("object", "goal"):
         raise ValueError(f"unknown target {target!r}; valid choices: object, goal")
-    env = make_scene(scenario, seed=seed, num_envs=trials)
+    from colf_mb.perception.camera import camera_spec
+
+    spec = camera_spec(spec) if spec is not None else None
+    env = make_scene(scenario, seed=seed, num_envs=trials, device=device)
     gen = torch.Generator().manual_seed(seed)
     place_at_range(env, target, distance, gen)
     task = get_task(scenario)
     text = task.object_text if target == "object" else task.goal_text
-    grounder = grounder or make_grounder("builtin")
+    grounder = grounder or make_grounder("builtin", device)
     res = perceive_once(env, text, grounder, spec, cfg)
     det = res["detection"]
     looks = res["cameras"].looks
@@ -63,12 +66,12 @@ def range_error(distance: float = 3.0, trials: int = 64, target: str = "object",
         "median_error_m": float(e.median()) if e.numel() else float("nan"),
         "p90_error_m": float(e.quantile(0.9)) if e.numel() else float("nan"),
         "mean_error_m": float(e.mean()) if e.numel() else float("nan"),
-        "localize": cfg.__dict__, "camera": f"{res['cameras'].spec.width}x{res['cameras'].spec.height}",
+        "localize": cfg.__dict__, "camera": res["cameras"].spec.label, "device": device,
     }
 
 
 def perception_throughput(num_envs: int = 8, steps: int = 100, scenario: str = "one_goal", every: int = 1,
-                          grounder: str = "builtin", seed: int = 0, device: str = "cpu") -> dict:
+                          grounder: str = "builtin", seed: int = 0, device: str = "cpu", camera: str = "fast") -> dict:
     """Env-steps/s of a perception-based rollout (scripted observation-driven pusher wrapped by
     :class:`~colf_mb.perception.wrapper.PerceivingController`) and of the same rollout on ground truth."""
     from colf_mb.evaluation import rollout
@@ -79,14 +82,14 @@ def perception_throughput(num_envs: int = 8, steps: int = 100, scenario: str = "
 
     from physics.bench import device_name
 
-    out = {"num_envs": num_envs, "steps": steps, "scenario": scenario, "every": every, "grounder": grounder,
+    out = {"num_envs": num_envs, "steps": steps, "scenario": scenario, "every": every, "grounder": grounder, "camera": camera,
            "torch_threads": torch.get_num_threads(), "device": device, "device_name": device_name(device)}
     for mode in ("oracle", "perception"):
         env = TransportEnv(EnvConfig(num_envs=num_envs, scenario=scenario, seed=seed, episode_length_s=steps * 0.02, device=device))
         env.reset()
         controller = ObservationPusher()
         if mode == "perception":
-            controller = PerceivingController(controller, PerceptionConfig(grounder=grounder, every=every))
+            controller = PerceivingController(controller, PerceptionConfig(grounder=grounder, every=every, camera=camera))
             controller.reset(env)  # builds cameras and loads the network outside the timed loop
             controller.act(env, env.observe())
             env.reset()

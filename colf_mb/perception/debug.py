@@ -6,17 +6,17 @@ import math
 
 import torch
 
-from colf_mb.perception.camera import CameraPose, CameraSpec, OnboardCameras
+from colf_mb.perception.camera import CameraPose, CameraSpec, OnboardCameras, grounding_images
 from colf_mb.perception.localize import LocalizeConfig, localize
 
 
-def make_scene(scenario: str, seed: int = 0, face: str | None = None, num_envs: int = 1):
+def make_scene(scenario: str, seed: int = 0, face: str | None = None, num_envs: int = 1, device: str = "cpu"):
     """A reset environment of ``scenario``; ``face`` = ``object`` / ``goal`` turns each robot toward
     the box / its goal landmark first."""
     import colf_mb.scenarios  # noqa: F401  (registers the real-world counterparts)
     from physics import EnvConfig, TransportEnv
 
-    env = TransportEnv(EnvConfig(num_envs=num_envs, scenario=scenario, seed=seed))
+    env = TransportEnv(EnvConfig(num_envs=num_envs, scenario=scenario, seed=seed, device=device))
     env.reset()
     if face is not None:
         face_toward(env, face)
@@ -41,7 +41,7 @@ def perceive_once(env, text: str, grounder, spec: CameraSpec | None = None, cfg:
     cameras = cameras or OnboardCameras(env, spec)
     frame = cameras.render()
     n, s = env.num_envs, cameras.spec
-    maps = grounder.similarity(frame.rgb.reshape(n * 2, s.height, s.width, 3), text)
+    maps = grounder.similarity(grounding_images(frame.rgb.reshape(n * 2, s.height, s.width, 3), s), text)
     pose = CameraPose(frame.pose.position.reshape(-1, 3), frame.pose.rotation.reshape(-1, 3, 3))
     det = localize(maps, frame.depth.reshape(n * 2, s.height, s.width), pose, s, cfg)
     return {"frame": frame, "maps": maps.view(n, 2, *maps.shape[-2:]), "detection": det, "cameras": cameras}
