@@ -20,10 +20,12 @@ def place_at_range(env, target: str, distance: float, gen: torch.Generator, yaw_
     centre = obj[:, :2] if target == "object" else env._goal_xy()[:, 0]
     b0 = math.pi + (torch.rand(n, generator=gen) * 2 - 1) * (math.pi / 3)
     sep = (0.6 + torch.rand(n, generator=gen) * 0.6) * torch.where(torch.rand(n, generator=gen) < 0.5, -1.0, 1.0)
+    jitter = (torch.rand(n, 2, generator=gen) * 2 - 1) * yaw_jitter  # drawn on the host: the same on every device
+    b0, sep, jitter = (t.to(env.device) for t in (b0, sep, jitter))
     bearings = torch.stack([b0, b0 + sep], -1)
     xy = centre[:, None] + distance * torch.stack([bearings.cos(), bearings.sin()], -1)
     aim = centre[:, None] - xy
-    yaw = torch.atan2(aim[..., 1], aim[..., 0]) + (torch.rand(n, 2, generator=gen) * 2 - 1) * yaw_jitter
+    yaw = torch.atan2(aim[..., 1], aim[..., 0]) + jitter
     if target == "goal":  # box well behind the robots, out of their view
         obj[:, :2] = centre + (distance + 2.5) * torch.stack([b0.cos(), b0.sin()], -1)
     env.reset_to(obj, torch.cat([xy, yaw[..., None]], -1), env.goal_pos.clone(), goal_index=env.goal_index.clone())
