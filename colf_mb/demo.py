@@ -78,6 +78,7 @@ def format_table(rows: list[dict]) -> str:
             f"{r['controller']:<14} {r['scenario']:<9} {r['contact']:<9} {r['sr_065']:>7.2f} {r['sr_075']:>7.2f} "
             f"{r['ogd_mean']:>6.2f}+-{r['ogd_std']:<5.2f} {r['terminated']:>6.2f}"
         )
+    lines.append("SR and OGD: final box distance to the leader's landmark (demo.json's sr_any_* count any landmark)")
     return "\n".join(lines)
 
 
