@@ -273,3 +273,21 @@ def test_study_cli_parallel_options_are_checked():
     assert out.exit_code != 0 and "mappo_aac, colf" in out.output
     out = cli.invoke(app, ["study", "real_scenarios", "--scenarios", "garage"])
     assert out.exit_code != 0 and "single_fridge" in str(out.exception) + out.output
+
+
+def test_paper_study_executions_and_their_perception():
+    from studies import paper
+
+    assert paper.parse_executions("all") == ["ground_truth", "perception", "leader_oracle"]
+    assert paper.parse_executions("both") == ["ground_truth", "perception"]
+    assert paper.parse_executions("leader_oracle,ground_truth") == ["leader_oracle", "ground_truth"]
+    with pytest.raises(ValueError, match="valid choices: ground_truth, perception, leader_oracle"):
+        paper.parse_executions("oracle")
+    perceive = paper._perception_config({"perception_every": 5, "camera": "paper"}, "perception")
+    oracle = paper._perception_config({"perception_every": 5}, "leader_oracle")
+    assert (perceive.leader, perceive.every, perceive.camera.width, oracle.leader, oracle.camera.width) == ("perceive", 5, 1280, "oracle", 96)
+    assert perceive.follower_searches_goal is None  # decided per method by the wrapper
+    for bad, match in (({"checkpoints": "mine"}, "valid choices: runs, shipped"), ({"camera": "hd"}, "valid choices: fast, paper"),
+                       ({"trials": 0}, "positive integer")):
+        with pytest.raises(ValueError, match=match):
+            paper.run("unused", quick=True, **bad)
