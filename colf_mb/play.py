@@ -36,10 +36,11 @@ def _footprint(x: float, y: float, yaw: float, half_x: float, half_y: float) -> 
 
 
 def save_animation(object_traj, robot_traj, goal_pos, goal_index: int, path: str | Path, dt: float,
-                   trial: int = 0, every: int = 2, fps: int = 25, title: str = "") -> Path:
+                   trial: int = 0, every: int = 2, fps: int = 25, title: str = "", goal_estimates=None) -> Path:
     """Animate one trial: object_traj [T, N, 3], robot_traj [T, N, 2, 3] (x, y [m], yaw [rad]),
     goal_pos [N, G, 2] [m]; ``goal_index`` the leader's goal; a frame every ``every`` control steps
-    of ``dt`` [s]. Returns the path."""
+    of ``dt`` [s]. ``goal_estimates`` [T, N, 2, 2] (optional): each robot's perceived goal
+    position [m], world frame, drawn as a cross in the robot's colour. Returns the path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -53,6 +54,9 @@ def save_animation(object_traj, robot_traj, goal_pos, goal_index: int, path: str
         raise ValueError(f"every and fps must be integers >= 1, got every={every}, fps={fps}")
     to_np = (lambda v: v.detach().cpu().numpy() if hasattr(v, "detach") else np.asarray(v))
     obj, rob, goals = to_np(object_traj)[:, trial], to_np(robot_traj)[:, trial], to_np(goal_pos)[trial]
+    estimates = None if goal_estimates is None else to_np(goal_estimates)[:, trial]
+    if estimates is not None and estimates.shape != (len(obj), 2, 2):
+        raise ValueError(f"goal_estimates must be [T, N, 2, 2] with T = {len(obj)}, got {tuple(to_np(goal_estimates).shape)}")
     robot = BaseRobotParams()
     everything = np.concatenate([obj[:, :2], rob[:, :, :2].reshape(-1, 2), goals])
     lo, hi = everything.min(0) - 1.0, everything.max(0) + 1.0
@@ -70,6 +74,9 @@ def save_animation(object_traj, robot_traj, goal_pos, goal_index: int, path: str
     box_line, = ax.plot([], [], color="tab:red", lw=2.5, label="box")
     robot_lines = [ax.plot([], [], color=c, lw=2, label=n)[0] for n, c in (("leader", "tab:blue"), ("follower", "tab:orange"))]
     heading_lines = [ax.plot([], [], color=line.get_color(), lw=1)[0] for line in robot_lines]
+    estimate_marks = [ax.plot([], [], "x", color=line.get_color(), ms=9, mew=2,
+                              label=f"{name}'s goal estimate" if estimates is not None else None)[0]
+                      for line, name in zip(robot_lines, ("leader", "follower"))]
     text = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", fontsize=9)
     ax.set_title(title, fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
@@ -82,9 +89,11 @@ def save_animation(object_traj, robot_traj, goal_pos, goal_index: int, path: str
             x, y, yaw = rob[k, i]
             robot_lines[i].set_data(*_footprint(x, y, yaw, 0.5 * robot.length, 0.5 * robot.width).T)
             heading_lines[i].set_data([x, x + 0.45 * np.cos(yaw)], [y, y + 0.45 * np.sin(yaw)])
+            if estimates is not None:
+                estimate_marks[i].set_data([estimates[k, i, 0]], [estimates[k, i, 1]])
         distance = float(np.linalg.norm(obj[k, :2] - goals[goal_index]))
         text.set_text(f"t = {k * dt:5.2f} s   box to goal {distance:4.2f} m")
-        return [path_line, box_line, *robot_lines, *heading_lines, text]
+        return [path_line, box_line, *robot_lines, *heading_lines, *estimate_marks, text]
 
     movie = animation.FuncAnimation(fig, draw, frames=frames, blit=True)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -153,24 +162,70 @@ def save_usd(rollout, scenario: str, contact: str, seed: int, path: str | Path, 
     return path
 
 
+def _recording_perception(agent, perception: str):
+    """``agent`` under onboard perception (grounder ``perception``), recording at every step each
+    robot's goal estimate in the world frame (``.goal_estimates``: a list of [N, 2, 2] [m])."""
+    import torch
+
+    from colf_mb.perception.pipeline import PerceptionConfig
+    from colf_mb.perception.wrapper import PerceivingController
+
+    class Recording(PerceivingController):
+        goal_estimates: list
+
+        def act(self, env, obs):
+            actions = super().act(env, obs)
+            o_goal = self.perception.estimates()[1].to(env.device)  # [N, 2, 2] in each robot's base frame
+            pose = env.robot_pose
+            c, s = pose[..., 2].cos(), pose[..., 2].sin()
+            world = pose[..., :2] + torch.stack([c * o_goal[..., 0] - s * o_goal[..., 1], s * o_goal[..., 0] + c * o_goal[..., 1]], -1)
+            self.goal_estimates.append(world.cpu())
+            return actions
+
+    recording = Recording(agent, PerceptionConfig(grounder=perception))
+    recording.goal_estimates = []
+    return recording
+
+
 def play(agent, path: str | Path, scenario: str = "one_goal", contact: str = "free", seed: int = 0,
          episode_length_s: float = 20.0, device: str = "cpu", every: int = 2, fps: int = 25,
-         usd: str | Path | None = None) -> dict:
+         usd: str | Path | None = None, perception: str | None = None) -> dict:
     """Run one recorded episode of ``agent`` (a :class:`physics.controller.Controller`) and write
     its animation to ``path`` (and, with ``usd``, a USD stage: :func:`save_usd`); returns the
-    episode's metrics with ``animation`` (the path), ``frames`` and, with ``usd``, ``usd``."""
+    episode's metrics with ``animation`` (the path), ``frames`` and, with ``usd``, ``usd``. With
+    ``perception`` (a grounder, e.g. ``builtin``) the robots find box and goal in their own camera
+    images, as ``colf-mb eval --perception`` does, and the animation marks each robot's goal estimate."""
     if usd:
         check_usd_path(usd)  # before the episode runs
     from colf_mb.evaluation import evaluate
 
-    result = evaluate(agent, scenario, 1, contact=contact, seed=seed, device=device, record=True,
+    if perception in (None, "", "oracle"):
+        runner, perception = agent, None
+    else:
+        from colf_mb.perception.pipeline import PERCEPTION_MODES
+        from physics.config import check_choice
+
+        check_choice("perception", perception, PERCEPTION_MODES)
+        runner = _recording_perception(agent, perception)
+    result = evaluate(runner, scenario, 1, contact=contact, seed=seed, device=device, record=True,
                       episode_length_s=episode_length_s)
+    if perception is not None:  # evaluate saw an already perceiving controller: say so as eval does
+        result.update(perception_mode=perception, perception=runner.stats(), controller=runner.name)
     rollout = result.pop("rollout")
     dt = EnvConfig().dt
     goal_index = int(rollout.goal_index[0])
     name = getattr(agent, "name", type(agent).__name__)
     title = f"{name}, {scenario}, {contact} contact, seed {seed}"
+    estimates = None
+    if perception is not None:
+        import torch
+
+        # one estimate per action; the recording's last state has none of its own: it keeps the last one
+        steps = rollout.object_traj.shape[0]
+        recorded = torch.stack(runner.goal_estimates)
+        estimates = torch.cat([recorded, recorded[-1:].expand(max(steps - len(recorded), 0), -1, -1, -1)])[:steps]
+        title += f", perception {perception}"
     out = save_animation(rollout.object_traj, rollout.robot_traj, rollout.goal_pos, goal_index, path, dt,
-                         every=every, fps=fps, title=title)
+                         every=every, fps=fps, title=title, goal_estimates=estimates)
     extra = {"usd": str(save_usd(rollout, scenario, contact, seed, usd, dt, every=every))} if usd else {}
     return {**result, "animation": str(out), "frames": len(frame_steps(rollout.object_traj.shape[0], every)), **extra}

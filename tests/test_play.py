@@ -69,3 +69,30 @@ def test_play_writes_a_usd_stage_with_a_time_sample_per_frame(tmp_path):
     assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
     with pytest.raises(ValueError, match=r"usd must be a \.usd, \.usda or \.usdc path, got"):
         play(agent, tmp_path / "x.gif", usd=tmp_path / "x.obj")
+
+
+def test_goal_estimates_are_drawn_and_perceived_play_reports_its_perception(tmp_path):
+    steps = 6
+    obj = np.zeros((steps, 1, 3))
+    robots = np.zeros((steps, 1, 2, 3))
+    robots[:, 0, 1, 1] = 0.6
+    goals = np.array([[[1.5, 0.0]]])
+    plain = save_animation(obj, robots, goals, 0, tmp_path / "plain.gif", dt=0.02, every=5)
+    estimates = np.zeros((steps, 1, 2, 2))
+    estimates[:, 0, :, 0] = 1.0  # both robots place the goal at (1, 0)
+    marked = save_animation(obj, robots, goals, 0, tmp_path / "marked.gif", dt=0.02, every=5, goal_estimates=estimates)
+    a, b = (np.asarray(Image.open(p).convert("RGB")).astype(int) for p in (plain, marked))
+    assert np.abs(a - b).sum() > 0  # the crosses are drawn
+    with pytest.raises(ValueError, match=r"goal_estimates must be \[T, N, 2, 2\] with T = 6, got \(5, 1, 2, 2\)"):
+        save_animation(obj, robots, goals, 0, tmp_path / "bad.gif", dt=0.02, goal_estimates=estimates[:5])
+
+    out = tmp_path / "seen.gif"
+    result = CliRunner().invoke(app, ["play", "--controller", "ff_leader_follower", "--perception", "builtin",
+                                      "--episode-length-s", "0.2", "--every", "5", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.output.strip().splitlines()[-1])
+    assert report["perception_mode"] == "builtin" and report["controller"] == "ff_leader_follower+builtin"
+    assert report["perception"]["grounder"] == "builtin" and report["perception"]["perception_steps"] == 10
+    assert Image.open(out).n_frames == report["frames"]
+    bad = CliRunner().invoke(app, ["play", "--controller", "ff_leader_follower", "--perception", "eyes"], env={"COLUMNS": "200"})
+    assert bad.exit_code == 2 and "valid choices: oracle, builtin, clipseg" in bad.output

@@ -20,9 +20,10 @@ def play_command(
     every: Annotated[int, typer.Option(help="A frame every N control steps (50 Hz).")] = 2,
     fps: Annotated[int, typer.Option(help="Frames per second of the animation.")] = 25,
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
+    perception: Annotated[str, typer.Option(help="oracle (ground-truth box and goal, the default) or a grounder (builtin, clipseg): the robots perceive from their cameras and the animation marks each one's goal estimate.")] = "oracle",
     usd: Annotated[str, typer.Option(help="Also write the episode as a 3-D USD stage (.usd/.usda/.usdc) through Newton's ViewerUSD; needs usd-core (pip install -e \".[usd]\").")] = "",
 ) -> None:
-    """Run one episode (ground-truth positions) and write the top-down view of box, robots and landmarks as an animation; prints the episode's metrics as JSON."""
+    """Run one episode and write the top-down view of box, robots and landmarks as an animation; prints the episode's metrics as JSON."""
     from colf_mb.evaluation import check_evaluation_scenario
     from colf_mb.play import play
     from colf_mb.registry import check_agent_choice, make_agent
@@ -33,7 +34,8 @@ def play_command(
     check_choice("contact mode", contact, CONTACT_MODES)
     agent = make_agent(checkpoint, controller, device)
     path = out or f"results/play/{getattr(agent, 'name', controller)}_{scenario}_{contact}.gif"
-    typer.echo(dumps(play(agent, path, scenario, contact, seed, episode_length_s, device, every, fps, usd or None)))
+    typer.echo(dumps(play(agent, path, scenario, contact, seed, episode_length_s, device, every, fps, usd or None,
+                          perception)))
 
 
 def register(groups: dict) -> None:
