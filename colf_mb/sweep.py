@@ -188,8 +188,8 @@ def evaluate(methods, seeds, runs: Path, out: str, device: str, trials: int, exe
            "perception_every": paper.FULL["perception_every"]}
     if episode_length_s is not None:
         cfg["episode_length_s"] = episode_length_s
-    executions = [e for e in ("ground_truth", "perception") if execution in (e, "both")]
-    if "perception" in executions and not paper.perception_available():
+    executions = paper.parse_executions(execution)
+    if set(executions) - {"ground_truth"} and not paper.perception_available():
         raise ValueError(f"execution {execution!r} needs the perception layer (colf_mb.perception), got none installed; "
                          f"use --execution ground_truth")
     folder = ResultsFolder.create(out, "sweep", {**cfg, "methods": list(methods), "runs": str(runs),
@@ -227,8 +227,10 @@ def sweep(methods, seeds, devices, runs: str, out: str, total_steps: int, num_en
     check_number("--total-steps", total_steps, 1, integer=True)
     check_number("--num-envs", num_envs, 1, integer=True)
     check_number("--trials", trials, 1, integer=True)
-    if execution not in paper.EXECUTIONS:
-        raise ValueError(f"--execution must be one of {', '.join(paper.EXECUTIONS)}, got {execution!r}")
+    try:
+        paper.parse_executions(execution)
+    except ValueError as error:
+        raise ValueError(f"--execution: {error}") from None
     eval_device = check_device(eval_device or devices[0], name="--eval-device")
     check_train_args(train_args, methods, total_steps, num_envs)
     runs_path = Path(runs)

@@ -84,7 +84,7 @@ def test_interrupted_runs_are_resumed_or_started_over(swept, tmp_path):
     ("--train-args", "--seed 3", "--train-args must not set --seed"),
     ("--train-args", "--bogus 1", "--train-args must be colf-mb train options, got '--bogus 1': No such option: --bogus"),
     ("--train-args", "--num-mini-batches 7", "must be divisible by num_mini_batches (7)"),
-    ("--execution", "camera", "--execution must be one of ground_truth, perception, both"),
+    ("--execution", "camera", "--execution: unknown execution 'camera'; valid choices: ground_truth, perception, leader_oracle"),
 ])
 def test_bad_input_is_refused_before_anything_runs(tmp_path, option, value, message):
     result = cli.invoke(app, ["sweep", "--methods", "colf", "--seeds", "0", "--runs", str(tmp_path / "runs"),

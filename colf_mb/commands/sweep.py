@@ -26,7 +26,7 @@ def register(groups: dict) -> None:
         train_args: str = typer.Option("", help="More colf-mb train options for every fresh run, e.g. \"--learning-rate 3e-4 "
                                        "--torch-threads 1\" (not the options the sweep sets; a resumed run keeps its own)."),
         trials: int = typer.Option(FULL["trials"], help="Evaluation episodes per seed and scenario."),
-        execution: str = typer.Option("ground_truth", help=f"Evaluation: {', '.join(EXECUTIONS)} (perception: onboard cameras, slow on the CPU)."),
+        execution: str = typer.Option("ground_truth", help=f"Evaluation: {', '.join(EXECUTIONS)}, a comma-separated list of them, all or both (perception and leader_oracle: onboard cameras, slow on the CPU)."),
         eval_device: str = typer.Option("", help="Device of the evaluation (default: the first of --devices)."),
         episode_length_s: float = typer.Option(0.0, help="Evaluation episode time-out \\[s]; 0: the protocol's 20 s."),
         evaluate: bool = typer.Option(True, help="Evaluate the runs once all are trained."),
