@@ -45,6 +45,59 @@ FLAG_GAP = 0.05
 pipeline only; MuJoCo's contacts do not use it)."""
 
 
+class _SolverMuJoCo(newton.solvers.SolverMuJoCo):
+    """Newton's ``SolverMuJoCo`` with a faster search for the MuJoCo body-pair excludes.
+
+    Newton 1.8 tests every pair of bodies (a Python loop over B^2 / 2 pairs) and also excludes a
+    body with no colliding shape from every other body ("vacuously"); it then adds each exclude
+    with ``spec.bodies[i]``, which lists all bodies per call. On the tiled CPU scene (all
+    environments in one MuJoCo world, landmarks without colliding shapes) that made building the
+    solver grow about as (num_envs)^3: 9 s at 8 environments, 90 s at 16, past 18 min at 64.
+    Newton's shape filter is its explicit filter-pair set (``Model.shape_collision_filter_mask``);
+    a body pair can be fully filtered only if it appears in that set, and a body without colliding
+    shapes has no MuJoCo geom, so excluding it changes nothing. This override gives the same
+    excludes for every body pair that has geoms on both sides, found from the filter pairs.
+    """
+
+    def __init__(self, model, *, own_masks: bool = False, **kwargs):
+        self.own_masks = own_masks
+        """The caller writes MuJoCo's contype / conaffinity masks after construction
+        (:meth:`LeggedTransportEnv._set_collision_masks`): no body excludes are made (the masks
+        forbid every pair they would)."""
+        super().__init__(model, **kwargs)
+
+    def _find_body_collision_filter_pairs(self, model, selected_bodies, colliding_shapes):
+        if self.own_masks:
+            return []
+        groups = model.shape_collision_group.numpy()[colliding_shapes]
+        worlds = model.shape_world.numpy()[colliding_shapes]
+        if len(colliding_shapes) == 0 or (groups != groups[0]).any() or groups[0] <= 0 or (worlds != worlds[0]).any():
+            # collision groups or worlds also filter: Newton's own search
+            return newton.solvers.SolverMuJoCo._find_body_collision_filter_pairs(model, selected_bodies, colliding_shapes)
+        shape_body = model.shape_body.numpy()
+        colliding = np.zeros(model.shape_count, dtype=bool)
+        colliding[colliding_shapes] = True
+        selected = np.zeros(model.body_count + 1, dtype=bool)
+        selected[np.asarray(selected_bodies)] = True
+        per_body = np.bincount(shape_body[colliding_shapes] + 1, minlength=model.body_count + 1)  # index body + 1
+        pairs = model.shape_collision_filter_pairs_array()
+        pairs = pairs[colliding[pairs[:, 0]] & colliding[pairs[:, 1]]]
+        a, b = shape_body[pairs[:, 0]], shape_body[pairs[:, 1]]
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        keep = (lo != hi) & selected[lo] & selected[hi]
+        lo, hi = lo[keep], hi[keep]
+        if lo.size == 0:
+            return []
+        body_pairs, filtered = np.unique(np.stack([lo, hi], 1), axis=0, return_counts=True)
+        full = filtered == per_body[body_pairs[:, 0] + 1] * per_body[body_pairs[:, 1] + 1]
+        order = {int(body): k for k, body in enumerate(selected_bodies)}
+        out = []
+        for x, y in body_pairs[full]:
+            x, y = int(x), int(y)
+            out.append((x, y) if order[x] < order[y] else (y, x))
+        return out
+
+
 class LeggedLayout:
     """Where each entity of the legged scene sits in Newton's arrays. Per world, bodies: box, robot 0
     (trunk, then FR/FL/RR/RL hip, thigh, calf), robot 1, landmarks; shapes: box, robot 0's, robot
@@ -144,7 +197,9 @@ class LeggedTransportEnv(TransportEnv):
         self.layout = layout = LeggedLayout(n, g, shapes_per_robot, scenery)
         if model.body_count != n * layout.bodies_per_world or model.shape_count != 1 + n * layout.shapes_per_world:
             raise RuntimeError("Newton's replicated legged scene differs from LeggedLayout; the scene cannot be indexed")
-        self.solver = newton.solvers.SolverMuJoCo(model, use_mujoco_cpu=on_cpu)
+        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=on_cpu, own_masks=on_cpu)
+        if on_cpu:
+            self._set_collision_masks(layout)
         self.state_0, self.state_1 = model.state(), model.state()
         self.control = model.control()
 
@@ -202,6 +257,32 @@ class LeggedTransportEnv(TransportEnv):
         newton.eval_fk(model, self.state_0.joint_q, self.state_0.joint_qd, self.state_0)
         self._gather()
         return role, shape_env
+
+    # bits of MuJoCo's contype / conaffinity (a pair collides when contype1 & conaffinity2 or
+    # contype2 & conaffinity1 is nonzero)
+    MASK_GROUND, MASK_BOX, MASK_ROBOT0, MASK_ROBOT1, MASK_SCENERY = 1, 2, 4, 8, 16
+
+    def _set_collision_masks(self, layout: "LeggedLayout") -> None:
+        """MuJoCo's collision masks on the tiled CPU scene: ground with box, robots and nothing else;
+        box with ground, robots and scenery (landmarks, props); robot 0 with ground, box, scenery and
+        robot 1 (no self-collision: a robot's bodies never collide with each other, as Newton's
+        ``enable_self_collisions=False`` had it); robot 1 alike. These replace Newton's body-pair
+        excludes (about 60 per robot, each one a linear search at build time). Environments are
+        TILE_SPACING apart, so MuJoCo's broadphase never pairs shapes of different environments."""
+        m = self.solver.mj_model
+        G, B, R0, R1, S = self.MASK_GROUND, self.MASK_BOX, self.MASK_ROBOT0, self.MASK_ROBOT1, self.MASK_SCENERY
+        kind = np.full(self.model.shape_count, S, dtype=np.int64)
+        kind[0] = G
+        kind[layout.shape_index("box")] = B
+        kind[layout.robot_shapes(0).reshape(-1)] = R0
+        kind[layout.robot_shapes(1).reshape(-1)] = R1
+        affinity = {G: B | R0 | R1, B: G | R0 | R1 | S, R0: G | B | R1 | S, R1: G | B | R0 | S, S: B | R0 | R1}
+        geom_shape = self.solver.mjc_geom_to_newton_shape.numpy()[0]
+        for g in range(m.ngeom):
+            if m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0:
+                continue  # a geom that collides with nothing stays so
+            k = int(kind[geom_shape[g]])
+            m.geom_contype[g], m.geom_conaffinity[g] = k, affinity[k]
 
     def _task_state(self):
         return self._task_q, self._task_qd
