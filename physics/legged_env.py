@@ -197,7 +197,16 @@ class LeggedTransportEnv(TransportEnv):
         self.layout = layout = LeggedLayout(n, g, shapes_per_robot, scenery)
         if model.body_count != n * layout.bodies_per_world or model.shape_count != 1 + n * layout.shapes_per_world:
             raise RuntimeError("Newton's replicated legged scene differs from LeggedLayout; the scene cannot be indexed")
-        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=on_cpu, own_masks=on_cpu)
+        if on_cpu:
+            # no contact gap in MuJoCo: Newton's default shape gap (0.1 m) becomes MuJoCo's geom_gap,
+            # under which MuJoCo finds contacts up to 0.1 m apart only to exclude them from the
+            # constraints (5x the contacts of a standing robot, about 20 % of mj_step); the
+            # contact-flag shapes get their own gap below
+            model.shape_gap.zero_()
+        # on the CPU MuJoCo's C library steps; Newton still sizes MuJoCo Warp's sparse Jacobian, by a
+        # Python loop over all body pairs (num_envs^2) unless njmax_nnz is given: an ample fixed size
+        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=on_cpu, own_masks=on_cpu,
+                                    **({"njmax_nnz": 4096 * n} if on_cpu else {}))
         if on_cpu:
             self._set_collision_masks(layout)
         self.state_0, self.state_1 = model.state(), model.state()
