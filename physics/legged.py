@@ -102,6 +102,19 @@ class LeggedRobotParams:
     """[m/s] (rad/s) bound of that integral."""
     """[-] weight of the target joint velocities from the foot velocity (0: damp towards rest)."""
     """[m/s] (and rad/s) below this command the robot stands on four feet instead of trotting."""
+    force_gain: float = 2.0
+    """[1/s] stance force feed-forward: horizontal force mass * force_gain * (velocity error) [N]
+    (base-frame vx, vy), shared by the stance feet through J^T (the force to push with)."""
+    force_integral_gain: float = 50.0
+    """[1/s^2] integral of that force: mass * force_integral_gain * (velocity error) per second
+    [N/s]; holds the force a sustained load (a box's friction) needs at zero velocity error."""
+    force_limit: float = 1.0
+    """[-] bound of the horizontal stance force as a fraction of the robot's weight. Above the feet's
+    friction (0.8): what the feet can transmit is left to the contacts, so a load larger than the
+    legs can hold slides the feet (or tips the robot), as physics decides."""
+    load_shift: float = 1.0
+    """[-] weight of the front/rear (left/right) vertical load shift that balances the stance force's
+    pitch (roll) moment (1: the full moment of the force at the feet, body_height below the trunk)."""
     standing_pose: tuple[float, float, float] = (0.0, 0.9, -1.8)
     """[rad] abduction, hip, knee of every leg at reset (menagerie's 'home' keyframe)."""
 
@@ -172,6 +185,11 @@ class TrotParams:
     vel_ff: float
     integral_gain: float
     integral_limit: float
+    force_gain: float
+    force_integral_gain: float
+    force_limit: float
+    load_shift: float
+    mass: float
     weight: float
     tau_hip: float
     tau_knee: float
@@ -200,10 +218,12 @@ def trot_controller(
     phase_in: wp.array[float],
     command_in: wp.array[wp.vec3],
     integral_in: wp.array[wp.vec3],
+    force_in: wp.array[wp.vec3],
     joint_f: wp.array[float],
     phase_out: wp.array[float],
     command_out: wp.array[wp.vec3],
     integral_out: wp.array[wp.vec3],
+    force_out: wp.array[wp.vec3],
 ):
     """One substep (``dt`` [s]) of the trot controller for robot ``tid``: writes the 12 leg joint
     torques [N m] into ``joint_f``; advances the gait phase [cycles] and the filtered command."""
@@ -236,9 +256,21 @@ def trot_controller(
                 phase = 0.0
     phase_out[tid] = phase
     standing = not moving and phase == 0.0
+    # stance force [N] (heading frame x, y): proportional plus integral on the velocity error, bounded
+    f_max = p.force_limit * p.weight
+    f_int = force_in[tid] + wp.vec3(err[0], err[1], 0.0) * (p.mass * p.force_integral_gain * dt)
+    if wp.length(f_int) > f_max:
+        f_int = f_int * (f_max / wp.length(f_int))
     if not moving:
         integral_out[tid] = wp.vec3(0.0)
         drive = cmd
+        f_int = wp.vec3(0.0)
+    force_out[tid] = f_int
+    f_push = f_int
+    if moving:
+        f_push = f_int + wp.vec3(err[0], err[1], 0.0) * (p.mass * p.force_gain)
+    if wp.length(f_push) > f_max:
+        f_push = f_push * (f_max / wp.length(f_push))
     t_stance = 0.5 / p.gait_hz
     t_swing = 0.5 / p.gait_hz
     n_stance = 2.0
@@ -295,7 +327,14 @@ def trot_controller(
         qd_des = wp.inverse(J) * v_foot * p.vel_ff
         tau = p.kp * (q_des - q) + p.kd * (qd_des - qd)
         if stance:
-            f_env = wp.quat_rotate_inv(q_rp, wp.vec3(0.0, 0.0, -p.weight / n_stance))
+            # each stance foot pushes down with its weight share and backwards with its share of the
+            # stance force; the vertical shares shift between front and rear (left and right) legs so
+            # that the horizontal force at the feet, body_height below the trunk, adds no pitch (roll)
+            arm_x = p.hip_x
+            arm_y = p.hip_y + p.l1
+            fz = p.weight / n_stance - p.load_shift * sx * p.body_height * f_push[0] / (n_stance * arm_x) \
+                - p.load_shift * side * p.body_height * f_push[1] / (n_stance * arm_y)
+            f_env = wp.quat_rotate_inv(q_rp, wp.vec3(-f_push[0] / n_stance, -f_push[1] / n_stance, -wp.max(fz, 0.0)))
             tau = tau + wp.transpose(J) * f_env
         limits = wp.vec3(p.tau_hip, p.tau_hip, p.tau_knee)
         for k in range(3):
@@ -310,6 +349,8 @@ def trot_params(p: LeggedRobotParams) -> TrotParams:
     t.weight = p.mass * GRAVITY
     t.vel_ff = p.vel_ff
     t.integral_gain, t.integral_limit = p.integral_gain, p.integral_limit
+    t.force_gain, t.force_integral_gain, t.force_limit, t.mass = p.force_gain, p.force_integral_gain, p.force_limit, p.mass
+    t.load_shift = p.load_shift
     t.tau_hip, t.tau_knee = p.torque_limit_hip, p.torque_limit_knee
     t.q_lo = wp.vec3(p.abduction_range[0], p.hip_range[0], p.knee_range[0])
     t.q_hi = wp.vec3(p.abduction_range[1], p.hip_range[1], p.knee_range[1])
@@ -469,9 +510,10 @@ class LeggedRobot:
         self._drive_views = [wp.to_torch(a, requires_grad=False) for a in self.drive]
 
     def new_drive_state(self, num_robots: int, device: str, requires_grad: bool = False) -> tuple[wp.array, ...]:
-        """Gait phase [cycles] (float), filtered command (vec3) and velocity-error integral (vec3), [num_robots] each."""
+        """Gait phase [cycles] (float), filtered command (vec3), velocity-error integral (vec3) and the
+        stance force's integral [N] (vec3, heading frame x, y), [num_robots] each."""
         return (wp.zeros(num_robots, dtype=float, device=device), wp.zeros(num_robots, dtype=wp.vec3, device=device),
-                wp.zeros(num_robots, dtype=wp.vec3, device=device))
+                wp.zeros(num_robots, dtype=wp.vec3, device=device), wp.zeros(num_robots, dtype=wp.vec3, device=device))
 
     def reset(self, robot_mask) -> None:
         for view in self._drive_views:
@@ -480,12 +522,12 @@ class LeggedRobot:
     def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt, drive_in=None, drive_out=None) -> None:
         """Write the leg torques [N m] for ``commands`` [N*2] (vec3: vx, vy [m/s] base frame, wz [rad/s])
         into the bound control's ``joint_f``; advance the controller state by ``dt`` [s]."""
-        phase, command, integral = self.drive if drive_in is None else drive_in
+        phase, command, integral, force = self.drive if drive_in is None else drive_in
         out = self.drive if drive_out is None else drive_out
         wp.launch(
             trot_controller, dim=commands.shape[0],
             inputs=[state.body_q, state.body_qd, state.joint_q, state.joint_qd, commands, self._trunk, self._leg_q,
-                    self._leg_dof, self._trot, dt, phase, command, integral],
+                    self._leg_dof, self._trot, dt, phase, command, integral, force],
             outputs=[self._control.joint_f, *out],
             device=model.device,
         )
