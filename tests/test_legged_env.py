@@ -118,3 +118,40 @@ def test_legged_refuses_what_it_does_not_support():
         TransportEnv(EnvConfig(num_envs=1, robot="legged"), requires_grad=True)
     with pytest.raises(ValueError, match="SolverMuJoCo"):
         TransportEnv(EnvConfig(num_envs=1, robot="legged", solver="xpbd"))
+
+
+def test_cpu_collision_masks_pair_only_what_can_touch(env):
+    """On the tiled CPU scene MuJoCo's contype/conaffinity masks replace Newton's body excludes: no
+    self-collision within a robot; robot-robot, robot-ground, robot-box, box-ground pairs collide."""
+    m = env.solver.mj_model
+    assert m.nexclude == 0
+    shape = env.solver.mjc_geom_to_newton_shape.numpy()[0]
+    geom_of = {int(s): g for g, s in enumerate(shape)}
+    r0, r1 = env.layout.robot_shapes(0)[0], env.layout.robot_shapes(1)[0]
+    box, ground = int(env.layout.shape_index("box")[0]), 0
+
+    def collides(a, b):
+        ga, gb = geom_of[int(a)], geom_of[int(b)]
+        return bool(m.geom_contype[ga] & m.geom_conaffinity[gb]) or bool(m.geom_contype[gb] & m.geom_conaffinity[ga])
+
+    assert not any(collides(a, b) for a in r0 for b in r0)
+    assert all(collides(a, b) for a in r0 for b in r1)
+    assert all(collides(a, ground) and collides(a, box) for a in list(r0) + list(r1))
+    assert collides(box, ground)
+
+
+def test_trot_pushes_the_11_kg_box():
+    """Force-aware stance: one robot commanded at 0.3 m/s against the 11 kg box (mu 0.5, about 54 N of
+    friction) moves it well over 0.4 m in 3 s without falling (0.11 m before the stance force)."""
+    env = TransportEnv(EnvConfig(num_envs=2, robot="legged", scenario="train", episode_length_s=100.0, seed=0))
+    robots = torch.tensor([[[-0.60 - 0.02 * e, 0.0, 0.0], [-3.0, 4.0, 0.0]] for e in range(2)])
+    env.reset_to(torch.zeros(2, 3), robots, torch.tensor([[[5.0, 5.0]]] * 2))
+    command = torch.zeros(2, 2, 3)
+    command[:, 0, 0] = 0.3
+    for _ in range(150):
+        _, _, terminated, _, _ = env.step(command)
+        assert not terminated.any()
+    moved = env.object_pose[:, 0]
+    assert (moved > 0.4).all(), moved
+    assert env.robot_tilt.max() < 0.5
+    assert (env.body_q[:, 1, 2] > 0.2).all()  # the pushing robot is still on its feet
