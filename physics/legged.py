@@ -13,9 +13,13 @@ stance feet move backwards under the body at the commanded foot velocity, swing 
 raised arc to the Raibert touchdown point (half a stance stride ahead of the nominal foot position
 plus ``raibert_gain`` times the velocity error). The targets are expressed in the trunk frame
 (so roll and pitch are corrected by the legs), turned into joint angles by closed-form inverse
-kinematics, and tracked by joint-space PD with a feed-forward term: each stance foot pushes down
-with its share of the robot's weight (J^T f), and the target joint velocities follow from the
-foot velocity through the leg Jacobian. Torques are clamped to the description's limits.
+kinematics, and tracked by joint-space PD with a feed-forward term (J^T f): each stance foot
+pushes down with its share of the robot's weight and backwards with its share of a horizontal
+stance force (proportional plus integral on the base-frame velocity error: the force that a
+sustained load such as a pushed box needs), the vertical shares shifted between front and rear
+(left and right) legs so that this force adds no pitch (roll) moment; the target joint velocities
+follow from the foot velocity through the leg Jacobian. Torques are clamped to the description's
+limits.
 
 SI units throughout: m, kg, s, rad, N, N m.
 """

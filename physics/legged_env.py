@@ -9,7 +9,8 @@ the trunks), rewards, contact modes and resets. What differs:
 - Solver: Newton's ``SolverMuJoCo``. On the CPU MuJoCo's C library (``use_mujoco_cpu=True``),
   which simulates one MuJoCo world: the environments are placed in one Newton world on a grid
   ``physics.legged.TILE_SPACING`` apart, and every position the environment reports or accepts is in
-  its own environment's frame. On CUDA, MuJoCo Warp with one world per environment.
+  its own environment's frame; MuJoCo's contype/conaffinity masks pair only what can touch (no
+  self-collision, see ``_set_collision_masks``). On CUDA, MuJoCo Warp with one world per environment.
 - The task kernels see a compact copy of the task-level bodies (box, trunk 0, trunk 1, landmarks)
   that is gathered after the physics of each step and written back (free joints and bodies) before
   it, so ``env.body_q`` / ``env.body_qd`` stay writable views as with ``base``.
