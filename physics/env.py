@@ -400,7 +400,10 @@ class TransportEnv:
         if detect:
             self._detect_contacts(state_in, contacts, latched)
         self._apply_forces(state_in, self._commands if commands is None else commands, drive_in, drive_out, latched)
-        self.solver.step(state_in, state_out, self.control, contacts, self.sim_dt)
+        self.solver.step(state_in, state_out, self.control, contacts if self.solver_contacts else None, self.sim_dt)
+
+    solver_contacts = True
+    """Whether the solver takes Newton's contacts (False: it detects its own, as SolverMuJoCo does)."""
 
     def _simulate(self) -> None:
         """One control step of physics: ``substeps`` Newton steps; the result is in ``state_0``."""

@@ -311,17 +311,9 @@ class LeggedTransportEnv(TransportEnv):
                   outputs=[s.body_q, s.body_qd, s.joint_q, s.joint_qd])
 
     # ------------------------------------------------------------------ physics
-    def substep(self, state_in, state_out, commands=None, contacts=None, drive_in=None, drive_out=None, latched=None,
-                detect: bool = True) -> None:
-        """One physics substep: clear forces, contact flags (and latching), the trot controller's leg
-        torques and the attachment forces, then SolverMuJoCo (its own collision detection)."""
-        contacts = self.contacts if contacts is None else contacts
-        latched = self._latched if latched is None else latched
-        state_in.clear_forces()
-        if detect:
-            self._detect_contacts(state_in, contacts, latched)
-        self._apply_forces(state_in, self._commands if commands is None else commands, drive_in, drive_out, latched)
-        self.solver.step(state_in, state_out, self.control, None, self.sim_dt)
+    # TransportEnv.substep: clear forces, contact flags (and latching), the trot controller's leg
+    # torques and the attachment forces, then SolverMuJoCo, which detects its own contacts:
+    solver_contacts = None
 
     def _simulate(self) -> None:
         """One control step: write the task-level bodies into the state, ``substeps`` solver steps,
