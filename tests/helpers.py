@@ -67,3 +67,19 @@ def assert_rows_close(rows, expected, distance_atol: float = 0.02, losses_atol: 
         for key in ROW_RATES:
             assert float(got[key]) == float(want[key]), (key, got[key], want[key])
         assert abs(float(got["contact_losses_mean"]) - float(want["contact_losses_mean"])) <= losses_atol
+
+
+class ObservationRecorder:
+    """A controller that commands (0.1 m/s, 0.1 m/s, 0.1 rad/s) and keeps the observations it was given."""
+
+    name = "recorder"
+
+    def __init__(self):
+        self.seen = []
+
+    def reset(self, env, env_ids=None):
+        pass
+
+    def act(self, env, obs):
+        self.seen.append({k: v.clone() for k, v in obs.items()})
+        return torch.full((env.num_envs, 2, 3), 0.1)

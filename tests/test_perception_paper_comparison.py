@@ -12,6 +12,7 @@ from colf_mb.perception.camera import CAMERAS, PAPER_CAMERA, OnboardCameras, cam
 from colf_mb.perception.grounding import BuiltinGrounder
 from colf_mb.perception.pipeline import PerceptionConfig, truth_in_robot_frame
 from colf_mb.perception.wrapper import PerceivingController, follower_observes_goal
+from tests.helpers import ObservationRecorder
 from physics import EnvConfig, TransportEnv
 from rl.policy import LearnedPolicy
 
@@ -21,20 +22,7 @@ def grounder():
     return BuiltinGrounder()
 
 
-class Recorder:
-    """Walks forward slowly and keeps the observations it was given."""
-
-    name = "recorder"
-
-    def __init__(self):
-        self.seen = []
-
-    def reset(self, env, env_ids=None):
-        pass
-
-    def act(self, env, obs):
-        self.seen.append({k: v.clone() for k, v in obs.items()})
-        return torch.full((env.num_envs, 2, 3), 0.1)
+Recorder = ObservationRecorder
 
 
 def test_the_follower_searches_for_the_goal_exactly_where_its_policy_takes_one():

@@ -11,6 +11,7 @@ from colf_mb.evaluation import evaluate
 from colf_mb.perception.grounding import BuiltinGrounder
 from colf_mb.perception.pipeline import Perception, PerceptionConfig, truth_in_robot_frame
 from colf_mb.perception.wrapper import PerceivingController
+from tests.helpers import ObservationRecorder
 from physics import EnvConfig, TransportEnv
 
 
@@ -19,20 +20,7 @@ def grounder():
     return BuiltinGrounder()
 
 
-class Recorder:
-    """Stands still and keeps the observations it was given."""
-
-    name = "recorder"
-
-    def __init__(self):
-        self.seen = []
-
-    def reset(self, env, env_ids=None):
-        pass
-
-    def act(self, env, obs):
-        self.seen.append({k: v.clone() for k, v in obs.items()})
-        return torch.full((env.num_envs, 2, 3), 0.1)
+Recorder = ObservationRecorder
 
 
 def _two_goal_env(robots):
