@@ -34,6 +34,8 @@ import newton
 import numpy as np
 import warp as wp
 
+from physics.footprint import RobotFootprint
+
 GO1_MJCF = Path(__file__).parent / "assets" / "go1_class.xml"
 """The robot description (MJCF)."""
 
@@ -48,8 +50,9 @@ BODIES_PER_ROBOT = 13
 
 
 @dataclass(frozen=True)
-class LeggedRobotParams:
-    """Constants of the Go1-class robot (geometry and limits as in ``go1_class.xml``) and its controller."""
+class LeggedRobotParams(RobotFootprint):
+    """Constants of the Go1-class robot (geometry and limits as in ``go1_class.xml``) and its
+    controller; footprint and command limits: :class:`physics.robots.RobotFootprint`."""
 
     # --- geometry and limits (go1_class.xml, sources there)
     mass: float = 12.744
@@ -72,17 +75,9 @@ class LeggedRobotParams:
     """[m] the trunk's collision box."""
     hip_radius: float = 0.045
     """[m] the hips' collision spheres."""
-    # --- footprint for placement checks (TransportEnv.reset_to) and the interface of BaseRobotParams
-    length: float = 0.60
-    """[m] standing footprint length (Go1 0.645 m standing)."""
-    width: float = 0.30
-    """[m] standing footprint width (Go1 0.28 m)."""
+    # --- placement
     stance_height: float = 0.29
     """[m] trunk height at which a reset places the robot (legs at the standing pose, feet just touching)."""
-    max_speed: float = 1.0
-    """[m/s] command limit on vx and vy (the CoLF paper's command range)."""
-    max_yaw_rate: float = 1.0
-    """[rad/s] command limit on wz."""
     # --- controller
     body_height: float = 0.28
     """[m] trunk height the controller holds (Go1 nominal 0.27-0.30 m)."""

@@ -19,21 +19,19 @@ import newton
 import warp as wp
 
 from physics import kernels
+from physics.footprint import RobotFootprint
 
 GRAVITY = 9.81
 """Gravitational acceleration [m/s^2] (Newton's default, -z)."""
 
 
 @dataclass(frozen=True)
-class BaseRobotParams:
-    """Constants of the single-body quadruped, with their sources."""
+class BaseRobotParams(RobotFootprint):
+    """Constants of the single-body quadruped, with their sources (footprint and command limits:
+    :class:`RobotFootprint`)."""
 
     mass: float = 12.0
     """[kg] Unitree Go1 datasheet: 12 kg with battery."""
-    length: float = 0.60
-    """[m] body length incl. legs' envelope; Go1 is 0.645 m long standing."""
-    width: float = 0.30
-    """[m] body width incl. legs' envelope; Go1 is 0.28 m wide."""
     stance_height: float = 0.30
     """[m] trunk centre above the ground while standing (Go1 nominal base height ~0.28-0.32 m)."""
     envelope_bottom: float = 0.05
@@ -51,10 +49,6 @@ class BaseRobotParams:
     """[-] foot-ground friction bounding the traction force: rubber feet on concrete/linoleum."""
     yaw_lever: float = 0.20
     """[m] lever arm of the feet's traction about the vertical axis (half the stance diagonal)."""
-    max_speed: float = 1.0
-    """[m/s] command limit on vx and vy (the CoLF paper's command range)."""
-    max_yaw_rate: float = 1.0
-    """[rad/s] command limit on wz."""
     stance_frequency_hz: float = 4.0
     """[Hz] natural frequency of the height spring (stiff legged stance)."""
     stance_damping_ratio: float = 0.7
