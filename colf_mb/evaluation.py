@@ -99,11 +99,9 @@ def evaluate(
     result = rollout(env, perceiving, record=record, progress=progress)
     out = metrics(result)
     out.update(scenario=scenario, contact=contact, seed=seed, controller=getattr(controller, "name", type(controller).__name__))
-    out["perception_mode"] = perceiving.cfg.grounder if perceiving is not controller else "oracle"
+    out.update(_perception_report(perceiving))
     if scenario in REAL_WORLD:
         out["sr_min_plus_020"] = success_rate(scenario, result.final_distance.cpu())
-    if perceiving is not controller:
-        out["perception"] = perceiving.stats()
     if record:
         out["rollout"] = result
     return out
@@ -163,7 +161,7 @@ def evaluate_seeds(
     obj, robots, goals, index = (torch.cat(parts) for parts in zip(*starts))
     env.reset_to(obj, robots, goals, goal_index=index)
     result = rollout(env, perceiving, record=record, progress=progress)
-    stats = perceiving.stats() if perceiving is not controller else None
+    report = _perception_report(perceiving)
     name = getattr(controller, "name", type(controller).__name__)
     outs = []
     for k, seed in enumerate(seeds):
@@ -174,15 +172,24 @@ def evaluate_seeds(
                        if isinstance(value := getattr(result, f.name), torch.Tensor)})
         out = metrics(block)
         out.update(scenario=scenario, contact=contact, seed=seed, controller=name, batch_trials=trials * len(seeds))
-        out["perception_mode"] = perceiving.cfg.grounder if perceiving is not controller else "oracle"
+        out.update(report)
         if scenario in REAL_WORLD:
             out["sr_min_plus_020"] = success_rate(scenario, block.final_distance.cpu())
-        if stats is not None:
-            out["perception"] = stats
         if record:
             out["rollout"] = block
         outs.append(out)
     return outs
+
+
+def _perception_report(perceiving) -> dict:
+    """``perception_mode`` of the controller that ran (``oracle`` unless it perceives, whether
+    :func:`_with_perception` or the caller wrapped it) and, under perception, ``perception``: its
+    statistics."""
+    from colf_mb.perception.wrapper import PerceivingController
+
+    if not isinstance(perceiving, PerceivingController):
+        return {"perception_mode": "oracle"}
+    return {"perception_mode": perceiving.cfg.grounder, "perception": perceiving.stats()}
 
 
 def _with_perception(controller, perception):

@@ -165,10 +165,9 @@ def save_usd(rollout, scenario: str, contact: str, seed: int, path: str | Path, 
 def _recording_perception(agent, perception: str):
     """``agent`` under onboard perception (grounder ``perception``), recording at every step each
     robot's goal estimate in the world frame (``.goal_estimates``: a list of [N, 2, 2] [m])."""
-    import torch
-
     from colf_mb.perception.pipeline import PerceptionConfig
     from colf_mb.perception.wrapper import PerceivingController
+    from physics.observations import rotate_to_frame
 
     class Recording(PerceivingController):
         goal_estimates: list
@@ -177,9 +176,7 @@ def _recording_perception(agent, perception: str):
             actions = super().act(env, obs)
             o_goal = self.perception.estimates()[1].to(env.device)  # [N, 2, 2] in each robot's base frame
             pose = env.robot_pose
-            c, s = pose[..., 2].cos(), pose[..., 2].sin()
-            world = pose[..., :2] + torch.stack([c * o_goal[..., 0] - s * o_goal[..., 1], s * o_goal[..., 0] + c * o_goal[..., 1]], -1)
-            self.goal_estimates.append(world.cpu())
+            self.goal_estimates.append((pose[..., :2] + rotate_to_frame(o_goal, -pose[..., 2])).cpu())
             return actions
 
     recording = Recording(agent, PerceptionConfig(grounder=perception))
@@ -209,8 +206,6 @@ def play(agent, path: str | Path, scenario: str = "one_goal", contact: str = "fr
         runner = _recording_perception(agent, perception)
     result = evaluate(runner, scenario, 1, contact=contact, seed=seed, device=device, record=True,
                       episode_length_s=episode_length_s)
-    if perception is not None:  # evaluate saw an already perceiving controller: say so as eval does
-        result.update(perception_mode=perception, perception=runner.stats(), controller=runner.name)
     rollout = result.pop("rollout")
     dt = EnvConfig().dt
     goal_index = int(rollout.goal_index[0])
