@@ -179,7 +179,7 @@ def train_all(runs: list[Run], devices: list[str], total_steps: int, num_envs: i
 
 def evaluate(methods, seeds, runs: Path, out: str, device: str, trials: int, execution: str,
              episode_length_s: float | None = None) -> str:
-    """The paper study's evaluation (:func:`studies.paper.evaluate_method`, its figures) of the
+    """The paper study's evaluation (:func:`studies.paper.evaluate_table`: its table and figures) of the
     sweep's runs, written to ``<out>/sweep/``; returns the summary line."""
     from studies import paper
     from studies.common import ResultsFolder
@@ -194,18 +194,7 @@ def evaluate(methods, seeds, runs: Path, out: str, device: str, trials: int, exe
                          f"use --execution ground_truth")
     folder = ResultsFolder.create(out, "sweep", {**cfg, "methods": list(methods), "runs": str(runs),
                                                  "executions": executions}, device)
-    rows, seed_rows = [], []
-    for run_execution in executions:
-        for scenario in ("one_goal", "two_goal"):
-            for method in methods:
-                row, per_seed = paper.evaluate_method(method, list(seeds), runs, cfg, device, run_execution, scenario)
-                rows.append(row)
-                seed_rows += per_seed
-    folder.write_rows("paper_table", rows)
-    folder.write_rows("paper_seeds", seed_rows)
-    paper.plot_failures(seed_rows, folder.path / "success_vs_collisions.png")
-    paper.plot_curves(runs, list(seeds), folder.path / "learning_curves.png", tuple(methods))
-    paper.trajectory_figure(list(seeds), runs, cfg, device, folder.path / "trajectories.png", tuple(methods))
+    rows = paper.evaluate_table(folder, methods, runs, cfg, device, executions)
     best = max((r for r in rows if r["scenario"] == "one_goal"), key=lambda r: r["sr_075_mean"])
     return folder.write_summary(
         f"sweep: {len(methods)} method(s) x {len(seeds)} seed(s) in {runs}; best one_goal ({best['execution']}) "

@@ -247,6 +247,28 @@ def trajectory_figure(seeds, runs, cfg, device, path: Path, methods=METHODS) -> 
     save_trajectory_figure(panels, path, cols=len(methods))
 
 
+def evaluate_table(folder, methods, runs: Path, cfg: dict, device: str, executions, figures: bool = True) -> list[dict]:
+    """The study's table: every method of ``methods`` on one and two goals under each of
+    ``executions`` (:func:`evaluate_method` over ``cfg["seeds"]``), written to ``folder`` (a
+    :class:`studies.common.ResultsFolder`) as ``paper_table`` and ``paper_seeds`` with the
+    success-vs-collisions figure and, with ``figures``, the learning curves and trajectories.
+    Returns the table's rows."""
+    rows, seed_rows = [], []
+    for execution in executions:
+        for scenario in ("one_goal", "two_goal"):
+            for m in methods:
+                row, per_seed = evaluate_method(m, cfg["seeds"], runs, cfg, device, execution, scenario)
+                rows.append(row)
+                seed_rows += per_seed
+    folder.write_rows("paper_table", rows)
+    folder.write_rows("paper_seeds", seed_rows)
+    plot_failures(seed_rows, folder.path / "success_vs_collisions.png")
+    if figures:
+        plot_curves(runs, cfg["seeds"], folder.path / "learning_curves.png", tuple(methods))
+        trajectory_figure(cfg["seeds"], runs, cfg, device, folder.path / "trajectories.png", tuple(methods))
+    return rows
+
+
 def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/paper", execution: str = "all",
         methods: tuple[str, ...] = METHODS, checkpoints: str = "runs", camera: str = "fast", trials: int | None = None,
         figures: bool = True) -> str:
@@ -275,20 +297,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/pa
     if not executions:
         raise ValueError(f"execution {execution!r}: this protocol runs only {', '.join(cfg['executions'])}")
     folder = ResultsFolder.create(out, "paper", {"quick": quick, **cfg, "executions": executions, "runs": runs, "methods": list(methods)}, device)
-    runs_path = Path(runs)
-    rows, seed_rows = [], []
-    for execution in executions:
-        for scenario in ("one_goal", "two_goal"):
-            for m in methods:
-                row, per_seed = evaluate_method(m, cfg["seeds"], runs_path, cfg, device, execution, scenario)
-                rows.append(row)
-                seed_rows += per_seed
-    folder.write_rows("paper_table", rows)
-    folder.write_rows("paper_seeds", seed_rows)
-    plot_failures(seed_rows, folder.path / "success_vs_collisions.png")
-    if figures:
-        plot_curves(runs_path, cfg["seeds"], folder.path / "learning_curves.png", methods)
-        trajectory_figure(cfg["seeds"], runs_path, cfg, device, folder.path / "trajectories.png", methods)
+    rows = evaluate_table(folder, methods, Path(runs), cfg, device, executions, figures)
     first = next(r for r in rows if r["scenario"] == "one_goal")
     colf = next((r for r in rows if r["method"] == "CoLF" and r["scenario"] == "one_goal"), first)
     return folder.write_summary(
