@@ -18,6 +18,9 @@ rigidly joined to it at that relative pose for the rest of the episode (rigid-co
 SOLVERS = ("semi_implicit", "xpbd")
 """Newton solvers that the scene supports; ``semi_implicit`` is the default (see README, "Solver choice")."""
 
+MUJOCO_BACKENDS = ("auto", "c", "warp")
+"""MuJoCo backends of ``robot='legged'`` (``EnvConfig.mujoco``)."""
+
 
 AUTO_CONTACTS_PER_WORLD = 16
 """Rigid-contact slots per environment of ``EnvConfig.contacts_per_world = 0`` (see there)."""
@@ -104,6 +107,10 @@ class EnvConfig:
     """Robot fidelity level (see :mod:`physics.robots`)."""
     solver: str = "semi_implicit"
     """Newton solver: ``semi_implicit`` (default, chosen by measurement) or ``xpbd``."""
+    mujoco: str = "auto"
+    """MuJoCo behind Newton's SolverMuJoCo for ``robot='legged'``: ``auto`` (MuJoCo's C library on
+    the CPU, MuJoCo Warp on CUDA, each the faster there), ``c`` (CPU only) or ``warp`` (MuJoCo Warp
+    on any device: on the CPU it runs the GPU path's code, about 20x slower)."""
     box_mass: float = 11.0
     """Box mass [kg]."""
     box_friction: float = 0.5
@@ -177,6 +184,9 @@ class EnvConfig:
         check_choice("contact mode", self.contact, CONTACT_MODES)
         check_choice("robot model", self.robot, tuple(ROBOT_MODELS))
         check_choice("solver", self.solver, SOLVERS)
+        check_choice("MuJoCo backend", self.mujoco, MUJOCO_BACKENDS)
+        if self.mujoco == "c" and self.device.startswith("cuda"):
+            raise ValueError(f"mujoco='c' runs on the CPU only, got device={self.device!r}; use mujoco='warp' or 'auto' on CUDA")
         for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):
             _positive(name, getattr(self, name))
         for name in ("box_friction", "robot_box_friction"):

@@ -139,6 +139,11 @@ class LeggedLayout:
         return first, self.scenery_per_world
 
 
+MJW_CONTACTS_PER_WORLD = 64
+"""MuJoCo Warp's contact capacity per environment (``nconmax``); a standing pair of robots with the
+box on the ground has 12 contacts, two robots shoving the box about 30."""
+
+
 class LeggedTransportEnv(TransportEnv):
     """:class:`physics.env.TransportEnv` with the legged robots (module docstring)."""
 
@@ -159,7 +164,8 @@ class LeggedTransportEnv(TransportEnv):
         robot: LeggedRobot = self.robot_model
         scenario = self.scenario
         g = scenario.num_landmarks
-        on_cpu = not device.startswith("cuda")
+        # MuJoCo's C library (tiled, one world) or MuJoCo Warp (one world per environment)
+        use_c = cfg.mujoco == "c" or (cfg.mujoco == "auto" and not device.startswith("cuda"))
         cfg_shape = newton.ModelBuilder.ShapeConfig
 
         world = newton.ModelBuilder()
@@ -189,26 +195,31 @@ class LeggedTransportEnv(TransportEnv):
             add_shape_spec(world, -1, spec, cfg_shape(mu=cfg.box_friction))
         scenery = world.shape_count - scenery_start
 
-        self._offsets = legged.env_offsets(n, tiled=on_cpu)
+        self._offsets = legged.env_offsets(n, tiled=use_c)
         builder = newton.ModelBuilder()
         builder.add_ground_plane(cfg=cfg_shape(mu=cfg.box_friction), label="ground")
-        builder.replicate(world, n, separate_worlds=not on_cpu,
+        builder.replicate(world, n, separate_worlds=not use_c,
                           xforms=[wp.transform((float(x), float(y), 0.0), wp.quat_identity()) for x, y in self._offsets])
         self.model = model = builder.finalize(device=device)
         self.layout = layout = LeggedLayout(n, g, shapes_per_robot, scenery)
         if model.body_count != n * layout.bodies_per_world or model.shape_count != 1 + n * layout.shapes_per_world:
             raise RuntimeError("Newton's replicated legged scene differs from LeggedLayout; the scene cannot be indexed")
-        if on_cpu:
-            # no contact gap in MuJoCo: Newton's default shape gap (0.1 m) becomes MuJoCo's geom_gap,
-            # under which MuJoCo finds contacts up to 0.1 m apart only to exclude them from the
-            # constraints (5x the contacts of a standing robot, about 20 % of mj_step); the
-            # contact-flag shapes get their own gap below
-            model.shape_gap.zero_()
-        # on the CPU MuJoCo's C library steps; Newton still sizes MuJoCo Warp's sparse Jacobian, by a
-        # Python loop over all body pairs (num_envs^2) unless njmax_nnz is given: an ample fixed size
-        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=on_cpu, own_masks=on_cpu,
-                                    **({"njmax_nnz": 4096 * n} if on_cpu else {}))
-        if on_cpu:
+        # no contact gap in MuJoCo (either library): Newton's default shape gap (0.1 m) becomes
+        # MuJoCo's geom_gap, under which MuJoCo finds contacts up to 0.1 m apart only to exclude
+        # them from the constraints (5x the contacts of a standing robot, about 20 % of mj_step;
+        # on MuJoCo Warp they overflowed its default 48 contacts per world); the contact-flag
+        # shapes get their own gap below
+        model.shape_gap.zero_()
+        if use_c:
+            # MuJoCo's C library steps; Newton still sizes MuJoCo Warp's sparse Jacobian, by a Python
+            # loop over all body pairs (num_envs^2) unless njmax_nnz is given: an ample fixed size
+            sizes = {"njmax_nnz": 4096 * n}
+        else:
+            # per world: 8 feet and the box on the ground (up to 8), robot-box and robot-robot
+            # touches; 4 constraint rows per contact (pyramidal cone, condim 3) and joint limits
+            sizes = {"nconmax": MJW_CONTACTS_PER_WORLD, "njmax": 4 * MJW_CONTACTS_PER_WORLD + 64}
+        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, **sizes)
+        if use_c:
             self._set_collision_masks(layout)
         self.state_0, self.state_1 = model.state(), model.state()
         self.control = model.control()

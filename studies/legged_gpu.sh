@@ -1,43 +1,39 @@
 #!/usr/bin/env bash
-# GPU session for the legged robot model (EnvConfig(robot="legged"): SolverMuJoCo on MuJoCo Warp).
-# Not run yet: prepared on the 2-core CPU on 2026-12-17. Run from the repository root on one GPU:
-#   bash studies/legged_gpu.sh [OUT_DIR]
-# Writes JSON/log files into OUT_DIR (default docs/results/legged_gpu_$(date +%F)).
-set -euo pipefail
-OUT=${1:-docs/results/legged_gpu_$(date +%F)}
-mkdir -p "$OUT"
-nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv > "$OUT/gpu.csv" || true
-python3 -c "import mujoco, mujoco_warp, newton, warp; print('mujoco', mujoco.__version__, 'newton', newton.__version__, 'warp', warp.__version__)" | tee "$OUT/versions.txt"
-
-# 1. legged tests on the GPU device (the CPU tests run in CI; this checks the MuJoCo Warp path builds and steps)
-python3 - <<'PY' 2>&1 | tee "$OUT/legged_cuda_smoke.log"
-import torch
-from physics import EnvConfig, TransportEnv
-for graph in (False, True):
-    env = TransportEnv(EnvConfig(num_envs=64, device="cuda:0", robot="legged", cuda_graph=graph, episode_length_s=100.0))
-    env.reset()
-    a = torch.zeros(64, 2, 3, device="cuda:0"); a[:, :, 0] = 0.5
-    for _ in range(100):
-        obs, r, te, tr, info = env.step(a)
-    print("cuda_graph", graph, "terminated", int(te.sum()), "mean tilt", float(env.robot_tilt.mean()),
-          "mean speed", float(env.robot_velocity[..., :2].norm(dim=-1).mean()))
-PY
-
-# 2. captured step equals the uncaptured one (same seed, same actions)
-python3 - <<'PY' 2>&1 | tee "$OUT/legged_graph_equal.log"
-import torch
-from physics import EnvConfig, TransportEnv
-outs = []
-for graph in (False, True):
-    env = TransportEnv(EnvConfig(num_envs=16, device="cuda:0", robot="legged", cuda_graph=graph, seed=3))
-    env.reset()
-    g = torch.Generator(device="cuda:0").manual_seed(0)
-    for _ in range(50):
-        env.step(torch.rand(16, 2, 3, generator=g, device="cuda:0") * 2 - 1)
-    outs.append(env.body_q.clone())
-print("max |body_q graph - eager|", float((outs[0] - outs[1]).abs().max()))
-PY
-
-# 3. throughput beside base in the same run
-colf-mb bench env --device cuda:0 --robot legged,base --num-envs 1024,4096,16384 --steps 200 --json > "$OUT/bench_env_gpu.json"
-colf-mb bench env --device cuda:0 --robot legged,base --num-envs 1024,4096,16384 --steps 200 | tee "$OUT/bench_env_gpu.txt"
+# GPU session for the legged robot model (EnvConfig(robot="legged"): SolverMuJoCo on MuJoCo Warp), one
+# phase per device command (each under its 10-minute limit). Run from the repository root on one GPU
+# after the wheel parts (.gpu1-.gpu5) are in /tmp/gpu-parts (../shared/gpu/README.md):
+#   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
+#   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
+# Results are also kept in /tmp/colf-gpu/legged on the host.
+set -uo pipefail
+phase=${1:?phase: tests or bench}
+OUT=${2:?output folder}
+keep=/tmp/colf-gpu/legged
+mkdir -p "$OUT" "$keep"
+export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
+t0=$(date +%s)
+stamp() { echo "[$phase] $1 at $(( $(date +%s) - t0 )) s" | tee -a "$keep/log.txt"; }
+if ! python3 -c "import warp, newton, mujoco_warp" 2>/dev/null; then
+  bash /tmp/gpu-parts/install.sh > "$keep/install.txt" 2>&1 || { tail -5 "$keep/install.txt"; exit 1; }
+fi
+nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader > "$keep/gpu.txt"
+python3 -c "import mujoco, mujoco_warp, newton, warp, torch; print('mujoco', mujoco.__version__, 'newton', newton.__version__, 'warp', warp.__version__, 'torch', torch.__version__)" 2>&1 | tail -1 >> "$keep/gpu.txt"
+cat "$keep/gpu.txt"
+case $phase in
+tests)
+  timeout ${TEST_S:-300} python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
+  grep -E "PASSED|FAILED|SKIPPED|passed|failed|^E  " "$keep/gpu_tests.txt" | tail -16
+  stamp "gpu tests done"
+  timeout ${STUDY_S:-200} python3 -m colf_mb study legged --device cuda:0 --out "$keep" > "$keep/study.txt" 2>&1; tail -3 "$keep/study.txt"
+  cat "$keep/legged/tracking.md" "$keep/legged/pushing.md" 2>/dev/null
+  stamp "legged study done"
+  ;;
+bench)
+  for n in ${SIZES:-1024 4096 16384}; do
+    timeout ${BENCH_S:-150} python3 -m colf_mb bench env --device cuda:0 --robot legged,base --num-envs $n --steps ${STEPS:-200} --json \
+      > "$keep/bench_env_$n.json" 2> "$keep/bench_env_$n.err" && cat "$keep/bench_env_$n.json" || tail -4 "$keep/bench_env_$n.err"
+    stamp "bench $n done"
+  done
+  ;;
+esac
+cp -r "$keep"/. "$OUT"/

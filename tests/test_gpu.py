@@ -127,3 +127,40 @@ def test_train_distributed_runs_on_cuda_under_torchrun(tmp_path):
     assert (summary["world_size"], summary["iteration"]) == (ranks, 2)
     final = ckpt.load(tmp_path / "nccl" / "checkpoints" / "final.pt")
     assert (final["world_size"], final["env_steps"], final["config"]["device"]) == (ranks, ranks * 64 * 8 * 2, "cuda:0")
+
+
+def legged_rollout(device: str, steps: int = 50, **cfg) -> torch.Tensor:
+    """1 s of robot 0 trotting into the box and robot 1 walking a random command sequence, legged robots."""
+    pytest.importorskip("mujoco_warp")
+    env = TransportEnv(EnvConfig(num_envs=4, device=device, robot="legged", scenario="one_goal", episode_length_s=10.0, **cfg))
+    env.reset_to(torch.zeros(4, 3, device=device), torch.tensor([[[-0.62, 0.0, 0.0], [-3.0, 3.0, 0.0]]], device=device).expand(4, 2, 3),
+                 torch.tensor([[[5.0, 5.0]]], device=device).expand(4, 1, 2))
+    gen = torch.Generator().manual_seed(0)
+    commands = torch.rand(steps, 4, 2, 3, generator=gen) * torch.tensor([0.4, 0.2, 0.4]) + torch.tensor([0.1, -0.1, -0.2])
+    commands[:, :, 0] = torch.tensor([0.3, 0.0, 0.0])
+    poses = []
+    for k in range(steps):
+        _, _, terminated, _, _ = env.step(commands[k].to(device))
+        assert not terminated.any(), f"an episode ended at step {k} (the comparison needs unbroken episodes)"
+        poses.append(torch.cat([env.object_pose, env.robot_pose.reshape(4, 6)], -1).cpu())
+    return torch.stack(poses)
+
+
+def test_legged_graph_captured_step_equals_uncaptured_step():
+    """Issue 20: the legged step (MuJoCo Warp, trot controller inside) captured in one CUDA graph."""
+    captured = legged_rollout("cuda:0", cuda_graph=True)
+    plain = legged_rollout("cuda:0", cuda_graph=False)
+    plain_again = legged_rollout("cuda:0", cuda_graph=False)
+    spread = (plain - plain_again).abs().max().item()
+    diff = (captured - plain).abs().max().item()
+    assert captured[-1, :, 0].min() > 0.03  # the box was pushed (about 5 cm in this first second)
+    assert diff <= max(10 * spread, 1e-4), f"captured vs uncaptured {diff:.2e}, uncaptured run-to-run {spread:.2e}"
+
+
+def test_legged_cuda_mujoco_warp_follows_the_cpu_mujoco_c_trajectory():
+    """The same second on MuJoCo's C library (CPU, tiled worlds) and on MuJoCo Warp (CUDA, one world
+    each): two implementations of one model, so agreement to centimetres, not bits."""
+    cpu = legged_rollout("cpu")
+    gpu = legged_rollout("cuda:0", cuda_graph=False)
+    err = (cpu - gpu).abs().amax(dim=(1, 2))
+    assert err.max() < 0.05, f"max |cpu - gpu| per step: {err.tolist()}"

@@ -6,7 +6,7 @@ import importlib
 
 import typer
 
-STUDIES = ("paper", "rigid_vs_free", "misalignment", "real_scenarios", "scaling")
+STUDIES = ("paper", "rigid_vs_free", "misalignment", "real_scenarios", "scaling", "legged")
 
 
 def register(groups: dict) -> None:
@@ -27,7 +27,8 @@ def register(groups: dict) -> None:
                                     "(paper: mappo, mappo_aac, colf_no_aac, colf_no_ce, colf; default: all)."),
         controllers: str = typer.Option("", help="rigid_vs_free only: comma-separated registry names (default: the study's list)."),
         jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's work units (cells or groups, see --batch) in parallel (1 torch thread each)."),
-        trials: int = typer.Option(0, help="rigid_vs_free and paper: trials per cell (paper: per seed) instead of the protocol's (0: the protocol's)."),
+        trials: int = typer.Option(0, help="rigid_vs_free, paper and legged: trials per cell (paper: per seed; legged: environments per "
+                                   "experiment) instead of the protocol's (0: the protocol's)."),
         scenarios: str = typer.Option("", help="real_scenarios only: comma-separated subset of the five counterpart scenarios (default: all)."),
         merge: str = typer.Option("", help="rigid_vs_free only: comma-separated rigid_vs_free folders whose rows_done.jsonl "
                                   "to merge into one table and figure in --out (runs nothing)."),
@@ -66,9 +67,11 @@ def register(groups: dict) -> None:
         rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None, "batch": batch}
         if name != "rigid_vs_free" and (controllers or jobs != 1 or batch != "cell"):
             raise typer.BadParameter("--controllers, --jobs and --batch apply to rigid_vs_free only")
-        if name not in ("rigid_vs_free", "paper") and trials:
-            raise typer.BadParameter("--trials applies to rigid_vs_free and paper only")
+        if name not in ("rigid_vs_free", "paper", "legged") and trials:
+            raise typer.BadParameter("--trials applies to rigid_vs_free, paper and legged only")
+        if trials < 0:
+            raise typer.BadParameter(f"--trials must be at least 1 (0: the protocol's), got {trials}")
         if jobs < 1:
             raise typer.BadParameter(f"--jobs must be at least 1, got {jobs}")
-        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid}.get(name, {}) | subset
+        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid, "legged": {"trials": trials or None}}.get(name, {}) | subset
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))
