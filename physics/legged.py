@@ -81,8 +81,10 @@ class LeggedRobotParams(RobotFootprint):
     # --- controller
     body_height: float = 0.28
     """[m] trunk height the controller holds (Go1 nominal 0.27-0.30 m)."""
-    gait_hz: float = 2.5
-    """[Hz] trot frequency (period 0.4 s, 0.2 s stance per leg)."""
+    gait_hz: float = 3.0
+    """[Hz] trot frequency (period 0.33 s, 0.17 s stance per leg). 2.5 Hz tracked as well but tipped
+    under combined commands (backward and sideways) and pushed the box less far (mean 0.67 m
+    against 0.71 m in 3 s, 16 environments)."""
     swing_height: float = 0.05
     """[m] swing foot apex above the ground."""
     raibert_gain: float = 0.08
@@ -93,6 +95,21 @@ class LeggedRobotParams(RobotFootprint):
     """[N m s/rad] joint velocity gain (explicit at dt = 5 ms: kd dt / I_joint < 1 with I about 0.016 kg m^2)."""
     command_tau: float = 0.15
     """[s] first-order filter of the velocity command (no step change of the foot targets)."""
+    accel_limit: float = 2.0
+    """[m/s^2] bound on the filtered command's change in vx and vy per second: a command that jumps
+    between the limits every control step (as policies trained on ``base`` give) becomes a ramp the
+    trot can follow; without it such commands tipped the robots within 1-7 s (1 m/s sideways
+    bang-bang: 7 of 8 robots fell in 10 s; with the bound none)."""
+    yaw_accel_limit: float = 4.0
+    """[rad/s^2] the same bound on the yaw-rate command."""
+    envelope: tuple[float, float, float] = (0.8, 0.3, 0.8)
+    """[m/s, m/s, rad/s] the trot's command envelope: a command (vx, vy, wz) with
+    (vx / e0)^2 + (vy / e1)^2 + (wz / e2)^2 > 1 is scaled onto that ellipsoid before the filter,
+    as a locomotion controller saturates what its gait cannot hold. Measured on the CPU, 2026-12-17:
+    constant commands held 4 s from standing on a 75-point grid over [-1, 1]^3 tipped 38 of 75
+    robot pairs without it (2.5 Hz; sideways 1 m/s among them) and none with it; random corner
+    commands of [-1, 1]^3 held 0.2 s or 1 s tipped 8 of 8 pairs within 10 s without it, none with it.
+    The tracking targets (0.5 m/s forward, 0.3 m/s sideways, 0.8 rad/s) lie inside it."""
     stand_speed: float = 0.02
     vel_ff: float = 1.0
     integral_gain: float = 1.5
@@ -180,6 +197,9 @@ class TrotParams:
     kp: float
     kd: float
     command_tau: float
+    accel_limit: float
+    yaw_accel_limit: float
+    envelope: wp.vec3
     stand_speed: float
     vel_ff: float
     integral_gain: float
@@ -223,6 +243,7 @@ def trot_controller(
     command_out: wp.array[wp.vec3],
     integral_out: wp.array[wp.vec3],
     force_out: wp.array[wp.vec3],
+    load_out: wp.array[wp.vec3],
 ):
     """One substep (``dt`` [s]) of the trot controller for robot ``tid``: writes the 12 leg joint
     torques [N m] into ``joint_f``; advances the gait phase [cycles] and the filtered command."""
@@ -235,7 +256,14 @@ def trot_controller(
     w_world = wp.spatial_bottom(body_qd[trunk_body[tid]])
     v_h = wp.quat_rotate_inv(q_yaw, v_world)
 
-    cmd = command_in[tid] + (commands[tid] - command_in[tid]) * wp.min(dt / p.command_tau, 1.0)
+    target = commands[tid]
+    reach = wp.sqrt((target[0] / p.envelope[0]) * (target[0] / p.envelope[0]) + (target[1] / p.envelope[1]) * (target[1] / p.envelope[1])
+                    + (target[2] / p.envelope[2]) * (target[2] / p.envelope[2]))
+    if reach > 1.0:
+        target = target / reach
+    step = (target - command_in[tid]) * wp.min(dt / p.command_tau, 1.0)
+    da, dw = p.accel_limit * dt, p.yaw_accel_limit * dt
+    cmd = command_in[tid] + wp.vec3(wp.clamp(step[0], -da, da), wp.clamp(step[1], -da, da), wp.clamp(step[2], -dw, dw))
     command_out[tid] = cmd
     # integral of the velocity error (base frame vx, vy; wz): the foot velocities absorb slip and scuffing
     err = wp.vec3(cmd[0] - v_h[0], cmd[1] - v_h[1], cmd[2] - w_world[2])
@@ -265,6 +293,8 @@ def trot_controller(
         drive = cmd
         f_int = wp.vec3(0.0)
     force_out[tid] = f_int
+    # the load the legs hold: minus the sustained stance force, world frame (no yaw-torque estimate)
+    load_out[tid] = -wp.quat_rotate(q_yaw, wp.vec3(f_int[0], f_int[1], 0.0))
     f_push = f_int
     if moving:
         f_push = f_int + wp.vec3(err[0], err[1], 0.0) * (p.mass * p.force_gain)
@@ -345,6 +375,8 @@ def trot_params(p: LeggedRobotParams) -> TrotParams:
     t.hip_x, t.hip_y, t.l1, t.l2, t.l3 = p.hip_x, p.hip_y, p.thigh_offset, p.thigh_length, p.calf_length
     t.foot_radius, t.body_height, t.gait_hz, t.swing_height = p.foot_radius, p.body_height, p.gait_hz, p.swing_height
     t.raibert_gain, t.kp, t.kd, t.command_tau, t.stand_speed = p.raibert_gain, p.kp, p.kd, p.command_tau, p.stand_speed
+    t.accel_limit, t.yaw_accel_limit = p.accel_limit, p.yaw_accel_limit
+    t.envelope = wp.vec3(*p.envelope)
     t.weight = p.mass * GRAVITY
     t.vel_ff = p.vel_ff
     t.integral_gain, t.integral_limit = p.integral_gain, p.integral_limit
@@ -493,11 +525,14 @@ class LeggedRobot:
         self._trot = trot_params(self.params)
 
     def add_to_builder(self, builder: newton.ModelBuilder, x: float, y: float, label: str, shape_cfg=None) -> int:
-        """Add the description at (x, y) [m]; return the trunk's body index."""
-        first = builder.body_count
+        """Add the description at (x, y) [m]; return the trunk's body index. Its shapes are labelled
+        ``<label>/<geom>`` (``robot0/trunk``, ``robot0/FR_foot``, ...): one object per robot."""
+        first, first_shape = builder.body_count, builder.shape_count
         builder.add_mjcf(str(GO1_MJCF), xform=wp.transform((x, y, 0.0), wp.quat_identity()), enable_self_collisions=False)
         if builder.body_count - first != BODIES_PER_ROBOT:
             raise RuntimeError(f"{GO1_MJCF.name} gave {builder.body_count - first} bodies, expected {BODIES_PER_ROBOT}")
+        for s in range(first_shape, builder.shape_count):
+            builder.shape_label[s] = f"{label}/{builder.shape_label[s].rsplit('/', 1)[-1]}"
         return first
 
     def bind(self, control: newton.Control, trunk_body: wp.array, leg_q_start: wp.array, leg_dof_start: wp.array) -> None:
@@ -509,10 +544,19 @@ class LeggedRobot:
         self._drive_views = [wp.to_torch(a, requires_grad=False) for a in self.drive]
 
     def new_drive_state(self, num_robots: int, device: str, requires_grad: bool = False) -> tuple[wp.array, ...]:
-        """Gait phase [cycles] (float), filtered command (vec3), velocity-error integral (vec3) and the
-        stance force's integral [N] (vec3, heading frame x, y), [num_robots] each."""
-        return (wp.zeros(num_robots, dtype=float, device=device), wp.zeros(num_robots, dtype=wp.vec3, device=device),
-                wp.zeros(num_robots, dtype=wp.vec3, device=device), wp.zeros(num_robots, dtype=wp.vec3, device=device))
+        """Gait phase [cycles] (float), filtered command (vec3), velocity-error integral (vec3), the
+        stance force's integral [N] (vec3, heading frame x, y) and the load estimate (:attr:`load`),
+        [num_robots] each."""
+        return (wp.zeros(num_robots, dtype=float, device=device),
+                *(wp.zeros(num_robots, dtype=wp.vec3, device=device) for _ in range(4)))
+
+    @property
+    def load(self) -> wp.array:
+        """The load estimate (fx, fy [N] world frame, tz = 0), vec3 [num_robots]: minus the stance
+        force's integral, the horizontal force the trot holds against a sustained load (a pushed box's
+        friction) at zero velocity error; the force-feedback follower's sensor. The trot has no yaw
+        torque estimate (tz is 0)."""
+        return self.drive[4]
 
     def reset(self, robot_mask) -> None:
         for view in self._drive_views:
@@ -521,7 +565,7 @@ class LeggedRobot:
     def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt, drive_in=None, drive_out=None) -> None:
         """Write the leg torques [N m] for ``commands`` [N*2] (vec3: vx, vy [m/s] base frame, wz [rad/s])
         into the bound control's ``joint_f``; advance the controller state by ``dt`` [s]."""
-        phase, command, integral, force = self.drive if drive_in is None else drive_in
+        phase, command, integral, force = (self.drive if drive_in is None else drive_in)[:4]
         out = self.drive if drive_out is None else drive_out
         wp.launch(
             trot_controller, dim=commands.shape[0],

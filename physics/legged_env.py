@@ -123,6 +123,10 @@ class LeggedLayout:
     def landmark_bodies(self) -> np.ndarray:
         return self.box_bodies()[:, None] + 1 + 2 * BODIES_PER_ROBOT + np.arange(self.num_landmarks)[None, :]
 
+    def world0_shapes(self) -> np.ndarray:
+        """Shape indices of the first environment's scene: the shared ground (shape 0), then its own."""
+        return np.arange(1 + self.shapes_per_world)
+
     def shape_index(self, name: str) -> np.ndarray:
         """Shape indices [num_envs]: the (shared) ground, the box, each robot's trunk box."""
         first = 1 + np.arange(self.num_envs) * self.shapes_per_world

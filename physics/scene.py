@@ -142,6 +142,14 @@ class SceneLayout:
         """Robot body index for robot ``env * 2 + i``."""
         return (self.box_bodies()[:, None] + np.array([1, 2])[None, :]).reshape(-1)
 
+    def landmark_bodies(self) -> np.ndarray:
+        """[num_envs, num_landmarks] landmark body indices."""
+        return self.box_bodies()[:, None] + 3 + np.arange(self.num_landmarks)[None, :]
+
+    def world0_shapes(self) -> np.ndarray:
+        """Shape indices of the first environment's scene, ground included."""
+        return np.arange(self.shapes_per_world)
+
     @property
     def shapes_per_world(self) -> int:
         return len(self.CORE_SHAPES) + self.num_landmarks + self.extra_shapes

@@ -7,8 +7,8 @@ Two experiments on flat ground, each batched over ``trials`` environments:
   Per command: the mean base-frame velocity over the hold after its first second (the trot's
   start-up), the error of that mean against the command per robot (mean and worst), the largest
   trunk tilt and the falls (episodes terminated).
-- **Pushing**: robot 0 starts 2-6 cm behind the 11 kg box's face (mu 0.5), up to 3 cm to the side
-  and 0.03 rad off straight (seeded uniform draws), and is commanded 0.3 m/s forward for
+- **Pushing**: robot 0 starts 2.5-6.5 cm behind the 11 kg box's face (mu 0.5), up to 3 cm to the side
+  and 0.02 rad off straight (seeded uniform draws), and is commanded 0.3 m/s forward for
   ``push_s`` seconds; robot 1 stands far away. Per environment: how far the box moved, its
   sideways drift, whether the robot fell. The target is more than 0.6 m in every environment.
 
@@ -89,9 +89,9 @@ def pushing(trials: int, push_s: float, device: str = "cpu", mujoco: str = "auto
 
     gen = np.random.default_rng(seed)
     env = _env(trials, device, mujoco, seed=seed)
-    behind = gen.uniform(0.02, 0.06, trials)
+    behind = gen.uniform(0.025, 0.065, trials)
     side = gen.uniform(-0.03, 0.03, trials)
-    yaw = gen.uniform(-0.03, 0.03, trials)
+    yaw = gen.uniform(-0.02, 0.02, trials)
     # the head's front is 0.575 m behind the box's centre when the base point is at x = 0 - 0.575
     # (half the box plus the head's reach ahead of the base point): x = -(0.575 + behind)
     robots = torch.tensor([[[-0.575 - b, s, y], [-3.0, 4.0, 0.0]] for b, s, y in zip(behind, side, yaw)], dtype=torch.float32)

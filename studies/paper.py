@@ -123,6 +123,7 @@ def evaluate_method(method, seeds, runs, cfg, device, execution, scenario) -> tu
     checkpoints = cfg.get("checkpoints", "runs")
     kwargs = {} if execution == "ground_truth" else {"perception": _perception_config(cfg, execution)}
     extra = {"episode_length_s": cfg["episode_length_s"]} if "episode_length_s" in cfg else {}
+    extra["robot"] = cfg.get("robot", "base")
     trial_seeds = [100 + seed for seed in seeds]
     if checkpoints == "shipped":
         policy = LearnedPolicy(checkpoint_for(method, seeds[0], runs, 0, 0, device, checkpoints), device)
@@ -240,7 +241,7 @@ def trajectory_figure(seeds, runs, cfg, device, path: Path, methods=METHODS) -> 
             policy = LearnedPolicy(checkpoint_for(method, seeds[0], runs, cfg["train_steps"], cfg["num_envs"], device,
                                                   cfg.get("checkpoints", "runs")), device)
             r = evaluate_seeds(policy, scenario, 1, [TRAJECTORY_SEED], device=device, record=True,
-                               episode_length_s=cfg.get("episode_length_s", 20.0))[0]
+                               episode_length_s=cfg.get("episode_length_s", 20.0), robot=cfg.get("robot", "base"))[0]
             roll = r["rollout"]
             panels.append({"title": f"{LABELS[method]}, {scenario} (d = {r['ogd_mean']:.2f} m)", "object_traj": roll.object_traj,
                            "robot_traj": roll.robot_traj, "goal_pos": roll.goal_pos, "goal_index": roll.goal_index})
@@ -271,13 +272,15 @@ def evaluate_table(folder, methods, runs: Path, cfg: dict, device: str, executio
 
 def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/paper", execution: str = "all",
         methods: tuple[str, ...] = METHODS, checkpoints: str = "runs", camera: str = "fast", trials: int | None = None,
-        figures: bool = True) -> str:
+        figures: bool = True, robot: str = "base") -> str:
     """``execution``: see :func:`parse_executions` (of those the protocol runs; ``all``: every one);
     ``methods``: a subset of :data:`METHODS` (e.g. the three that the paper's ordering compares);
     ``checkpoints``: ``runs`` (each seed's run in ``runs``) or ``shipped`` (the shipped seed-0
     checkpoints on every seed's trials); ``camera``: ``fast`` or ``paper`` (perception only, see
     :data:`colf_mb.perception.camera.CAMERAS`); ``trials``: per seed instead of the protocol's;
-    ``figures``: False skips the learning-curve and trajectory figures (a split run's other parts)."""
+    ``figures``: False skips the learning-curve and trajectory figures (a split run's other parts);
+    ``robot``: the robot model the policies run on (``base``, or ``legged``: the same checkpoints on
+    the Go1-class quadrupeds)."""
     from colf_mb.perception.camera import CAMERAS
 
     wanted = parse_executions(execution)
@@ -290,7 +293,11 @@ def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/pa
         raise ValueError(f"unknown camera {camera!r}; valid choices: {', '.join(CAMERAS)}")
     if trials is not None and (not isinstance(trials, int) or trials < 1):
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
-    cfg = dict(QUICK if quick else FULL) | {"checkpoints": checkpoints, "camera": camera}
+    from physics.config import check_choice
+    from physics.robots import ROBOT_MODELS
+
+    check_choice("robot model", robot, tuple(ROBOT_MODELS))
+    cfg = dict(QUICK if quick else FULL) | {"checkpoints": checkpoints, "camera": camera, "robot": robot}
     if trials is not None:
         cfg["trials"] = trials
     executions = [e for e in cfg["executions"] if (e == "ground_truth" or perception_available()) and e in wanted]

@@ -20,8 +20,9 @@ QUICK = {"fixed": 2, "random_trials": 0, "every": 10, "episode_length_s": 4.0}
 
 
 def run(out: str, quick: bool = False, device: str = "cpu", methods: tuple[str, ...] = METHODS,
-        scenarios: tuple[str, ...] | None = None) -> str:
-    """``scenarios``: names of a subset of :data:`colf_mb.scenarios.REAL_WORLD` (default: all five)."""
+        scenarios: tuple[str, ...] | None = None, robot: str = "base") -> str:
+    """``scenarios``: names of a subset of :data:`colf_mb.scenarios.REAL_WORLD` (default: all five);
+    ``robot``: the robot model the policies run on (``base`` or ``legged``)."""
     from colf_mb.evaluation import evaluate
     from colf_mb.perception.pipeline import PerceptionConfig
     from colf_mb.registry import make_controller
@@ -30,7 +31,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", methods: tuple[str, 
     methods = checked_subset("methods", methods, METHODS)
     chosen = checked_subset("scenarios", REAL_WORLD if scenarios is None else scenarios, REAL_WORLD)
     cfg = dict(QUICK if quick else FULL)
-    folder = ResultsFolder.create(out, "real_scenarios", {"quick": quick, "methods": methods, "scenarios": chosen, **cfg}, device)
+    folder = ResultsFolder.create(out, "real_scenarios", {"quick": quick, "methods": methods, "scenarios": chosen, "robot": robot, **cfg}, device)
     perception = PerceptionConfig(grounder="builtin", every=cfg["every"])
     fixed = cfg["fixed"]
     rows = []
@@ -39,7 +40,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", methods: tuple[str, 
         for method in methods:
             controller = make_controller(method, device)
             result = evaluate(controller, scenario=scenario, trials=fixed + cfg["random_trials"], seed=0, device=device,
-                              perception=perception, episode_length_s=cfg["episode_length_s"], record=True)
+                              perception=perception, episode_length_s=cfg["episode_length_s"], record=True, robot=robot)
             distance = result["rollout"].final_distance.cpu()
             row = {"scenario": sc.title, "method": method, "fixed_trials": fixed,
                    "fixed_successes": int(round(success_rate(scenario, distance[:fixed]) * fixed))}

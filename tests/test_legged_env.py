@@ -155,3 +155,45 @@ def test_trot_pushes_the_11_kg_box():
     assert (moved > 0.4).all(), moved
     assert env.robot_tilt.max() < 0.5
     assert (env.body_q[:, 1, 2] > 0.2).all()  # the pushing robot is still on its feet
+
+
+def test_trot_rides_out_bang_bang_sideways_commands_and_saturates_at_its_envelope(env):
+    """Commands that jump between the limits every control step (as policies trained on ``base``
+    give) are ramped at accel_limit: 5 s of 1 m/s sideways bang-bang tips no robot. A constant
+    command outside the envelope is scaled onto it: (0, 1 m/s, 0) walks at about 0.5 m/s."""
+    _place(env, _far())
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(250):
+        command = torch.zeros(3, 2, 3)
+        command[..., 1] = torch.randint(0, 2, (3, 2), generator=gen).float() * 2 - 1
+        _, _, terminated, _, _ = env.step(command)
+        assert not terminated.any()
+    _place(env, _far())
+    command = torch.zeros(3, 2, 3)
+    command[..., 1] = 1.0
+    sideways = []
+    for k in range(150):
+        env.step(command)
+        if k >= 50:
+            yaw, v = env.robot_pose[..., 2], env.robot_velocity
+            sideways.append(-yaw.sin() * v[..., 0] + yaw.cos() * v[..., 1])
+    envelope = env.robot_model.params.envelope[1]
+    assert float(torch.stack(sideways).mean()) == pytest.approx(envelope, rel=0.15)
+
+
+def test_load_estimate_holds_the_pushed_box_friction():
+    """The force-feedback follower's sensor on legs: while one robot pushes the 11 kg box (mu 0.5,
+    54 N of friction) at steady speed, its load estimate points backwards with about that size."""
+    env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", episode_length_s=100.0))
+    env.reset_to(torch.zeros(1, 3), torch.tensor([[[-0.62, 0.0, 0.0], [-3.0, 4.0, 0.0]]]), torch.tensor([[[5.0, 5.0]]]))
+    command = torch.zeros(1, 2, 3)
+    command[0, 0, 0] = 0.3
+    loads = []
+    for k in range(150):
+        env.step(command)
+        if k >= 100:
+            loads.append(torch.as_tensor(env.robot_model.load.numpy()).view(1, 2, 3)[0])
+    load = torch.stack(loads).mean(0)
+    friction = 0.5 * 11.0 * 9.81
+    assert float(load[0, 0]) == pytest.approx(-friction, rel=0.35), load
+    assert abs(float(load[0, 1])) < 0.3 * friction and float(load[1].abs().max()) < 5.0  # the idle robot holds nothing

@@ -291,3 +291,50 @@ def test_paper_study_executions_and_their_perception():
                        ({"trials": 0}, "positive integer")):
         with pytest.raises(ValueError, match=match):
             paper.run("unused", quick=True, **bad)
+
+
+def test_quick_legged_study_measures_tracking_and_pushing(tmp_path):
+    pytest.importorskip("mujoco")
+    from studies import legged
+
+    summary = legged.run(str(tmp_path), quick=True)
+    rows = list(csv.DictReader(open(tmp_path / "legged" / "tracking.csv")))
+    assert [r["command"] for r in rows] == ["forward 0.5 m/s", "sideways 0.3 m/s", "turning 0.8 rad/s"]
+    for r in rows:  # the targets, at the quick size: tracking error under 15 %, no falls
+        assert 0.0 <= float(r["mean_error"]) < 0.15 and int(r["falls"]) == 0
+    push = list(csv.DictReader(open(tmp_path / "legged" / "pushing_envs.csv")))
+    assert len(push) == 2 and all(float(p["moved_m"]) > 0.6 and p["fell"] == "False" for p in push)
+    assert (tmp_path / "legged" / "legged.png").stat().st_size > 0 and "2 of 2 above 0.6 m" in summary
+
+
+def test_quick_transfer_study_runs_base_made_controllers_on_both_robots(tmp_path):
+    pytest.importorskip("mujoco")
+    from studies import transfer
+
+    transfer.run(str(tmp_path), quick=True, controllers=["colf", "ff_leader_follower"])
+    rows = list(csv.DictReader(open(tmp_path / "transfer" / "transfer.csv")))
+    assert {(r["controller"], r["robot"], r["contact"]) for r in rows} == {
+        (c, robot, contact) for c in ("colf", "ff_leader_follower") for robot in ("base", "legged") for contact in ("attached", "free")}
+    for r in rows:
+        values = [float(r[k]) for k in ("sr_065", "sr_075", "ogd_mean", "fallen", "robots_collided", "contact_losses_mean")]
+        assert all(math.isfinite(v) for v in values)
+        assert float(r["sr_065_lo"]) <= float(r["sr_065"]) <= float(r["sr_065_hi"])
+        assert 0.0 < float(r["ogd_mean"]) < 5.0
+    assert (tmp_path / "transfer" / "transfer.png").stat().st_size > 0
+
+
+def test_quick_paper_and_real_scenarios_studies_run_on_the_legged_robots(tmp_path):
+    """Issue 21: ``--robot legged``: the same checkpoints on the Go1-class quadrupeds, finite tables."""
+    pytest.importorskip("mujoco")
+    from studies import paper, real_scenarios
+
+    paper.run(str(tmp_path), quick=True, runs=str(tmp_path / "no_runs"), methods=("colf",), figures=False, robot="legged")
+    rows = list(csv.DictReader(open(tmp_path / "paper" / "paper_table.csv")))
+    assert [r["scenario"] for r in rows] == ["one_goal", "two_goal"]
+    assert all(math.isfinite(float(r["ogd_mean_mean"])) and 0 <= float(r["sr_075_mean"]) <= 1 for r in rows)
+    assert json.loads((tmp_path / "paper" / "provenance.json").read_text())["config"]["robot"] == "legged"
+    real_scenarios.run(str(tmp_path), quick=True, methods=("colf",), scenarios=("single_fridge",), robot="legged")
+    rows = list(csv.DictReader(open(tmp_path / "real_scenarios" / "real_scenarios.csv")))
+    assert len(rows) == 1 and 0 <= int(rows[0]["fixed_successes"]) <= int(rows[0]["fixed_trials"])
+    with pytest.raises(ValueError, match="robot model"):
+        paper.run(str(tmp_path / "bad"), quick=True, methods=("colf",), robot="wheeled")

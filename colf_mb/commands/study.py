@@ -6,7 +6,7 @@ import importlib
 
 import typer
 
-STUDIES = ("paper", "rigid_vs_free", "misalignment", "real_scenarios", "scaling", "legged")
+STUDIES = ("paper", "rigid_vs_free", "misalignment", "real_scenarios", "scaling", "legged", "transfer")
 
 
 def register(groups: dict) -> None:
@@ -16,6 +16,8 @@ def register(groups: dict) -> None:
         quick: bool = typer.Option(False, help="Small budgets and few trials (minutes on the CPU); what CI runs."),
         out: str = typer.Option("results", help="Parent folder of the study's results folder."),
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
+        robot: str = typer.Option("base", help="paper and real_scenarios: the robot model the policies run on, base or legged "
+                                  "(transfer runs both; rigid_vs_free: base only, it sets per-environment box parameters)."),
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
         execution: str = typer.Option("all", help="paper only: ground_truth, perception (both robots perceive), leader_oracle (the leader gets "
@@ -25,9 +27,9 @@ def register(groups: dict) -> None:
         figures: bool = typer.Option(True, help="paper only: draw the learning-curve and trajectory figures."),
         methods: str = typer.Option("", help="paper, real_scenarios and misalignment: comma-separated subset of the study's methods "
                                     "(paper: mappo, mappo_aac, colf_no_aac, colf_no_ce, colf; default: all)."),
-        controllers: str = typer.Option("", help="rigid_vs_free only: comma-separated registry names (default: the study's list)."),
+        controllers: str = typer.Option("", help="rigid_vs_free and transfer: comma-separated registry names (default: the study's list)."),
         jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's work units (cells or groups, see --batch) in parallel (1 torch thread each)."),
-        trials: int = typer.Option(0, help="rigid_vs_free, paper and legged: trials per cell (paper: per seed; legged: environments per "
+        trials: int = typer.Option(0, help="rigid_vs_free, paper, transfer and legged: trials per cell (paper: per seed; legged: environments per "
                                    "experiment) instead of the protocol's (0: the protocol's)."),
         scenarios: str = typer.Option("", help="real_scenarios only: comma-separated subset of the five counterpart scenarios (default: all)."),
         merge: str = typer.Option("", help="rigid_vs_free only: comma-separated rigid_vs_free folders whose rows_done.jsonl "
@@ -65,13 +67,25 @@ def register(groups: dict) -> None:
                 raise typer.BadParameter("--scenarios applies to real_scenarios only")
             subset["scenarios"] = tuple(x.strip() for x in scenarios.split(",") if x.strip())
         rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None, "batch": batch}
-        if name != "rigid_vs_free" and (controllers or jobs != 1 or batch != "cell"):
-            raise typer.BadParameter("--controllers, --jobs and --batch apply to rigid_vs_free only")
-        if name not in ("rigid_vs_free", "paper", "legged") and trials:
-            raise typer.BadParameter("--trials applies to rigid_vs_free, paper and legged only")
+        if name != "rigid_vs_free" and (jobs != 1 or batch != "cell"):
+            raise typer.BadParameter("--jobs and --batch apply to rigid_vs_free only")
+        if name not in ("rigid_vs_free", "transfer") and controllers:
+            raise typer.BadParameter("--controllers applies to rigid_vs_free and transfer only")
+        if name not in ("rigid_vs_free", "paper", "legged", "transfer") and trials:
+            raise typer.BadParameter("--trials applies to rigid_vs_free, paper, transfer and legged only")
         if trials < 0:
             raise typer.BadParameter(f"--trials must be at least 1 (0: the protocol's), got {trials}")
         if jobs < 1:
             raise typer.BadParameter(f"--jobs must be at least 1, got {jobs}")
-        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid, "legged": {"trials": trials or None}}.get(name, {}) | subset
+        if robot != "base":
+            if name not in ("paper", "real_scenarios"):
+                raise typer.BadParameter(f"--robot applies to paper and real_scenarios (transfer runs base and legged), not {name}")
+            from physics.robots import ROBOT_MODELS
+
+            if robot not in ROBOT_MODELS:
+                raise typer.BadParameter(f"unknown --robot {robot!r}; valid choices: {', '.join(ROBOT_MODELS)}")
+        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid, "legged": {"trials": trials or None},
+                  "transfer": {"trials": trials or None, "controllers": rigid["controllers"]}}.get(name, {}) | subset
+        if robot != "base":
+            kwargs["robot"] = robot
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))

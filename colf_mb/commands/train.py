@@ -128,6 +128,8 @@ def evaluate_command(
     scenario: Annotated[str, typer.Option(help="Evaluation scenario: one_goal or two_goal (also side_goal and the real-world counterparts of colf_mb.scenarios; not the training distribution train).")] = "one_goal",
     trials: Annotated[int, typer.Option(help="Episodes, run as that many parallel environments.")] = 100,
     contact: Annotated[str, typer.Option(help="Contact mode: free or attached.")] = "free",
+    robot: Annotated[str, typer.Option(help="Robot model: base (one rigid body under a force law) or legged (Go1-class quadrupeds on Newton's SolverMuJoCo); "
+                                       "controllers and policies made on base run unchanged on legged.")] = "base",
     seed: Annotated[int, typer.Option(help="Seed of the initial states.")] = 0,
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
     perception: Annotated[str, typer.Option(help="oracle (ground-truth positions), builtin or clipseg (onboard cameras and that grounder).")] = "oracle",
@@ -153,6 +155,9 @@ def evaluate_command(
     check_evaluation_scenario(scenario)
     check_number("--trials", trials, 1, integer=True)
     check_choice("contact mode", contact, CONTACT_MODES)
+    from physics.robots import ROBOT_MODELS
+
+    check_choice("robot model", robot, tuple(ROBOT_MODELS))
     check_choice("perception", perception, PERCEPTION_MODES)
     check_number("--perception-every", perception_every, 1, integer=True)
     from colf_mb.perception.camera import CAMERAS
@@ -168,7 +173,7 @@ def evaluate_command(
 
         perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception)
     result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
-                      episode_length_s=episode_length_s)
+                      episode_length_s=episode_length_s, robot=robot)
     if checkpoint:
         result = {"checkpoint": agent.checkpoint_path, "method": agent.name, **result}
     if as_json:

@@ -82,6 +82,8 @@ ENV_LOOKS: dict[str, ObjectLook] = {
     "box": ObjectLook("box", "red", "short"),
     "robot0_envelope": ROBOT,
     "robot1_envelope": ROBOT,
+    "robot0": ROBOT,  # the legged robots' parts: robot0/trunk, robot0/FR_calf, ...
+    "robot1": ROBOT,
     "landmark": ObjectLook("cylinder", "green"),
 }
 """Looks of the environment's own shapes (the pushed box is red, landmark cylinders green)."""

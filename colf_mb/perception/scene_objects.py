@@ -26,10 +26,11 @@ def scene_objects(env, looks: dict[str, ObjectLook]) -> list[SceneObject]:
     and robots from their bodies, landmark objects from ``env.goal_pos``, static props from the
     centre of their shapes' bounding box."""
     model, layout = env.model, env.layout
-    labels = model.shape_label[: layout.shapes_per_world]
-    shape_body = model.shape_body.numpy()[: layout.shapes_per_world]
-    shape_pos = model.shape_transform.numpy()[: layout.shapes_per_world, :3]
-    per_world = layout.bodies_per_world
+    world0 = layout.world0_shapes()
+    labels = [model.shape_label[s] for s in world0]
+    shape_body = model.shape_body.numpy()[world0]
+    shape_pos = model.shape_transform.numpy()[world0, :3]
+    box, robots, marks = int(layout.box_bodies()[0]), [int(b) for b in layout.robot_bodies()[:2]], [int(b) for b in layout.landmark_bodies()[0]]
     out, seen = [], {}
     for s, label in enumerate(labels):
         name = object_name(label)
@@ -38,14 +39,13 @@ def scene_objects(env, looks: dict[str, ObjectLook]) -> list[SceneObject]:
         look = looks[name]
         if look.category == "ground":
             continue
-        body = int(shape_body[shapes[0]])
-        local = body % per_world if body >= 0 else -1
-        if local == 0:
+        body = int(shape_body[shapes[0]])  # a legged robot's first shape is its trunk's
+        if body == box:
             xy = env.object_pose[:, :2]
-        elif local in (1, 2):
-            xy = env.robot_pose[:, local - 1, :2]
-        elif local >= 3:
-            xy = env.goal_pos[:, local - 3]
+        elif body in robots:
+            xy = env.robot_pose[:, robots.index(body), :2]
+        elif body in marks:
+            xy = env.goal_pos[:, marks.index(body)]
         else:
             pts = shape_pos[shapes, :2]
             centre = 0.5 * (pts.min(0) + pts.max(0))
@@ -56,11 +56,11 @@ def scene_objects(env, looks: dict[str, ObjectLook]) -> list[SceneObject]:
 
 
 def _split_shared_landmarks(env, objs, labels, shape_body):
-    per_world = env.layout.bodies_per_world
+    landmarks = [int(b) for b in env.layout.landmark_bodies()[0]]
     result = []
     for obj in objs:
         bodies = sorted({int(shape_body[s]) for s, lab in enumerate(labels) if object_name(lab) == obj.name})
-        marks = [b % per_world - 3 for b in bodies if b >= 0 and b % per_world >= 3]
+        marks = [landmarks.index(b) for b in bodies if b in landmarks]
         if len(marks) > 1:
             result += [SceneObject(f"{obj.name}{k}", obj.look, env.goal_pos[:, k].cpu().clone()) for k in marks]
         else:
