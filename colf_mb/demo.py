@@ -25,9 +25,9 @@ PUSH_S = 1.0
 RETREAT_S = 1.0
 
 
-def push_and_retreat(contact: str) -> dict:
+def push_and_retreat(contact: str, robot: str = "base") -> dict:
     """Box displacement [m] while robot 0 pushes at 0.5 m/s and then backs away at 0.5 m/s."""
-    env = TransportEnv(EnvConfig(num_envs=1, contact=contact, episode_length_s=10.0))
+    env = TransportEnv(EnvConfig(num_envs=1, contact=contact, episode_length_s=10.0, robot=robot))
     env.reset_to(torch.tensor([[0.0, 0.0, 0.0]]), torch.tensor([[[-0.6, 0.0, 0.0], [-3.0, 3.0, 0.0]]]), torch.tensor([[[3.0, 0.0]]]))
     obj, rob = [], []
 
@@ -53,7 +53,8 @@ def push_and_retreat(contact: str) -> dict:
     }
 
 
-def controller_table(names: list[str], trials: int, scenarios=("one_goal", "two_goal"), contacts=("free", "attached"), device="cpu"):
+def controller_table(names: list[str], trials: int, scenarios=("one_goal", "two_goal"), contacts=("free", "attached"), device="cpu",
+                     robot: str = "base"):
     from colf_mb.registry import make_controller
 
     rows, panels = [], []
@@ -61,7 +62,7 @@ def controller_table(names: list[str], trials: int, scenarios=("one_goal", "two_
         controller = make_controller(name, device)
         for scenario in scenarios:
             for contact in contacts:
-                out = evaluate(controller, scenario=scenario, trials=trials, contact=contact, device=device, record=True)
+                out = evaluate(controller, scenario=scenario, trials=trials, contact=contact, device=device, record=True, robot=robot)
                 r = out.pop("rollout")
                 rows.append(out)
                 panels.append(
@@ -82,21 +83,28 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def run_demo(out_dir: str | Path = "results/demo", trials: int = 10, controllers: list[str] | None = None, device: str = "cpu") -> dict:
+def run_demo(out_dir: str | Path = "results/demo", trials: int = 10, controllers: list[str] | None = None, device: str = "cpu",
+             robot: str = "base") -> dict:
+    """``robot``: ``base`` or ``legged`` (the same demo on the Go1-class quadrupeds)."""
     from colf_mb.registry import CONTROLLERS
+    from physics.config import check_choice
+    from physics.robots import ROBOT_MODELS
+
+    check_choice("robot model", robot, tuple(ROBOT_MODELS))
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    showcase = [push_and_retreat(c) for c in ("free", "attached")]
+    showcase = [push_and_retreat(c, robot) for c in ("free", "attached")]
     save_trajectory_figure(
         [{"title": f"push {PUSH_S:.0f} s, back away {RETREAT_S:.0f} s: {s['contact']}", **s} for s in showcase],
         out_dir / "push_and_retreat.png",
     )
     names = [c for c in DEMO_CONTROLLERS if c in CONTROLLERS] if controllers is None else controllers
-    rows, panels = controller_table(names, trials, device=device) if names else ([], [])
+    rows, panels = controller_table(names, trials, device=device, robot=robot) if names else ([], [])
     if panels:
         save_trajectory_figure(panels, out_dir / "trajectories.png")
     summary = {
+        "robot": robot,
         "push_and_retreat": [{k: v for k, v in s.items() if not torch.is_tensor(v)} for s in showcase],
         "controllers": rows,
     }

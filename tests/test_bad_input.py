@@ -365,3 +365,14 @@ def test_project_validation_errors_are_usage_errors_in_every_command():
     for group in GROUPS.values():
         for info in group.registered_commands:
             assert getattr(info.callback, "usage_errors", False), info.name
+
+
+@pytest.mark.parametrize("command", [["eval", "--controller", "lf_mpc"], ["demo"], ["study", "paper", "--quick"]])
+def test_robot_option_names_the_valid_models(command):
+    result = cli.invoke(app, [*command, "--robot", "wheeled"], env=WIDE)
+    _usage_error(result, "wheeled", "base", "legged")
+
+
+def test_robot_option_is_refused_where_a_study_cannot_use_it():
+    result = cli.invoke(app, ["study", "rigid_vs_free", "--quick", "--robot", "legged"], env=WIDE)
+    _usage_error(result, "--robot applies to paper and real_scenarios")
