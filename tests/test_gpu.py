@@ -21,8 +21,13 @@ def pushing_rollout(device: str, steps: int = 50, **cfg) -> torch.Tensor:
     env.reset_to(obj.to(device), robots.to(device), goals.to(device))
     gen = torch.Generator().manual_seed(0)
     commands = torch.rand(steps, 4, 2, 3, generator=gen) * torch.tensor([0.8, 0.2, 0.3]) + torch.tensor([0.2, -0.1, -0.15])
+    return _poses(env, commands, device)
+
+
+def _poses(env, commands: torch.Tensor, device: str) -> torch.Tensor:
+    """Box and robot poses [steps, 4, 9] of ``env`` stepped through ``commands`` [steps, 4, 2, 3]."""
     poses = []
-    for k in range(steps):
+    for k in range(commands.shape[0]):
         _, _, terminated, _, _ = env.step(commands[k].to(device))
         assert not terminated.any(), f"an episode ended at step {k} (the comparison needs unbroken episodes)"
         poses.append(torch.cat([env.object_pose, env.robot_pose.reshape(4, 6)], -1).cpu())
@@ -138,12 +143,7 @@ def legged_rollout(device: str, steps: int = 50, **cfg) -> torch.Tensor:
     gen = torch.Generator().manual_seed(0)
     commands = torch.rand(steps, 4, 2, 3, generator=gen) * torch.tensor([0.4, 0.2, 0.4]) + torch.tensor([0.1, -0.1, -0.2])
     commands[:, :, 0] = torch.tensor([0.3, 0.0, 0.0])
-    poses = []
-    for k in range(steps):
-        _, _, terminated, _, _ = env.step(commands[k].to(device))
-        assert not terminated.any(), f"an episode ended at step {k} (the comparison needs unbroken episodes)"
-        poses.append(torch.cat([env.object_pose, env.robot_pose.reshape(4, 6)], -1).cpu())
-    return torch.stack(poses)
+    return _poses(env, commands, device)
 
 
 def test_legged_graph_captured_step_equals_uncaptured_step():
