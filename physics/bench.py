@@ -64,7 +64,7 @@ def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, 
         # what one CUDA graph replays: the whole step, or (bare) the physics substeps
         "cuda_graph": ("physics" if bare else "step") if env.cfg.cuda_graph and device.startswith("cuda") else "none",
         # on the CPU a Warp CPU graph replays the physics substeps (the task layer runs eagerly)
-        "cpu_graph": "physics" if env.cfg.cpu_graph and not device.startswith("cuda") else "none",
+        "cpu_graph": "physics" if env._period.enabled and not device.startswith("cuda") else "none",
         "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
     }
 
