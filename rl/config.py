@@ -127,6 +127,10 @@ class TrainConfig:
     """Stop after this much wall-clock time [s], writing the final checkpoint as at the end of the budget; 0: no limit."""
     resume: str = ""
     """Checkpoint (or run folder, meaning its latest checkpoint) to continue; the run keeps its folder and config."""
+    init_from: str = ""
+    """Checkpoint, run folder or shipped policy name whose network weights (and observation
+    statistics) start this new run: fine-tuning, e.g. a policy trained on robot=base continued on
+    robot=legged. Same method and network required; optimiser, iteration and env-steps start fresh."""
     overwrite: bool = False
     """Start a fresh run in a --run-name folder that already holds a run, deleting that run's config.json, checkpoints, scalars.jsonl and TensorBoard events first; without it such a folder is refused (continue it with --resume instead)."""
 

@@ -172,8 +172,11 @@ class Runner:
         self.stats = EpisodeStats(cfg.num_envs, self.device)
         if resume_payload is not None:
             self._restore(resume_payload)
-        elif cfg.overwrite and group.is_main:
-            run_folder.clear(self.run_dir)
+        else:
+            if cfg.init_from:
+                self._init_from(cfg.init_from)
+            if cfg.overwrite and group.is_main:
+                run_folder.clear(self.run_dir)
         group.broadcast_module(self.model)  # every rank starts from rank 0's parameters
         self.writer = None
 
@@ -198,6 +201,20 @@ class Runner:
         rng = payload["rank_rng"][self.group.rank] if "rank_rng" in payload else payload["rng"]
         torch.set_rng_state(rng["torch"].cpu())
         self.generator.set_state(rng["generator"].cpu())
+
+    def _init_from(self, source: str) -> None:
+        """Start the networks from checkpoint ``source``'s weights (``TrainConfig.init_from``)."""
+        from rl.policy import resolve_checkpoint
+
+        path = resolve_checkpoint(source)
+        payload = ckpt.load(path, device="cpu")
+        if payload.get("method") != self.cfg.method:
+            raise ValueError(f"init_from must be a checkpoint of the run's method {self.cfg.method!r}, got a {payload.get('method')!r} "
+                             f"checkpoint ({path}); use --method {payload.get('method')} or another checkpoint")
+        if payload.get("input_dims") != self.input_dims:
+            raise ValueError(f"init_from checkpoint {path} has observation sizes {payload.get('input_dims')}, this run "
+                             f"{self.input_dims}; fine-tune on an environment with the same observation groups")
+        ckpt.load_weights(self.model, payload["model"], payload)
 
     def save(self, final: bool = False) -> Path:
         """Write ``model_<iteration>.pt`` (and ``final.pt``) from rank 0; every rank must call it."""

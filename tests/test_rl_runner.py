@@ -120,3 +120,19 @@ def test_bad_config_is_refused_with_choices():
         TrainConfig.from_dict({"method": "colf", "lr": 1.0})
     with pytest.raises(ValueError, match="update_precision.*valid choices: auto, float32, bfloat16"):
         TrainConfig(update_precision="half").validate()
+
+
+def test_init_from_starts_a_new_run_from_a_checkpoints_weights(tmp_path):
+    """Fine-tuning (issue 21): the new run's networks start as the checkpoint's, its counters and
+    optimiser fresh; a checkpoint of another method is refused."""
+    first = Runner(_cfg(tmp_path, iterations=1), env=PointTransportEnv(NUM_ENVS))
+    first.learn()
+    source = tmp_path / "run" / "checkpoints" / "final.pt"
+    tuned = Runner(_cfg(tmp_path, iterations=1, run_name="tuned", init_from=str(source), seed=4), env=PointTransportEnv(NUM_ENVS))
+    saved = ckpt.load(source)["model"]
+    assert all(torch.equal(tuned.model.state_dict()[k].cpu(), v.cpu()) for k, v in saved.items())
+    assert tuned.iteration == 0 and tuned.env_steps == 0 and not tuned.algorithm.optimizer.state
+    fresh = Runner(_cfg(tmp_path, iterations=1, run_name="fresh", seed=4), env=PointTransportEnv(NUM_ENVS))
+    assert not all(torch.equal(fresh.model.state_dict()[k].cpu(), v.cpu()) for k, v in saved.items())
+    with pytest.raises(ValueError, match="init_from must be a checkpoint of the run's method 'mappo', got a 'colf'"):
+        Runner(_cfg(tmp_path, iterations=1, run_name="other", method="mappo", init_from=str(source)), env=PointTransportEnv(NUM_ENVS))
