@@ -99,7 +99,7 @@ class LeggedRobotParams(RobotFootprint):
     """[m/s^2] bound on the filtered command's change in vx and vy per second: a command that jumps
     between the limits every control step (as policies trained on ``base`` give) becomes a ramp the
     trot can follow; without it such commands tipped the robots within 1-7 s (1 m/s sideways
-    bang-bang: 7 of 8 robots fell in 10 s; with the bound none)."""
+    bang-bang: 7 of 8 robot pairs fell in 10 s; with the bound none)."""
     yaw_accel_limit: float = 4.0
     """[rad/s^2] the same bound on the yaw-rate command."""
     envelope: tuple[float, float, float] = (0.8, 0.3, 0.8)
@@ -257,8 +257,7 @@ def trot_controller(
     v_h = wp.quat_rotate_inv(q_yaw, v_world)
 
     target = commands[tid]
-    reach = wp.sqrt((target[0] / p.envelope[0]) * (target[0] / p.envelope[0]) + (target[1] / p.envelope[1]) * (target[1] / p.envelope[1])
-                    + (target[2] / p.envelope[2]) * (target[2] / p.envelope[2]))
+    reach = wp.length(wp.cw_div(target, p.envelope))
     if reach > 1.0:
         target = target / reach
     step = (target - command_in[tid]) * wp.min(dt / p.command_tau, 1.0)

@@ -42,6 +42,8 @@ def tracking(trials: int, hold_s: float, device: str = "cpu", mujoco: str = "aut
     """One environment per (command, trial): ``3 * trials`` environments in one batch."""
     import torch
 
+    from controllers.sensing import robot_base_velocity
+
     n = len(COMMANDS) * trials
     env = _env(n, device, mujoco, seed=0)
     # robots 8 m apart (each walks at most 2.5 m), each at a seeded position jitter and heading
@@ -66,10 +68,7 @@ def tracking(trials: int, hold_s: float, device: str = "cpu", mujoco: str = "aut
         falls |= terminated
         tilt = torch.maximum(tilt, env.robot_tilt)
         if k >= skip:
-            yaw = env.robot_pose[..., 2]
-            v = env.robot_velocity
-            c, s = yaw.cos(), yaw.sin()
-            total += torch.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1], v[..., 2]], -1)
+            total += robot_base_velocity(env)
     log(f"tracking: {n} environments x {steps} steps in {time.perf_counter() - t0:.1f} s")
     mean = (total / (steps - skip)).cpu()
     rows = []

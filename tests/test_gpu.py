@@ -42,12 +42,17 @@ def test_cpu_and_gpu_give_the_same_trajectory():
     assert torch.allclose(cpu, gpu, atol=5e-3), f"max |cpu - gpu| per step: {err.tolist()}"
 
 
+def _capture_gap(rollout) -> tuple[torch.Tensor, float, float]:
+    """``rollout`` on CUDA captured and twice uncaptured: the captured poses, the largest
+    captured-vs-uncaptured difference and the uncaptured run-to-run spread."""
+    captured = rollout("cuda:0", cuda_graph=True)
+    plain = rollout("cuda:0", cuda_graph=False)
+    plain_again = rollout("cuda:0", cuda_graph=False)
+    return captured, (captured - plain).abs().max().item(), (plain - plain_again).abs().max().item()
+
+
 def test_graph_captured_step_equals_uncaptured_step():
-    captured = pushing_rollout("cuda:0", cuda_graph=True)
-    plain = pushing_rollout("cuda:0", cuda_graph=False)
-    plain_again = pushing_rollout("cuda:0", cuda_graph=False)
-    spread = (plain - plain_again).abs().max().item()
-    diff = (captured - plain).abs().max().item()
+    captured, diff, spread = _capture_gap(pushing_rollout)
     assert captured[-1, :, 0].min() > 0.3  # the box was pushed
     assert diff <= max(10 * spread, 1e-4), f"captured vs uncaptured {diff:.2e} m, uncaptured run-to-run {spread:.2e} m"
 
@@ -148,11 +153,7 @@ def legged_rollout(device: str, steps: int = 50, **cfg) -> torch.Tensor:
 
 def test_legged_graph_captured_step_equals_uncaptured_step():
     """Issue 20: the legged step (MuJoCo Warp, trot controller inside) captured in one CUDA graph."""
-    captured = legged_rollout("cuda:0", cuda_graph=True)
-    plain = legged_rollout("cuda:0", cuda_graph=False)
-    plain_again = legged_rollout("cuda:0", cuda_graph=False)
-    spread = (plain - plain_again).abs().max().item()
-    diff = (captured - plain).abs().max().item()
+    captured, diff, spread = _capture_gap(legged_rollout)
     assert captured[-1, :, 0].min() > 0.03  # the box was pushed (about 5 cm in this first second)
     assert diff <= max(10 * spread, 1e-4), f"captured vs uncaptured {diff:.2e}, uncaptured run-to-run {spread:.2e}"
 

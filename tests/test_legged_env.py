@@ -10,6 +10,7 @@ import torch
 
 pytest.importorskip("mujoco")
 
+from controllers.sensing import robot_base_velocity  # noqa: E402
 from physics import EnvConfig, TransportEnv  # noqa: E402
 from physics.legged_env import LeggedTransportEnv  # noqa: E402
 from physics.rewards import TERMINATION_PENALTY  # noqa: E402
@@ -77,10 +78,7 @@ def test_trot_tracks_forward_sideways_and_turning_commands(env):
         _, _, terminated, _, _ = env.step(commands)
         assert not terminated.any()
         if k >= 50:
-            yaw = env.robot_pose[:, 0, 2]
-            v = env.robot_velocity[:, 0]
-            c, s = yaw.cos(), yaw.sin()
-            velocities.append(torch.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], v[:, 2]], -1))
+            velocities.append(robot_base_velocity(env)[:, 0])
     mean = torch.stack(velocities).mean(0)
     assert mean[0, 0] == pytest.approx(0.5, rel=0.2)
     assert mean[1, 1] == pytest.approx(0.3, rel=0.2)
@@ -175,8 +173,7 @@ def test_trot_rides_out_bang_bang_sideways_commands_and_saturates_at_its_envelop
     for k in range(150):
         env.step(command)
         if k >= 50:
-            yaw, v = env.robot_pose[..., 2], env.robot_velocity
-            sideways.append(-yaw.sin() * v[..., 0] + yaw.cos() * v[..., 1])
+            sideways.append(robot_base_velocity(env)[..., 1])
     envelope = env.robot_model.params.envelope[1]
     assert float(torch.stack(sideways).mean()) == pytest.approx(envelope, rel=0.15)
 

@@ -80,10 +80,10 @@ def register(groups: dict) -> None:
         if robot != "base":
             if name not in ("paper", "real_scenarios"):
                 raise typer.BadParameter(f"--robot applies to paper and real_scenarios (transfer runs base and legged), not {name}")
+            from physics.config import check_choice
             from physics.robots import ROBOT_MODELS
 
-            if robot not in ROBOT_MODELS:
-                raise typer.BadParameter(f"unknown --robot {robot!r}; valid choices: {', '.join(ROBOT_MODELS)}")
+            check_choice("robot model", robot, tuple(ROBOT_MODELS))
         kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid, "legged": {"trials": trials or None},
                   "transfer": {"trials": trials or None, "controllers": rigid["controllers"]}}.get(name, {}) | subset
         if robot != "base":
