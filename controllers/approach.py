@@ -8,7 +8,9 @@ side by side at lateral offsets -+``lateral_offset`` [m] (robot 0 on the right o
 direction, robot 1 on the left, unless the robots' order around the box is the other one; the
 assignment is fixed per episode so the robots never swap). The push direction is the box-frame
 axis (one of the four face normals) closest to the direction box -> goal, so the robots dock
-flat on a face.
+flat on a face. A slot's centre lies the robot model's ``contact_reach`` (centre to the front of
+the shapes whose box contact counts, :class:`physics.footprint.RobotFootprint`) behind the face:
+0.30 m for ``base``, 0.233 m for the legged trunk and hips, read from the environment at ``reset``.
 
 Slot order: seen from the box centre, each robot's bearing is measured from the back direction
 (where the slots are); each robot travels round toward the back on its shorter side, so the robot
@@ -127,26 +129,41 @@ def push_axis_yaw(box_yaw: torch.Tensor, box_xy: torch.Tensor, goal_xy: torch.Te
 class ApproachPlanner:
     """Batched approach state machine. ``step(env)`` -> (commands [N, 2, 3], pushing [N] bool)."""
 
-    def __init__(self, config: ApproachConfig | None = None, box_half_length: float | None = None, robot_length: float | None = None):
+    def __init__(self, config: ApproachConfig | None = None, box_half_length: float | None = None, robot_length: float | None = None,
+                 contact_reach: float | None = None):
+        """Geometry [m] left None is read from the environment at ``reset`` (the robot model's
+        :class:`physics.footprint.RobotFootprint`): ``robot_length`` (and width) for the footprint
+        capsule, ``contact_reach`` (centre to the front of the shapes that touch the box) for the
+        slots, ``box_half_length`` from the scene."""
         from physics.robots import BaseRobotParams
-        from physics.scene import BOX_SIZE
 
         self.config = config or ApproachConfig()
-        self.box_half = 0.5 * BOX_SIZE[0] if box_half_length is None else box_half_length
-        params = BaseRobotParams()
-        length = params.length if robot_length is None else robot_length
-        width = min(params.width, length)
-        self.robot_half = 0.5 * length
-        self.robot_radius = 0.5 * width  # footprint capsule (see footprint_gap)
-        self.axis_half = 0.5 * (length - width)
+        self._given = (box_half_length, robot_length, contact_reach)
+        self._set_geometry(BaseRobotParams(), box_half_length, robot_length, contact_reach)
         self.yielding: torch.Tensor | None = None
         self._remaining: torch.Tensor | None = None
         self.phase: torch.Tensor | None = None
         self.timeouts = 0
         self.yield_steps = 0
 
+    def _set_geometry(self, params, box_half_length, robot_length, contact_reach) -> None:
+        from physics.scene import BOX_SIZE
+
+        self.box_half = 0.5 * BOX_SIZE[0] if box_half_length is None else box_half_length
+        length = params.length if robot_length is None else robot_length
+        width = min(params.width, length)
+        # the slot's distance from the box face: a robot docks with the front of its flagged shapes
+        if contact_reach is None:
+            contact_reach = params.contact_reach if robot_length is None else 0.5 * length
+        self.robot_half = contact_reach
+        self.robot_radius = 0.5 * width  # footprint capsule (see footprint_gap)
+        self.axis_half = 0.5 * (length - width)
+
     def reset(self, env, env_ids=None) -> None:
         n, device = env.num_envs, env.device
+        model = getattr(env, "robot_model", None)
+        if model is not None:
+            self._set_geometry(model.params, *self._given)
         if self.phase is None or self.phase.shape[0] != n:
             self.phase = torch.zeros(n, 2, dtype=torch.long, device=device)
             self.swap = torch.zeros(n, dtype=torch.bool, device=device)

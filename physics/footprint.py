@@ -19,3 +19,10 @@ class RobotFootprint:
     """[m/s] command limit on vx and vy (the CoLF paper's command range)."""
     max_yaw_rate: float = 1.0
     """[rad/s] command limit on wz."""
+
+    @property
+    def contact_reach(self) -> float:
+        """[m] from the robot's centre, along its heading, to the front of the shapes whose contact
+        with the box counts (the contact flags and ``attached`` latching): where a robot docks.
+        The single-body robot's collision box spans the footprint: half its length."""
+        return 0.5 * self.length

@@ -134,6 +134,12 @@ class LeggedRobotParams(RobotFootprint):
     standing_pose: tuple[float, float, float] = (0.0, 0.9, -1.8)
     """[rad] abduction, hip, knee of every leg at reset (menagerie's 'home' keyframe)."""
 
+    @property
+    def contact_reach(self) -> float:
+        """[m] front of the trunk box or of the front hip spheres, whichever is further (0.233 m):
+        only those shapes flag box contact and latch (the legs are not flagged)."""
+        return max(self.trunk_half_extents[0], self.hip_x + self.hip_radius)
+
 
 # ---------------------------------------------------------------------------------- leg kinematics
 @wp.func

@@ -27,12 +27,12 @@ def test_footprint_gap_accounts_for_the_robots_length_and_width():
     assert float(t_bone) == pytest.approx(0.1, abs=1e-5)
 
 
-def _approach_only(scenario: str, trials: int, seed: int, contact: str = "attached", max_s: float = 10.0) -> dict:
+def _approach_only(scenario: str, trials: int, seed: int, contact: str = "attached", max_s: float = 10.0, robot: str = "base") -> dict:
     """Run the approach alone (zero commands after hand-over) and count what happened."""
     from physics import EnvConfig, TransportEnv
 
     env = TransportEnv(EnvConfig(num_envs=trials, scenario=scenario, contact=contact, box_mass=11.0, box_friction=0.5,
-                                 robot_box_friction=0.5, episode_length_s=max_s + 1.0, seed=seed))
+                                 robot_box_friction=0.5, episode_length_s=max_s + 1.0, seed=seed, robot=robot))
     env.reset()
     planner = ApproachPlanner()
     planner.reset(env)
@@ -73,3 +73,37 @@ def test_side_goal_slots_follow_the_robots_order_around_the_box():
     swapped 5 of these 8 starts (and all 5 approaches collided)."""
     out = _approach_only("side_goal", trials=8, seed=1, max_s=0.1)
     assert not out["swap"].any()
+
+
+def test_slots_sit_at_each_robot_models_contact_reach():
+    """The slot centre is box half-length + the robot's contact reach + 2 mm behind the box centre:
+    0.30 m for ``base`` (its collision box spans the footprint), 0.233 m for the legged trunk and
+    hips (the flagged shapes; the 0.6 m footprint would leave the trunk 7 cm short of the box)."""
+    from physics.legged import LeggedRobotParams
+    from physics.robots import BaseRobotParams
+    from physics.scene import BOX_SIZE
+
+    class _Env:
+        num_envs, device = 1, "cpu"
+        object_pose = torch.zeros(1, 3)
+        goal_pos = torch.tensor([[[3.0, 0.0]]])
+        goal_index = torch.zeros(1, 2, dtype=torch.long)
+        episode_step = torch.zeros(1, dtype=torch.long)
+
+    for params, reach in ((BaseRobotParams(), 0.30), (LeggedRobotParams(), 0.2331)):
+        env = _Env()
+        env.robot_model = type("Model", (), {"params": params})()
+        planner = ApproachPlanner()
+        planner.reset(env)
+        slot, _ = planner.slots(env)
+        assert float(slot[0, 0, 0]) == pytest.approx(-(0.5 * BOX_SIZE[0] + reach + 0.002), abs=1e-4)
+
+
+def test_legged_approach_docks_without_a_time_out():
+    """Legged robots (attached contact): both trunks dock and latch before the 12 s hand-over
+    time-out. With the slots at the ``base`` footprint's 0.30 m they stopped 7 cm short of the box
+    and every approach timed out (10 of 10, one_goal, seed 0)."""
+    pytest.importorskip("mujoco")
+    out = _approach_only("one_goal", trials=2, seed=0, max_s=11.5, robot="legged")
+    assert out["handed_over"] == 2 and out["timeouts"] == 0, out
+    assert out["collided"] == 0 and out["box_in_stage"] == 0, out
