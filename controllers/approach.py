@@ -10,7 +10,7 @@ assignment is fixed per episode so the robots never swap). The push direction is
 axis (one of the four face normals) closest to the direction box -> goal, so the robots dock
 flat on a face. A slot's centre lies the robot model's ``contact_reach`` (centre to the front of
 the shapes whose box contact counts, :class:`physics.footprint.RobotFootprint`) behind the face:
-0.30 m for ``base``, 0.233 m for the legged trunk and hips, read from the environment at ``reset``.
+0.30 m for ``base``, 0.275 m for the legged robot's head, read from the environment at ``reset``.
 
 Slot order: seen from the box centre, each robot's bearing is measured from the back direction
 (where the slots are); each robot travels round toward the back on its shorter side, so the robot

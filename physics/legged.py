@@ -134,11 +134,14 @@ class LeggedRobotParams(RobotFootprint):
     standing_pose: tuple[float, float, float] = (0.0, 0.9, -1.8)
     """[rad] abduction, hip, knee of every leg at reset (menagerie's 'home' keyframe)."""
 
+    head_front: float = 0.275
+    """[m] front of the head's collision box (at x = 0.25 m, half-length 0.025 m, on the trunk body)."""
+
     @property
     def contact_reach(self) -> float:
-        """[m] front of the trunk box or of the front hip spheres, whichever is further (0.233 m):
+        """[m] the furthest front of the trunk body's shapes and the hip spheres (the head, 0.275 m):
         only those shapes flag box contact and latch (the legs are not flagged)."""
-        return max(self.trunk_half_extents[0], self.hip_x + self.hip_radius)
+        return max(self.trunk_half_extents[0], self.hip_x + self.hip_radius, self.head_front)
 
 
 # ---------------------------------------------------------------------------------- leg kinematics

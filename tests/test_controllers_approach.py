@@ -77,8 +77,12 @@ def test_side_goal_slots_follow_the_robots_order_around_the_box():
 
 def test_slots_sit_at_each_robot_models_contact_reach():
     """The slot centre is box half-length + the robot's contact reach + 2 mm behind the box centre:
-    0.30 m for ``base`` (its collision box spans the footprint), 0.233 m for the legged trunk and
-    hips (the flagged shapes; the 0.6 m footprint would leave the trunk 7 cm short of the box)."""
+    0.30 m for ``base`` (its collision box spans the footprint), 0.275 m for the legged robot (the
+    front of its head box, checked against the description)."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    import physics
     from physics.legged import LeggedRobotParams
     from physics.robots import BaseRobotParams
     from physics.scene import BOX_SIZE
@@ -90,7 +94,10 @@ def test_slots_sit_at_each_robot_models_contact_reach():
         goal_index = torch.zeros(1, 2, dtype=torch.long)
         episode_step = torch.zeros(1, dtype=torch.long)
 
-    for params, reach in ((BaseRobotParams(), 0.30), (LeggedRobotParams(), 0.2331)):
+    head = ET.parse(Path(physics.__file__).parent / "assets" / "go1_class.xml").find(".//geom[@name='head']")
+    head_front = float(head.get("pos").split()[0]) + float(head.get("size").split()[0])
+    assert LeggedRobotParams().head_front == pytest.approx(head_front)
+    for params, reach in ((BaseRobotParams(), 0.30), (LeggedRobotParams(), 0.275)):
         env = _Env()
         env.robot_model = type("Model", (), {"params": params})()
         planner = ApproachPlanner()
@@ -101,8 +108,9 @@ def test_slots_sit_at_each_robot_models_contact_reach():
 
 def test_legged_approach_docks_without_a_time_out():
     """Legged robots (attached contact): both trunks dock and latch before the 12 s hand-over
-    time-out. With the slots at the ``base`` footprint's 0.30 m they stopped 7 cm short of the box
-    and every approach timed out (10 of 10, one_goal, seed 0)."""
+    time-out. With the slots at the ``base`` footprint's 0.30 m the heads stopped about 3 cm short
+    of the box (2.5 cm of geometry and the trot's standing error) and every approach timed out
+    (10 of 10, one_goal, seed 0)."""
     pytest.importorskip("mujoco")
     out = _approach_only("one_goal", trials=2, seed=0, max_s=11.5, robot="legged")
     assert out["handed_over"] == 2 and out["timeouts"] == 0, out
