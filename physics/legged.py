@@ -128,6 +128,10 @@ class LeggedRobotParams(RobotFootprint):
     """[-] bound of the horizontal stance force as a fraction of the robot's weight. Above the feet's
     friction (0.8): what the feet can transmit is left to the contacts, so a load larger than the
     legs can hold slides the feet (or tips the robot), as physics decides."""
+    load_observer_gain: float = 10.0
+    """[1/s] bandwidth of the load observer (:attr:`LeggedRobot.load`): a momentum observer on the
+    robot's horizontal momentum (mass x trunk velocity) driven by the stance feet's ground forces,
+    which follow from the joint torques (f = -J^-T tau per stance leg)."""
     load_shift: float = 1.0
     """[-] weight of the front/rear (left/right) vertical load shift that balances the stance force's
     pitch (roll) moment (1: the full moment of the force at the feet, body_height below the trunk)."""
@@ -217,6 +221,7 @@ class TrotParams:
     force_integral_gain: float
     force_limit: float
     load_shift: float
+    load_observer_gain: float
     mass: float
     weight: float
     tau_hip: float
@@ -247,12 +252,14 @@ def trot_controller(
     command_in: wp.array[wp.vec3],
     integral_in: wp.array[wp.vec3],
     force_in: wp.array[wp.vec3],
+    momentum_in: wp.array[wp.vec3],
     joint_f: wp.array[float],
     phase_out: wp.array[float],
     command_out: wp.array[wp.vec3],
     integral_out: wp.array[wp.vec3],
     force_out: wp.array[wp.vec3],
     load_out: wp.array[wp.vec3],
+    momentum_out: wp.array[wp.vec3],
 ):
     """One substep (``dt`` [s]) of the trot controller for robot ``tid``: writes the 12 leg joint
     torques [N m] into ``joint_f``; advances the gait phase [cycles] and the filtered command."""
@@ -301,8 +308,6 @@ def trot_controller(
         drive = cmd
         f_int = wp.vec3(0.0)
     force_out[tid] = f_int
-    # the load the legs hold: minus the sustained stance force, world frame (no yaw-torque estimate)
-    load_out[tid] = -wp.quat_rotate(q_yaw, wp.vec3(f_int[0], f_int[1], 0.0))
     f_push = f_int
     if moving:
         f_push = f_int + wp.vec3(err[0], err[1], 0.0) * (p.mass * p.force_gain)
@@ -313,6 +318,7 @@ def trot_controller(
     n_stance = 2.0
     if standing:
         n_stance = 4.0
+    ground = wp.vec3(0.0)  # horizontal ground force on the robot [N], heading frame, from the stance legs' torques
 
     for leg in range(4):
         sx = 1.0
@@ -375,7 +381,18 @@ def trot_controller(
             tau = tau + wp.transpose(J) * f_env
         limits = wp.vec3(p.tau_hip, p.tau_hip, p.tau_knee)
         for k in range(3):
-            joint_f[ds + k] = wp.clamp(tau[k], -limits[k], limits[k])
+            tau[k] = wp.clamp(tau[k], -limits[k], limits[k])
+            joint_f[ds + k] = tau[k]
+        if stance:
+            # the foot pushes the ground with J^-T tau (trunk frame); the ground pushes back
+            f_ground = wp.quat_rotate(q_rp, -(wp.inverse(wp.transpose(J)) * tau))
+            ground = ground + wp.vec3(f_ground[0], f_ground[1], 0.0)
+    # load observer (world frame, horizontal): M dv/dt = ground + load; the momentum observer
+    # r = K (M v - integral of (ground + r)) needs no differentiated velocity
+    momentum = wp.vec3(v_world[0], v_world[1], 0.0) * p.mass
+    load = (momentum - momentum_in[tid]) * p.load_observer_gain
+    momentum_out[tid] = momentum_in[tid] + (wp.quat_rotate(q_yaw, ground) + load) * dt
+    load_out[tid] = load
 
 
 def trot_params(p: LeggedRobotParams) -> TrotParams:
@@ -390,6 +407,7 @@ def trot_params(p: LeggedRobotParams) -> TrotParams:
     t.integral_gain, t.integral_limit = p.integral_gain, p.integral_limit
     t.force_gain, t.force_integral_gain, t.force_limit, t.mass = p.force_gain, p.force_integral_gain, p.force_limit, p.mass
     t.load_shift = p.load_shift
+    t.load_observer_gain = p.load_observer_gain
     t.tau_hip, t.tau_knee = p.torque_limit_hip, p.torque_limit_knee
     t.q_lo = wp.vec3(p.abduction_range[0], p.hip_range[0], p.knee_range[0])
     t.q_hi = wp.vec3(p.abduction_range[1], p.hip_range[1], p.knee_range[1])
@@ -553,17 +571,19 @@ class LeggedRobot:
 
     def new_drive_state(self, num_robots: int, device: str, requires_grad: bool = False) -> tuple[wp.array, ...]:
         """Gait phase [cycles] (float), filtered command (vec3), velocity-error integral (vec3), the
-        stance force's integral [N] (vec3, heading frame x, y) and the load estimate (:attr:`load`),
-        [num_robots] each."""
+        stance force's integral [N] (vec3, heading frame x, y), the load estimate (:attr:`load`) and
+        the load observer's momentum integral [N s] (vec3, world frame), [num_robots] each."""
         return (wp.zeros(num_robots, dtype=float, device=device),
-                *(wp.zeros(num_robots, dtype=wp.vec3, device=device) for _ in range(4)))
+                *(wp.zeros(num_robots, dtype=wp.vec3, device=device) for _ in range(5)))
 
     @property
     def load(self) -> wp.array:
-        """The load estimate (fx, fy [N] world frame, tz = 0), vec3 [num_robots]: minus the stance
-        force's integral, the horizontal force the trot holds against a sustained load (a pushed box's
-        friction) at zero velocity error; the force-feedback follower's sensor. The trot has no yaw
-        torque estimate (tz is 0)."""
+        """The load estimate (fx, fy [N] world frame, tz = 0), vec3 [num_robots]: the horizontal force
+        that something other than the ground (the box, the other robot) exerts on the robot, from a
+        momentum observer (``load_observer_gain``): the robot's mass times its trunk velocity against
+        the integral of the stance feet's ground forces, which follow from the joint torques the trot
+        writes (f = -J^-T tau per stance leg, in the gait's schedule; legs' own inertia neglected).
+        The force-feedback follower's sensor. No yaw-torque estimate (tz is 0)."""
         return self.drive[4]
 
     def reset(self, robot_mask) -> None:
@@ -573,12 +593,12 @@ class LeggedRobot:
     def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt, drive_in=None, drive_out=None) -> None:
         """Write the leg torques [N m] for ``commands`` [N*2] (vec3: vx, vy [m/s] base frame, wz [rad/s])
         into the bound control's ``joint_f``; advance the controller state by ``dt`` [s]."""
-        phase, command, integral, force = (self.drive if drive_in is None else drive_in)[:4]
+        phase, command, integral, force, _, momentum = self.drive if drive_in is None else drive_in
         out = self.drive if drive_out is None else drive_out
         wp.launch(
             trot_controller, dim=commands.shape[0],
             inputs=[state.body_q, state.body_qd, state.joint_q, state.joint_qd, commands, self._trunk, self._leg_q,
-                    self._leg_dof, self._trot, dt, phase, command, integral, force],
+                    self._leg_dof, self._trot, dt, phase, command, integral, force, momentum],
             outputs=[self._control.joint_f, *out],
             device=model.device,
         )

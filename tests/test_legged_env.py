@@ -179,8 +179,10 @@ def test_trot_rides_out_bang_bang_sideways_commands_and_saturates_at_its_envelop
 
 
 def test_load_estimate_holds_the_pushed_box_friction():
-    """The force-feedback follower's sensor on legs: while one robot pushes the 11 kg box (mu 0.5,
-    54 N of friction) at steady speed, its load estimate points backwards with about that size."""
+    """The force-feedback follower's sensor on legs (the momentum observer of ``LeggedRobot.load``):
+    while one robot pushes the 11 kg box (mu 0.5, 54 N of friction), its load estimate points
+    backwards with about that size (measured -62 to -74 N, the box also accelerating); the idle
+    robot reads its standing bias, -5.5 N along x (the legs' own weight read as foot force)."""
     env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", episode_length_s=100.0))
     env.reset_to(torch.zeros(1, 3), torch.tensor([[[-0.62, 0.0, 0.0], [-3.0, 4.0, 0.0]]]), torch.tensor([[[5.0, 5.0]]]))
     command = torch.zeros(1, 2, 3)
@@ -193,7 +195,7 @@ def test_load_estimate_holds_the_pushed_box_friction():
     load = torch.stack(loads).mean(0)
     friction = 0.5 * 11.0 * 9.81
     assert float(load[0, 0]) == pytest.approx(-friction, rel=0.35), load
-    assert abs(float(load[0, 1])) < 0.3 * friction and float(load[1].abs().max()) < 5.0  # the idle robot holds nothing
+    assert abs(float(load[0, 1])) < 0.3 * friction and float(load[1].abs().max()) < 8.0  # the idle robot: its bias only
 
 
 def test_trunk_camera_bobs_with_the_trot(env):
@@ -217,3 +219,26 @@ def test_trunk_camera_bobs_with_the_trot(env):
     assert 0.001 < float(height.max() - height.min()) < 0.03
     assert 0.005 < float(axis_z.max() - axis_z.min()) < 0.1
     assert float((height - torch.stack(trunk_z)).mean()) == pytest.approx(MOUNT_HEIGHT, abs=0.01)
+
+
+def test_load_observer_senses_a_robot_pushed_while_it_stands():
+    """Robot 0 pushes a 3 kg box (mu 0.5: 14.7 N of friction) into robot 1, which stands still
+    facing it. Robot 1's load estimate reads the push it receives (world +x), robot 0's the
+    reaction, and the two differ by about the box's friction (momentum balance through the box;
+    measured +64..71 N and -74..81 N). An estimate taken from the trot's own stance-force integral
+    reads 0 N on a standing robot (the integral is held at zero while it stands)."""
+    env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", episode_length_s=100.0, box_mass=3.0))
+    env.reset_to(torch.zeros(1, 3), torch.tensor([[[-0.62, 0.0, 0.0], [0.62, 0.0, math.pi]]]), torch.tensor([[[5.0, 5.0]]]))
+    command = torch.zeros(1, 2, 3)
+    command[0, 0, 0] = 0.3
+    loads = []
+    for k in range(110):
+        _, _, terminated, _, info = env.step(command)
+        assert not terminated.any()
+        if k >= 60:
+            assert info["box_contact"][0].all()
+            loads.append(torch.as_tensor(env.robot_model.load.numpy()).view(2, 3))
+    load = torch.stack(loads).mean(0)
+    friction = 0.5 * 3.0 * 9.81
+    assert float(load[1, 0]) > 40.0 and float(load[0, 0]) < -40.0, load
+    assert float(load[0, 0] + load[1, 0]) == pytest.approx(-friction, abs=10.0), load
