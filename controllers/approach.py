@@ -138,6 +138,9 @@ class ApproachPlanner:
         from physics.robots import BaseRobotParams
 
         self.config = config or ApproachConfig()
+        for name, value in (("box_half_length", box_half_length), ("robot_length", robot_length), ("contact_reach", contact_reach)):
+            if value is not None and not value > 0:
+                raise ValueError(f"{name} must be a positive length [m] or None (read from the environment), got {value!r}")
         self._given = (box_half_length, robot_length, contact_reach)
         self._set_geometry(BaseRobotParams(), box_half_length, robot_length, contact_reach)
         self.yielding: torch.Tensor | None = None

@@ -115,3 +115,8 @@ def test_legged_approach_docks_without_a_time_out():
     out = _approach_only("one_goal", trials=2, seed=0, max_s=11.5, robot="legged")
     assert out["handed_over"] == 2 and out["timeouts"] == 0, out
     assert out["collided"] == 0 and out["box_in_stage"] == 0, out
+
+
+def test_approach_geometry_must_be_positive():
+    with pytest.raises(ValueError, match=r"contact_reach must be a positive length \[m\] or None .*got -0.1"):
+        ApproachPlanner(contact_reach=-0.1)
