@@ -40,7 +40,7 @@ class ForceFeedbackFollower:
         self.robot = robot
         p = BaseRobotParams()
         self.mass, self.izz, self.tau = p.mass, p.inertia_diag[2], p.tau
-        self.reach = 0.5 * p.length
+        self.reach = p.contact_reach  # its front: where it senses the box
         self.limits = (p.max_speed, p.max_speed, p.max_yaw_rate)
 
     def push(self, env) -> torch.Tensor:
