@@ -111,6 +111,10 @@ class EnvConfig:
     """MuJoCo behind Newton's SolverMuJoCo for ``robot='legged'``: ``auto`` (MuJoCo's C library on
     the CPU, MuJoCo Warp on CUDA, each the faster there), ``c`` (CPU only) or ``warp`` (MuJoCo Warp
     on any device: on the CPU it runs the GPU path's code, about 20x slower)."""
+    locomotion: str = "trot"
+    """Locomotion controller of ``robot='legged'``: ``trot`` (the model-based trot,
+    :func:`physics.legged.trot_controller`) or the path of a learned policy's ``policy.npz``
+    (``colf-mb train-locomotion``; run by :mod:`physics.locomotion_policy`). ``base`` takes ``trot`` only."""
     box_mass: float = 11.0
     """Box mass [kg]."""
     box_friction: float = 0.5
@@ -185,6 +189,11 @@ class EnvConfig:
         check_choice("robot model", self.robot, tuple(ROBOT_MODELS))
         check_choice("solver", self.solver, SOLVERS)
         check_choice("MuJoCo backend", self.mujoco, MUJOCO_BACKENDS)
+        if not isinstance(self.locomotion, str) or not self.locomotion:
+            raise ValueError(f"locomotion must be 'trot' or the path of a policy.npz, got {self.locomotion!r}")
+        if self.locomotion != "trot" and self.robot != "legged":
+            raise ValueError(f"locomotion={self.locomotion!r} needs robot='legged' (robot={self.robot!r} has no legs); "
+                             "leave locomotion at 'trot'")
         if self.mujoco == "c" and self.device.startswith("cuda"):
             raise ValueError(f"mujoco='c' runs on the CPU only, got device={self.device!r}; use mujoco='warp' or 'auto' on CUDA")
         for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):

@@ -546,9 +546,12 @@ class LeggedRobot:
     name = "legged"
     bodies_per_robot = BODIES_PER_ROBOT
 
-    def __init__(self, params: LeggedRobotParams | None = None):
+    def __init__(self, params: LeggedRobotParams | None = None, policy=None):
         self.params = params or LeggedRobotParams()
         self._trot = trot_params(self.params)
+        self.policy = policy
+        """None: the trot; else a learned policy (:class:`physics.locomotion_policy.LocomotionPolicy`,
+        ``EnvConfig.locomotion``) that replaces it."""
 
     def add_to_builder(self, builder: newton.ModelBuilder, x: float, y: float, label: str, shape_cfg=None) -> int:
         """Add the description at (x, y) [m]; return the trunk's body index. Its shapes are labelled
@@ -568,6 +571,8 @@ class LeggedRobot:
     def allocate(self, num_robots: int, device: str) -> None:
         self.drive = self.new_drive_state(num_robots, device)
         self._drive_views = [wp.to_torch(a, requires_grad=False) for a in self.drive]
+        if self.policy is not None:
+            self.policy.allocate(num_robots, device)
 
     def new_drive_state(self, num_robots: int, device: str, requires_grad: bool = False) -> tuple[wp.array, ...]:
         """Gait phase [cycles] (float), filtered command (vec3), velocity-error integral (vec3), the
@@ -589,10 +594,15 @@ class LeggedRobot:
     def reset(self, robot_mask) -> None:
         for view in self._drive_views:
             view.masked_fill_(robot_mask.view(-1, *[1] * (view.dim() - 1)), 0.0)
+        if self.policy is not None:
+            self.policy.reset(robot_mask)
 
     def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt, drive_in=None, drive_out=None) -> None:
         """Write the leg torques [N m] for ``commands`` [N*2] (vec3: vx, vy [m/s] base frame, wz [rad/s])
         into the bound control's ``joint_f``; advance the controller state by ``dt`` [s]."""
+        if self.policy is not None:
+            self.policy.apply(self, state, commands, dt, self.drive)
+            return
         phase, command, integral, force, _, momentum = self.drive if drive_in is None else drive_in
         out = self.drive if drive_out is None else drive_out
         wp.launch(

@@ -159,6 +159,8 @@ class LeggedTransportEnv(TransportEnv):
             raise ValueError(f"robot='legged' runs on Newton's SolverMuJoCo; solver={cfg.solver!r} is not supported "
                              "(leave EnvConfig.solver at its default)")
         super().__init__(cfg, requires_grad=False)
+        if self.robot_model.policy is not None:
+            self.robot_model.policy.check_rate(self.sim_dt)
         # MuJoCo's C library steps from Python: nothing to record in a Warp CPU graph
         self._period.enabled = self._period.enabled and self._streams.cuda
 

@@ -201,10 +201,15 @@ class BaseRobot(RobotModel):
         )
 
 
-def _legged_robot() -> RobotModel:
-    from physics.legged import LeggedRobot  # imports physics.robots; loaded on first use
+def _legged_robot(locomotion: str = "trot") -> RobotModel:
+    """The legged model with the trot, or with the learned policy at the path ``locomotion``."""
+    from physics.legged import LeggedRobot  # loaded on first use (MuJoCo and the description)
 
-    return LeggedRobot()
+    if locomotion == "trot":
+        return LeggedRobot()
+    from physics.locomotion_policy import LocomotionPolicy
+
+    return LeggedRobot(policy=LocomotionPolicy(locomotion))
 
 
 ROBOT_MODELS: dict[str, type[RobotModel]] = {"base": BaseRobot, "legged": _legged_robot}

@@ -31,21 +31,22 @@ FULL = {"trials": 100, "hold_s": 5.0, "push_s": 3.0, "push_target_m": 0.6, "trac
 QUICK = {"trials": 2, "hold_s": 2.0, "push_s": 3.0, "push_target_m": 0.6, "tracking_target": 0.15}
 
 
-def _env(n: int, device: str, mujoco: str, seed: int):
+def _env(n: int, device: str, mujoco: str, seed: int, locomotion: str = "trot"):
     from physics import EnvConfig, TransportEnv
 
     return TransportEnv(EnvConfig(num_envs=n, device=device, robot="legged", scenario="train", episode_length_s=100.0,
-                                  seed=seed, mujoco=mujoco))
+                                  seed=seed, mujoco=mujoco, locomotion=locomotion))
 
 
-def tracking(trials: int, hold_s: float, device: str = "cpu", mujoco: str = "auto", seed: int = 0, log=print) -> list[dict]:
+def tracking(trials: int, hold_s: float, device: str = "cpu", mujoco: str = "auto", seed: int = 0, log=print,
+             locomotion: str = "trot") -> list[dict]:
     """One environment per (command, trial): ``3 * trials`` environments in one batch."""
     import torch
 
     from controllers.sensing import robot_base_velocity
 
     n = len(COMMANDS) * trials
-    env = _env(n, device, mujoco, seed=0)
+    env = _env(n, device, mujoco, seed=0, locomotion=locomotion)
     # robots 8 m apart (each walks at most 2.5 m), each at a seeded position jitter and heading
     gen = np.random.default_rng(seed)
     robots = np.zeros((n, 2, 3), dtype=np.float32)
@@ -82,12 +83,13 @@ def tracking(trials: int, hold_s: float, device: str = "cpu", mujoco: str = "aut
     return rows
 
 
-def pushing(trials: int, push_s: float, device: str = "cpu", mujoco: str = "auto", seed: int = 0, log=print) -> dict:
+def pushing(trials: int, push_s: float, device: str = "cpu", mujoco: str = "auto", seed: int = 0, log=print,
+            locomotion: str = "trot") -> dict:
     """``trials`` environments, robot 0 pushing the box (module docstring); per-environment arrays."""
     import torch
 
     gen = np.random.default_rng(seed)
-    env = _env(trials, device, mujoco, seed=seed)
+    env = _env(trials, device, mujoco, seed=seed, locomotion=locomotion)
     behind = gen.uniform(0.025, 0.065, trials)
     side = gen.uniform(-0.03, 0.03, trials)
     yaw = gen.uniform(-0.02, 0.02, trials)
@@ -134,15 +136,17 @@ def _figure(path, track_rows, push, target):
     plt.close(fig)
 
 
-def run(out: str, quick: bool = False, device: str = "cpu", trials: int | None = None, mujoco: str = "auto") -> str:
+def run(out: str, quick: bool = False, device: str = "cpu", trials: int | None = None, mujoco: str = "auto",
+        locomotion: str = "trot") -> str:
+    """``locomotion``: ``trot`` or the path of a learned policy (``EnvConfig.locomotion``)."""
     cfg = dict(QUICK if quick else FULL)
     if trials is not None:
         if trials < 1:
             raise ValueError(f"trials must be at least 1, got {trials}")
         cfg["trials"] = trials
-    folder = ResultsFolder.create(out, "legged", cfg | {"mujoco": mujoco}, device)
-    track_rows = tracking(cfg["trials"], cfg["hold_s"], device, mujoco)
-    push = pushing(cfg["trials"], cfg["push_s"], device, mujoco)
+    folder = ResultsFolder.create(out, "legged", cfg | {"mujoco": mujoco, "locomotion": locomotion}, device)
+    track_rows = tracking(cfg["trials"], cfg["hold_s"], device, mujoco, locomotion=locomotion)
+    push = pushing(cfg["trials"], cfg["push_s"], device, mujoco, locomotion=locomotion)
     target = cfg["push_target_m"]
     ok = (push["moved_m"] > target) & ~push["fell"]
     push_row = {"environments": int(ok.size), "moved_mean_m": float(push["moved_m"].mean()), "moved_min_m": float(push["moved_m"].min()),
@@ -156,6 +160,6 @@ def run(out: str, quick: bool = False, device: str = "cpu", trials: int | None =
     worst = max(r["mean_error"] for r in track_rows)
     track_falls = sum(r["falls"] for r in track_rows)
     return folder.write_summary(
-        f"legged ({device}, {cfg['trials']} environments per experiment): tracking mean error at most {100 * worst:.1f} % "
+        f"legged ({device}, {locomotion}, {cfg['trials']} environments per experiment): tracking mean error at most {100 * worst:.1f} % "
         f"(target {100 * cfg['tracking_target']:.0f} %), {track_falls} falls; pushing moved the box {push_row['moved_min_m']:.2f}-"
         f"{push_row['moved_max_m']:.2f} m, {int(ok.sum())} of {ok.size} above {target:g} m without a fall -> {folder.path}")

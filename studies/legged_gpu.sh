@@ -4,9 +4,10 @@
 # after the wheel parts (.gpu1-.gpu5) are in /tmp/gpu-parts (../shared/gpu/README.md):
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
+#   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU (TRAIN_S s), then the legged study with it
 # Results are also kept in /tmp/colf-gpu/legged on the host.
 set -uo pipefail
-phase=${1:?phase: tests or bench}
+phase=${1:?phase: tests, bench or locomotion}
 OUT=${2:?output folder}
 keep=/tmp/colf-gpu/legged
 mkdir -p "$OUT" "$keep"
@@ -34,6 +35,15 @@ bench)
       > "$keep/bench_env_$n.json" 2> "$keep/bench_env_$n.err" && cat "$keep/bench_env_$n.json" || tail -4 "$keep/bench_env_$n.err"
     stamp "bench $n done"
   done
+  ;;
+locomotion)
+  timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device cuda:0 --num-envs ${LOCO_ENVS:-4096} \
+    --time-budget-s ${TRAIN_S:-420} --no-progress --out "$keep/locomotion" > "$keep/locomotion_train.txt" 2>&1; tail -2 "$keep/locomotion_train.txt"
+  stamp "locomotion training done"
+  timeout ${STUDY_S:-150} python3 -m colf_mb study legged --device cuda:0 --trials ${STUDY_TRIALS:-100} --locomotion "$keep/locomotion/policy.npz" \
+    --out "$keep/learned" > "$keep/study_learned.txt" 2>&1; tail -2 "$keep/study_learned.txt"
+  cat "$keep"/learned/legged*/tracking.md "$keep"/learned/legged*/pushing.md 2>/dev/null
+  stamp "legged study with the learned policy done"
   ;;
 esac
 cp -r "$keep"/. "$OUT"/

@@ -165,3 +165,42 @@ def test_legged_cuda_mujoco_warp_follows_the_cpu_mujoco_c_trajectory():
     gpu = legged_rollout("cuda:0", cuda_graph=False)
     err = (cpu - gpu).abs().amax(dim=(1, 2))
     assert err.max() < 0.05, f"max |cpu - gpu| per step: {err.tolist()}"
+
+
+@pytest.fixture(scope="module")
+def tiny_locomotion_policy(tmp_path_factory):
+    """A locomotion policy trained for 2 iterations on the CPU (its numbers do not matter here)."""
+    pytest.importorskip("mujoco")
+    from rl.locomotion import LocomotionTrainConfig, train_locomotion
+
+    out = tmp_path_factory.mktemp("loco")
+    train_locomotion(LocomotionTrainConfig(num_envs=4, total_steps=64, steps_per_env=8, mini_batches=2, epochs=1,
+                                           hidden_dims="64,32", out=str(out), progress=False))
+    return str(out / "policy.npz")
+
+
+def test_learned_locomotion_policy_runs_inside_the_captured_legged_step(tiny_locomotion_policy):
+    """Issue 20: the policy's MLP and joint PD run batched inside the environment step's CUDA graph."""
+    def rollout(device, **cfg):
+        return legged_rollout(device, steps=25, locomotion=tiny_locomotion_policy, **cfg)
+
+    captured, diff, spread = _capture_gap(rollout)
+    assert torch.isfinite(captured).all()
+    assert diff <= max(10 * spread, 1e-4), f"captured vs uncaptured {diff:.2e}, uncaptured run-to-run {spread:.2e}"
+
+
+def test_locomotion_task_on_cuda_follows_the_cpu_task():
+    """The training task (physics.locomotion) on MuJoCo Warp (CUDA) and MuJoCo C (CPU): same seeded
+    reset and actions, observations within centimetres-scale tolerance after 0.5 s."""
+    pytest.importorskip("mujoco_warp")
+    from physics.locomotion import LocomotionTask, LocomotionTaskConfig
+
+    kw = dict(num_envs=4, seed=2, push_speed=0.0, reset_speed=0.0, reset_joint_scale=(1.0, 1.0))
+    cpu, gpu = LocomotionTask(LocomotionTaskConfig(**kw)), LocomotionTask(LocomotionTaskConfig(device="cuda:0", **kw))
+    oc, og = cpu.reset(), gpu.reset()
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(25):
+        a = 0.3 * torch.randn(4, 12, generator=gen)
+        oc, *_ = cpu.step(a)
+        og, *_ = gpu.step(a.to("cuda:0"))
+    assert (oc - og.cpu()).abs().max() < 0.1

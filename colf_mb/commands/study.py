@@ -18,6 +18,8 @@ def register(groups: dict) -> None:
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
         robot: str = typer.Option("base", help="paper and real_scenarios: the robot model the policies run on, base or legged "
                                   "(transfer runs both; rigid_vs_free: base only, it sets per-environment box parameters)."),
+        locomotion: str = typer.Option("trot", help="legged only: the legged robots' locomotion controller, trot or the path of a "
+                                       "learned policy.npz (colf-mb train-locomotion)."),
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
         execution: str = typer.Option("all", help="paper only: ground_truth, perception (both robots perceive), leader_oracle (the leader gets "
@@ -84,7 +86,10 @@ def register(groups: dict) -> None:
             from physics.robots import ROBOT_MODELS
 
             check_choice("robot model", robot, tuple(ROBOT_MODELS))
-        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid, "legged": {"trials": trials or None},
+        if locomotion != "trot" and name != "legged":
+            raise typer.BadParameter(f"--locomotion applies to legged only, not {name}")
+        kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid,
+                  "legged": {"trials": trials or None, "locomotion": locomotion},
                   "transfer": {"trials": trials or None, "controllers": rigid["controllers"]}}.get(name, {}) | subset
         if robot != "base":
             kwargs["robot"] = robot

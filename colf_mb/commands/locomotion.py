@@ -1,0 +1,59 @@
+"""``colf-mb train-locomotion``: PPO for the legged robot's learned locomotion (:mod:`rl.locomotion`).
+
+Options are generated from :class:`rl.locomotion.LocomotionTrainConfig` (one per field, the help
+text its docstring). The run folder gets ``policy.npz`` (give it to
+``EnvConfig(robot="legged", locomotion=...)`` or ``--locomotion`` of the studies), ``checkpoint.pt``,
+``curves.jsonl``, ``curves.png`` and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from typing import Annotated
+
+import typer
+
+from colf_mb.jsonout import dumps
+
+_CLI_TYPES = {"str": str, "int": int, "float": float, "bool": bool}
+
+
+def train_locomotion(**options) -> None:
+    """Train a velocity-tracking locomotion policy for the legged robot with PPO (every option: a
+    LocomotionTrainConfig field); prints the run's summary as JSON."""
+    from rl.locomotion import LocomotionTrainConfig, train_locomotion as run
+
+    cfg = LocomotionTrainConfig(**options)
+    try:
+        cfg.validate()
+    except ValueError as error:
+        raise typer.BadParameter(str(error)) from None
+    summary = run(cfg)
+    print(dumps({k: summary[k] for k in ("env_steps", "iterations", "train_s", "env_steps_per_s", "device")}
+                | {"out": cfg.out, "reward_per_step": summary["final"]["reward_per_step"],
+                   "abs_velocity_error": summary["final"]["abs_velocity_error"]}))
+
+
+def _signature() -> inspect.Signature:
+    from rl.config import field_docs
+    from rl.locomotion import LocomotionTrainConfig
+
+    docs = field_docs(LocomotionTrainConfig)
+    params = []
+    for field in dataclasses.fields(LocomotionTrainConfig):
+        cli_type = _CLI_TYPES[field.type]
+        names = "--" + field.name.replace("_", "-")
+        if cli_type is bool:
+            names += "/--no-" + names[2:]
+        option = typer.Option(names, help=docs.get(field.name, "").replace("[", "\\["))
+        params.append(inspect.Parameter(field.name, inspect.Parameter.KEYWORD_ONLY, default=field.default,
+                                        annotation=Annotated[cli_type, option]))
+    return inspect.Signature(params)
+
+
+train_locomotion.__signature__ = _signature()
+
+
+def register(groups: dict) -> None:
+    groups["root"].command("train-locomotion", context_settings={"show_default": True})(train_locomotion)

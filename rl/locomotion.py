@@ -1,0 +1,320 @@
+"""PPO for the legged robot's learned locomotion (:mod:`physics.locomotion`): ``colf-mb train-locomotion``.
+
+rsl_rl's PPO as legged_gym runs it (Rudin et al. 2022): one Gaussian actor and a critic, ELU MLPs,
+state-independent log-std, GAE, clipped surrogate and value losses, KL-adaptive learning rate,
+time-outs bootstrapped with V(final observation). The exported policy (:func:`export_policy`) is a
+plain ``.npz`` of the actor's weights and the task constants it was trained with; the physics layer
+runs it without torch (:class:`physics.locomotion_policy.LocomotionPolicy`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from physics.locomotion import LocomotionTask, LocomotionTaskConfig
+from physics.locomotion_policy import ACTION_DIM, OBS_DIM
+from rl.checks import raise_if_nonfinite
+from rl.networks import gaussian_entropy, gaussian_log_prob
+from rl.storage import compute_gae
+
+
+@dataclass
+class LocomotionTrainConfig:
+    """``colf-mb train-locomotion``: every field is an option, its docstring the help."""
+
+    num_envs: int = 256
+    """Parallel robots."""
+    total_steps: int = 2_000_000
+    """Env-steps to train (robots x policy steps)."""
+    time_budget_s: float = 0.0
+    """Stop after this many seconds of training (0: no limit); the run is saved either way."""
+    device: str = "cpu"
+    """Torch and Warp device: ``cpu`` (MuJoCo C) or ``cuda:0`` (MuJoCo Warp)."""
+    seed: int = 0
+    """Seeds the task (commands, randomisation) and the networks."""
+    steps_per_env: int = 24
+    """Rollout length per iteration (legged_gym: 24)."""
+    epochs: int = 5
+    """Passes over each rollout per update."""
+    mini_batches: int = 4
+    """Minibatches per epoch."""
+    lr: float = 1.0e-3
+    """Initial Adam learning rate (then adapted to desired_kl)."""
+    desired_kl: float = 0.01
+    """Target KL for the adaptive learning rate."""
+    gamma: float = 0.99
+    """Discount per policy step."""
+    lam: float = 0.95
+    """GAE lambda."""
+    clip: float = 0.2
+    """PPO ratio clip and value-change clip."""
+    value_coef: float = 1.0
+    """Weight of the value loss."""
+    entropy_coef: float = 0.01
+    """Weight of the entropy bonus."""
+    max_grad_norm: float = 1.0
+    """Gradient-norm clip."""
+    init_std: float = 1.0
+    """Initial action standard deviation (actions are scaled by action_scale = 0.25 rad)."""
+    hidden_dims: str = "256,128,64"
+    """Actor and critic widths (ELU)."""
+    push_speed: float = 0.5
+    """[m/s] random pushes (physics.locomotion.LocomotionTaskConfig.push_speed; 0: none)."""
+    out: str = "runs/locomotion"
+    """Run folder: checkpoint, exported policy, curves."""
+    torch_threads: int = 0
+    """torch CPU threads (0: torch's default)."""
+    progress: bool = True
+
+    def validate(self) -> None:
+        for name in ("num_envs", "total_steps", "steps_per_env", "epochs", "mini_batches"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if (self.num_envs * self.steps_per_env) % self.mini_batches:
+            raise ValueError(f"num_envs x steps_per_env ({self.num_envs * self.steps_per_env}) must divide into "
+                             f"mini_batches={self.mini_batches}")
+        for name in ("lr", "gamma", "lam", "clip", "init_std"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        if self.time_budget_s < 0:
+            raise ValueError(f"time_budget_s must be >= 0, got {self.time_budget_s!r}")
+        self.widths()
+
+    def widths(self) -> tuple[int, ...]:
+        try:
+            w = tuple(int(p) for p in self.hidden_dims.split(",") if p.strip())
+        except ValueError:
+            raise ValueError(f"hidden_dims must be comma-separated positive integers, got {self.hidden_dims!r}") from None
+        if not w or min(w) < 1:
+            raise ValueError(f"hidden_dims must be comma-separated positive integers, got {self.hidden_dims!r}")
+        return w
+
+
+def elu_mlp(in_dim: int, widths: tuple[int, ...], out_dim: int) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for w in widths:
+        layers += [nn.Linear(in_dim, w), nn.ELU()]
+        in_dim = w
+    layers.append(nn.Linear(in_dim, out_dim))
+    return nn.Sequential(*layers)
+
+
+class LocomotionActorCritic(nn.Module):
+    def __init__(self, widths: tuple[int, ...], init_std: float = 1.0):
+        super().__init__()
+        self.actor = elu_mlp(OBS_DIM, widths, ACTION_DIM)
+        self.critic = elu_mlp(OBS_DIM, widths, 1)
+        self.log_std = nn.Parameter(torch.full((ACTION_DIM,), math.log(init_std)))
+
+    def value(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.critic(obs).squeeze(-1)
+
+
+class LocomotionPPO:
+    """Rollout, GAE and update (module docstring)."""
+
+    def __init__(self, cfg: LocomotionTrainConfig, task: LocomotionTask):
+        cfg.validate()
+        self.cfg, self.task = cfg, task
+        self.device = task.tdevice
+        torch.manual_seed(cfg.seed)
+        self.net = LocomotionActorCritic(cfg.widths(), cfg.init_std).to(self.device)
+        self.opt = torch.optim.Adam(self.net.parameters(), lr=cfg.lr)
+        self.lr = cfg.lr
+        self.generator = torch.Generator(device=self.device).manual_seed(cfg.seed + 1)
+        self.env_steps = 0
+        self.iteration = 0
+        T, N = cfg.steps_per_env, task.num_envs
+        z = lambda *s, **k: torch.zeros(*s, device=self.device, **k)  # noqa: E731
+        self.buf = {"obs": z(T, N, OBS_DIM), "actions": z(T, N, ACTION_DIM), "log_probs": z(T, N), "values": z(T, N),
+                    "means": z(T, N, ACTION_DIM), "rewards": z(T, N), "dones": z(T, N, dtype=torch.bool), "bootstrap": z(T, N)}
+        self.obs = task.reset()
+
+    @torch.no_grad()
+    def collect(self) -> dict[str, float]:
+        T = self.cfg.steps_per_env
+        self.old_log_std = self.net.log_std.detach().clone()
+        stats = {"reward": 0.0, "falls": 0.0, "episodes": 0.0, "vel_err": 0.0}
+        terms_sum: dict[str, float] = {}
+        for t in range(T):
+            mean = self.net.actor(self.obs)
+            std = self.net.log_std.exp()
+            action = mean + std * torch.randn(mean.shape, generator=self.generator, device=self.device)
+            value = self.net.value(self.obs)
+            next_obs, reward, terminated, truncated, info = self.task.step(action)
+            b = self.buf
+            b["obs"][t], b["actions"][t], b["values"][t], b["rewards"][t] = self.obs, action, value, reward
+            b["means"][t] = mean
+            b["log_probs"][t] = gaussian_log_prob(action, mean, self.net.log_std.expand_as(mean))
+            b["dones"][t] = terminated | truncated
+            b["bootstrap"][t] = torch.where(truncated, self.net.value(info["terminal_obs"]), torch.zeros_like(value))
+            self.obs = next_obs
+            stats["reward"] += float(reward.mean())
+            stats["falls"] += float(terminated.sum())
+            stats["episodes"] += float((terminated | truncated).sum())
+            stats["vel_err"] += float((info["velocity"] - info["commands"]).abs().mean())
+            for k, v in info["terms"].items():
+                terms_sum[k] = terms_sum.get(k, 0.0) + float(v.mean())
+        raise_if_nonfinite({"reward sum": float(self.buf["rewards"].sum()), "action sum": float(self.buf["actions"].sum())},
+                           f"locomotion rollout, iteration {self.iteration + 1}")
+        self.last_values = self.net.value(self.obs)
+        out = {"reward_per_step": stats["reward"] / T, "falls": stats["falls"], "episodes_ended": stats["episodes"],
+               "abs_velocity_error": stats["vel_err"] / T}
+        out.update({f"r_{k}": v / T for k, v in terms_sum.items()})
+        return out
+
+    def update(self) -> dict[str, float]:
+        cfg, b = self.cfg, self.buf
+        adv, returns = compute_gae(b["rewards"].unsqueeze(-1), b["values"], b["dones"], b["bootstrap"],
+                                   self.last_values, cfg.gamma, cfg.lam)
+        adv = adv.squeeze(-1)
+        flat = {k: v.reshape(-1, *v.shape[2:]) for k, v in b.items()}
+        flat["adv"], flat["returns"] = adv.reshape(-1), returns.reshape(-1)
+        n = flat["adv"].shape[0]
+        size = n // cfg.mini_batches
+        log = {"policy_loss": 0.0, "value_loss": 0.0, "kl": 0.0}
+        count = 0
+        for _ in range(cfg.epochs):
+            order = torch.randperm(n, generator=self.generator, device=self.device)
+            for m in range(cfg.mini_batches):
+                idx = order[m * size:(m + 1) * size]
+                obs, act = flat["obs"][idx], flat["actions"][idx]
+                a = flat["adv"][idx]
+                a = (a - a.mean()) / (a.std() + 1e-8)
+                mean = self.net.actor(obs)
+                log_std = self.net.log_std.expand_as(mean)
+                logp = gaussian_log_prob(act, mean, log_std)
+                with torch.no_grad():  # KL(behaviour Gaussian || current one), summed over actions (rsl_rl)
+                    so, sn = self.old_log_std, self.net.log_std
+                    kl = (sn - so + (torch.exp(2 * so) + (flat["means"][idx] - mean).square())
+                          / (2 * torch.exp(2 * sn)) - 0.5).sum(-1).mean()
+                ratio = torch.exp(logp - flat["log_probs"][idx])
+                policy_loss = -torch.min(ratio * a, ratio.clamp(1 - cfg.clip, 1 + cfg.clip) * a).mean()
+                v = self.net.value(obs)
+                v_old = flat["values"][idx]
+                v_clip = v_old + (v - v_old).clamp(-cfg.clip, cfg.clip)
+                ret = flat["returns"][idx]
+                value_loss = torch.max((v - ret).square(), (v_clip - ret).square()).mean()
+                entropy = gaussian_entropy(self.net.log_std).mean()
+                loss = policy_loss + cfg.value_coef * value_loss - cfg.entropy_coef * entropy
+                raise_if_nonfinite({"loss": float(loss.detach())}, f"locomotion update, iteration {self.iteration + 1}")
+                self.opt.zero_grad(set_to_none=True)
+                loss.backward()
+                nn.utils.clip_grad_norm_(self.net.parameters(), cfg.max_grad_norm)
+                self.opt.step()
+                kl_v = float(kl)
+                if kl_v > 2.0 * cfg.desired_kl:
+                    self.lr = max(1e-5, self.lr / 1.5)
+                elif kl_v < 0.5 * cfg.desired_kl:
+                    self.lr = min(1e-2, self.lr * 1.5)
+                for g in self.opt.param_groups:
+                    g["lr"] = self.lr
+                log["policy_loss"] += float(policy_loss.detach())
+                log["value_loss"] += float(value_loss.detach())
+                log["kl"] += kl_v
+                count += 1
+        out = {k: v / count for k, v in log.items()}
+        out["lr"] = self.lr
+        out["action_std"] = float(self.net.log_std.detach().exp().mean())
+        return out
+
+    def state(self) -> dict:
+        return {"net": self.net.state_dict(), "opt": self.opt.state_dict(), "lr": self.lr, "env_steps": self.env_steps,
+                "iteration": self.iteration, "train_config": asdict(self.cfg), "task_config": asdict(self.task.cfg)}
+
+
+def export_policy(ppo: LocomotionPPO, path: str | Path) -> Path:
+    """Write the actor as ``.npz``: ``w{i}``, ``b{i}`` per layer (ELU between layers, linear output) and
+    the task constants the physics layer needs to run it the way it was trained."""
+    cfg = ppo.task.cfg
+    arrays = {}
+    linears = [m for m in ppo.net.actor if isinstance(m, nn.Linear)]
+    for i, layer in enumerate(linears):
+        arrays[f"w{i}"] = layer.weight.detach().cpu().numpy().astype(np.float32)
+        arrays[f"b{i}"] = layer.bias.detach().cpu().numpy().astype(np.float32)
+    meta = {"layers": len(linears), "activation": "elu", "obs_dim": OBS_DIM, "action_dim": ACTION_DIM,
+            "action_scale": cfg.action_scale, "kp": cfg.kp, "kd": cfg.kd, "decimation": cfg.decimation,
+            "sim_dt": cfg.sim_dt, "command_range": list(cfg.command_range), "env_steps": ppo.env_steps}
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez(path, meta=json.dumps(meta), **arrays)
+    return path
+
+
+def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig | None = None) -> dict:
+    """Train, save ``checkpoint.pt``, ``policy.npz``, ``curves.jsonl`` and ``curves.png`` in ``cfg.out``;
+    return the summary (also ``summary.json``)."""
+    cfg.validate()
+    if cfg.torch_threads:
+        torch.set_num_threads(cfg.torch_threads)
+    task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
+                                                push_speed=cfg.push_speed)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_build = time.time()
+    task = LocomotionTask(task_cfg)
+    ppo = LocomotionPPO(cfg, task)
+    build_s = time.time() - t_build
+    from tqdm import tqdm
+
+    per_iter = cfg.num_envs * cfg.steps_per_env
+    iterations = max(1, math.ceil(cfg.total_steps / per_iter))
+    curves = out / "curves.jsonl"
+    curves.write_text("")
+    t0 = time.time()
+    bar = tqdm(total=iterations * per_iter, unit="step", unit_scale=True, disable=not cfg.progress, desc="locomotion")
+    rows = []
+    for it in range(iterations):
+        roll = ppo.collect()
+        upd = ppo.update()
+        ppo.env_steps += per_iter
+        ppo.iteration = it + 1
+        row = {"iteration": it + 1, "env_steps": ppo.env_steps, "wall_s": round(time.time() - t0, 2), **roll, **upd}
+        rows.append(row)
+        with curves.open("a") as f:
+            f.write(json.dumps(row) + "\n")
+        bar.update(per_iter)
+        bar.set_postfix(r=f"{roll['reward_per_step']:.3f}", err=f"{roll['abs_velocity_error']:.2f}", falls=int(roll["falls"]))
+        if cfg.time_budget_s and time.time() - t0 >= cfg.time_budget_s:
+            break
+    bar.close()
+    train_s = time.time() - t0
+    torch.save(ppo.state(), out / "checkpoint.pt")
+    export_policy(ppo, out / "policy.npz")
+    summary = {"env_steps": ppo.env_steps, "iterations": ppo.iteration, "train_s": round(train_s, 1),
+               "build_s": round(build_s, 1), "env_steps_per_s": round(ppo.env_steps / max(train_s, 1e-9), 1),
+               "final": rows[-1], "device": cfg.device, "config": asdict(cfg)}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    _plot(rows, out / "curves.png")
+    return summary
+
+
+def _plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = [r["env_steps"] / 1e6 for r in rows]
+    fig, ax = plt.subplots(1, 3, figsize=(12, 3.2))
+    ax[0].plot(x, [r["reward_per_step"] for r in rows])
+    ax[0].set_ylabel("reward per step")
+    ax[1].plot(x, [r["abs_velocity_error"] for r in rows])
+    ax[1].set_ylabel("mean |velocity - command| (m/s, rad/s)")
+    ax[2].plot(x, [r["falls"] for r in rows])
+    ax[2].set_ylabel("falls per iteration")
+    for a in ax:
+        a.set_xlabel("env-steps (M)")
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

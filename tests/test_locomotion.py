@@ -1,0 +1,170 @@
+"""Learned locomotion: the task's kernels against closed form, the Warp policy against the torch actor,
+and a trained-and-exported policy running inside the legged transport environment.
+
+Small and seeded (2-4 robots, a few policy steps); no learning target here (that is a benchmark:
+docs/physics.md, "Learned locomotion").
+"""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+import warp as wp
+
+pytest.importorskip("mujoco")
+
+from physics import EnvConfig, TransportEnv  # noqa: E402
+from physics.legged import LeggedRobotParams  # noqa: E402
+from physics.locomotion import LocomotionTask, LocomotionTaskConfig  # noqa: E402
+from physics.locomotion_policy import LocomotionPolicy, dense_layer, joint_pd  # noqa: E402
+from rl.locomotion import LocomotionPPO, LocomotionTrainConfig, export_policy, train_locomotion  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def task():
+    return LocomotionTask(LocomotionTaskConfig(num_envs=3, seed=3, push_speed=0.0, reset_joint_scale=(1.0, 1.0), reset_speed=0.0))
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("loco")
+    cfg = LocomotionTrainConfig(num_envs=4, total_steps=4 * 8 * 2, steps_per_env=8, mini_batches=2, epochs=2,
+                                hidden_dims="32,16", out=str(out), progress=False)
+    return out, train_locomotion(cfg)
+
+
+def test_joint_pd_is_the_clamped_pd_law(task):
+    p = LeggedRobotParams()
+    task.reset()
+    rng = np.random.default_rng(0)
+    q = task.joint_q.clone()
+    q[:, 7:] += torch.as_tensor(rng.uniform(-0.3, 0.3, (3, 12)), dtype=torch.float32)
+    task.joint_q.copy_(q)
+    task.joint_qd[:, 6:] = torch.as_tensor(rng.uniform(-8, 8, (3, 12)), dtype=torch.float32)
+    targets = torch.as_tensor(rng.uniform(-2, 2, (3, 12)), dtype=torch.float32)
+    task.targets_t.copy_(targets)
+    kp, kd = 20.0, 0.5
+    wp.launch(joint_pd, dim=(3, 12), device="cpu",
+              inputs=[task.state_0.joint_q, task.state_0.joint_qd, task._wp["targets"], task.leg_q, task.leg_dof, kp, kd,
+                      p.torque_limit_hip, p.torque_limit_knee],
+              outputs=[task._wp["torques"], task.control.joint_f])
+    limit = torch.tensor([p.torque_limit_hip, p.torque_limit_hip, p.torque_limit_knee] * 4)
+    expected = (kp * (targets - task.joint_q[:, 7:]) - kd * task.joint_qd[:, 6:]).clamp(-limit, limit)
+    assert torch.allclose(task.torques_t, expected, atol=1e-4)
+    assert (task.torques_t.abs() >= limit - 1e-4).any()  # some clamp was exercised
+    joint_f = wp.to_torch(task.control.joint_f).view(3, 18)[:, 6:]
+    assert torch.allclose(joint_f, expected, atol=1e-4)
+    task.reset()
+
+
+def test_observation_reads_the_trunk_state_in_the_base_frame(task):
+    task.reset()
+    yaw = 0.7
+    task.joint_q[0, 3:7] = torch.tensor([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+    task.joint_qd[0, :6] = 0.0
+    from newton import eval_fk
+
+    eval_fk(task.model, task.state_0.joint_q, task.state_0.joint_qd, task.state_0)
+    task.body_qd[0, 0, :3] = torch.tensor([math.cos(yaw), math.sin(yaw), 0.0]) * 0.4  # 0.4 m/s along the heading
+    task.body_qd[0, 0, 3:6] = torch.tensor([0.0, 0.0, 0.6])
+    task.commands_t[0] = torch.tensor([0.5, -0.2, 0.3])
+    obs = task.observe()
+    assert obs.shape == (3, 48) and torch.isfinite(obs).all()
+    assert torch.allclose(obs[0, 0:3], torch.tensor([0.8, 0.0, 0.0]), atol=1e-5)  # 2 x base-frame velocity
+    assert torch.allclose(obs[0, 3:6], torch.tensor([0.0, 0.0, 0.15]), atol=1e-5)  # 0.25 x yaw rate
+    assert torch.allclose(obs[0, 6:9], torch.tensor([0.0, 0.0, -1.0]), atol=1e-5)  # upright
+    assert torch.allclose(obs[0, 9:12], torch.tensor([1.0, -0.4, 0.075]), atol=1e-6)
+    assert torch.allclose(obs[:, 12:24], torch.zeros(3, 12), atol=1e-6)  # at the standing pose
+    task.reset()
+
+
+def test_randomisation_sets_foot_friction_and_trunk_payload(task):
+    cfg = task.cfg
+    mass = task.model.body_mass.numpy()[np.arange(3) * 13]
+    assert np.allclose(mass, 5.204 + task.payload, atol=1e-4)
+    assert (task.payload >= cfg.payload_range[0]).all() and (task.payload <= cfg.payload_range[1]).all()
+    labels = np.array(task.model.shape_label)
+    feet = [i for i, lbl in enumerate(labels) if lbl.endswith("_foot")]
+    mu = task.model.shape_material_mu.numpy()[feet].reshape(3, 4)
+    assert np.allclose(mu, task.foot_friction[:, None])
+    assert len(set(np.round(task.foot_friction, 4))) == 3
+
+
+def test_a_tipped_robot_terminates_and_is_reset(task):
+    task.reset()
+    tilt = 1.3  # past fall_tilt_rad = 1.0
+    task.joint_q[1, 3:7] = torch.tensor([math.sin(tilt / 2), 0.0, 0.0, math.cos(tilt / 2)])
+    from newton import eval_fk
+
+    eval_fk(task.model, task.state_0.joint_q, task.state_0.joint_qd, task.state_0)
+    _, reward, terminated, truncated, _ = task.step(torch.zeros(3, 12))
+    assert terminated.tolist() == [False, True, False] and not truncated.any()
+    assert task.episode_step[1] == 0 and float(task.body_q[1, 0, 2]) > 0.2
+    assert float(task.fallen()[1]) == 0  # upright again
+    assert (reward >= 0).all()  # only_positive_rewards
+
+
+def test_warp_policy_equals_the_torch_actor(tmp_path):
+    cfg = LocomotionTrainConfig(num_envs=2, hidden_dims="24,16", progress=False)
+    ppo = LocomotionPPO(cfg, LocomotionTask(LocomotionTaskConfig(num_envs=2)))
+    path = export_policy(ppo, tmp_path / "policy.npz")
+    policy = LocomotionPolicy(path)
+    policy.allocate(5, "cpu")
+    obs = torch.randn(5, 48, generator=torch.Generator().manual_seed(1))
+    x = wp.from_torch(obs.contiguous())
+    active = wp.ones(5, dtype=wp.int32, device="cpu")
+    for i, ((w, b), y) in enumerate(zip(policy._w, policy.hidden)):
+        wp.launch(dense_layer, dim=(5, w.shape[0]), device="cpu", inputs=[x, w, b, int(i < len(policy._w) - 1), active], outputs=[y])
+        x = y
+    with torch.no_grad():
+        expected = ppo.net.actor(obs)
+    assert torch.allclose(wp.to_torch(x), expected, atol=1e-5)
+
+
+def test_trained_policy_runs_inside_the_legged_transport_env(trained):
+    out, summary = trained
+    assert summary["env_steps"] == 64 and summary["iterations"] == 2
+    for name in ("checkpoint.pt", "policy.npz", "curves.jsonl", "curves.png", "summary.json"):
+        assert (out / name).is_file(), name
+    assert math.isfinite(summary["final"]["reward_per_step"])
+    env = TransportEnv(EnvConfig(num_envs=2, robot="legged", scenario="one_goal", locomotion=str(out / "policy.npz"), seed=0))
+    env.reset()
+    for _ in range(5):
+        _, reward, *_ = env.step(torch.zeros(2, 2, 3))
+        assert torch.isfinite(reward).all()
+    policy = env.robot_model.policy
+    assert policy.counter[0].numpy().tolist() == [20] * 4  # 5 steps x 4 substeps, the MLP ran at every 4th
+    torques = wp.to_torch(policy.torques)
+    assert torch.isfinite(torques).all() and torques.abs().max() > 0.1
+    assert torch.isfinite(wp.to_torch(env.robot_model.load)).all()
+
+
+def test_bad_locomotion_settings_are_refused_with_the_value(tmp_path, trained):
+    with pytest.raises(ValueError, match="needs robot='legged'"):
+        EnvConfig(robot="base", locomotion="policy.npz")
+    with pytest.raises(ValueError, match="does not exist"):
+        LocomotionPolicy(tmp_path / "missing.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a policy")
+    with pytest.raises(ValueError, match="not an exported policy"):
+        LocomotionPolicy(tmp_path / "junk.npz")
+    out, _ = trained
+    policy = LocomotionPolicy(out / "policy.npz")
+    with pytest.raises(ValueError, match="5 ms substep; the environment's is 2.5 ms"):
+        policy.check_rate(0.0025)
+    with pytest.raises(ValueError, match="hidden_dims"):
+        LocomotionTrainConfig(hidden_dims="64,x").validate()
+    with pytest.raises(ValueError, match="friction_range"):
+        LocomotionTaskConfig(friction_range=(0.0, 1.0))
+
+
+def test_randomised_resets_keep_every_foot_above_the_ground():
+    task = LocomotionTask(LocomotionTaskConfig(num_envs=4, seed=5))
+    task.reset()
+    calves = task.body_q[:, 3::3]
+    from physics.locomotion import _quat_rotate
+
+    foot = calves[..., :3] + _quat_rotate(calves[..., 3:7], torch.tensor([0.0, 0.0, -0.213]).expand(4, 4, 3))
+    assert (foot[..., 2] >= task.params.foot_radius).all()
+    assert foot[..., 2].amin(-1).sub(task.params.foot_radius + 0.005).abs().max() < 0.02  # lowest foot about 5 mm up
+    assert task.joint_qd[:, :6].abs().max() > 0.1 and task.joint_qd[:, :6].abs().max() <= 0.5
