@@ -82,9 +82,17 @@ class LocomotionTrainConfig:
         if (self.num_envs * self.steps_per_env) % self.mini_batches:
             raise ValueError(f"num_envs x steps_per_env ({self.num_envs * self.steps_per_env}) must divide into "
                              f"mini_batches={self.mini_batches}")
-        for name in ("lr", "gamma", "lam", "clip", "init_std"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        for name, lo, hi in (("lr", 0.0, math.inf), ("gamma", 0.0, 1.0), ("lam", 0.0, 1.0), ("clip", 0.0, 1.0),
+                             ("init_std", 0.0, math.inf), ("desired_kl", 0.0, math.inf), ("max_grad_norm", 0.0, math.inf)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and lo < v <= hi):
+                raise ValueError(f"{name} must be a number in ({lo:g}, {hi:g}], got {v!r}")
+        for name in ("value_coef", "entropy_coef", "push_speed"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if not isinstance(self.torch_threads, int) or self.torch_threads < 0:
+            raise ValueError(f"torch_threads must be an integer >= 0 (0: torch's default), got {self.torch_threads!r}")
         if self.time_budget_s < 0:
             raise ValueError(f"time_budget_s must be >= 0, got {self.time_budget_s!r}")
         self.widths()

@@ -121,7 +121,7 @@ def test_devices_are_checked_in_one_place(device):
 
 
 @pytest.mark.parametrize("command", [["train"], ["eval", "--checkpoint", "colf"], ["bench", "env"], ["bench", "train"],
-                                     ["demo"], ["bench", "diff"]])
+                                     ["demo"], ["bench", "diff"], ["train-locomotion"]])
 def test_every_command_checks_device_before_starting(command):
     result = cli.invoke(app, [*command, "--device", NO_GPU], env=WIDE)
     _usage_error(result, f"--device must be cpu", f"got '{NO_GPU}'", "use --device cpu")
@@ -376,3 +376,21 @@ def test_robot_option_names_the_valid_models(command):
 def test_robot_option_is_refused_where_a_study_cannot_use_it():
     result = cli.invoke(app, ["study", "rigid_vs_free", "--quick", "--robot", "legged"], env=WIDE)
     _usage_error(result, "--robot applies to paper and real_scenarios")
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["train-locomotion", "--num-envs", "0"], ["num_envs must be a positive integer, got 0"]),
+    (["train-locomotion", "--gamma", "1.5"], ["gamma must be a number in (0, 1], got 1.5"]),
+    (["train-locomotion", "--hidden-dims", "64,x"], ["hidden_dims must be comma-separated positive integers", "'64,x'"]),
+    (["train-locomotion", "--num-envs", "6", "--mini-batches", "7"], ["(144) must divide into mini_batches=7"]),
+    (["study", "paper", "--quick", "--locomotion", "policy.npz"], ["--locomotion applies to legged only, not paper"]),
+])
+def test_locomotion_options_are_checked_with_the_value(args, fragments):
+    result = cli.invoke(app, args, env=WIDE)
+    _usage_error(result, *fragments)
+
+
+def test_a_missing_locomotion_policy_is_a_usage_error(tmp_path):
+    missing = str(tmp_path / "nowhere" / "policy.npz")
+    result = cli.invoke(app, ["study", "legged", "--quick", "--out", str(tmp_path), "--locomotion", missing], env=WIDE)
+    _usage_error(result, "does not exist", "trot")
