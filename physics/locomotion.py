@@ -114,6 +114,9 @@ class LocomotionTaskConfig:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
         if self.friction_range[0] <= 0 or self.friction_range[1] < self.friction_range[0]:
             raise ValueError(f"friction_range must be (low, high) with 0 < low <= high, got {self.friction_range!r}")
+        if not -5.0 < self.payload_range[0] <= self.payload_range[1]:
+            raise ValueError(f"payload_range [kg] must be (low, high) with -5 < low <= high (the trunk is 5.2 kg), "
+                             f"got {self.payload_range!r}")
 
     @property
     def dt(self) -> float:
@@ -144,8 +147,7 @@ class LocomotionTask:
         self.cfg = cfg = cfg or LocomotionTaskConfig()
         self.params = params or LeggedRobotParams()
         self.device = cfg.device
-        self.tdevice = torch.device("cuda" if cfg.device.startswith("cuda") else "cpu", torch.device(cfg.device).index
-                                    if cfg.device.startswith("cuda") and ":" in cfg.device else None)
+        self.tdevice = torch.device(cfg.device)
         n = self.num_envs = cfg.num_envs
         self.generator = torch.Generator(device=self.tdevice).manual_seed(cfg.seed)
         self._build(n)

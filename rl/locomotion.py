@@ -70,6 +70,10 @@ class LocomotionTrainConfig:
     """[m/s] random pushes (physics.locomotion.LocomotionTaskConfig.push_speed; 0: none)."""
     out: str = "runs/locomotion"
     """Run folder: checkpoint, exported policy, curves."""
+    resume: str = ""
+    """A run's checkpoint.pt to continue: its configuration, network, optimiser and step count; this
+    invocation's total_steps (the run's total), time_budget_s, device, progress and torch_threads apply,
+    and the run's folder is written (curves appended)."""
     torch_threads: int = 0
     """torch CPU threads (0: torch's default)."""
     progress: bool = True
@@ -262,6 +266,9 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
     """Train, save ``checkpoint.pt``, ``policy.npz``, ``curves.jsonl`` and ``curves.png`` in ``cfg.out``;
     return the summary (also ``summary.json``)."""
     cfg.validate()
+    payload = None
+    if cfg.resume:
+        payload, cfg, task_cfg = _resumed(cfg)
     if cfg.torch_threads:
         torch.set_num_threads(cfg.torch_threads)
     task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
@@ -271,22 +278,35 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
     t_build = time.time()
     task = LocomotionTask(task_cfg)
     ppo = LocomotionPPO(cfg, task)
+    if payload is not None:
+        ppo.net.load_state_dict(payload["net"])
+        ppo.opt.load_state_dict(payload["opt"])
+        ppo.lr, ppo.env_steps, ppo.iteration = payload["lr"], payload["env_steps"], payload["iteration"]
+        for g in ppo.opt.param_groups:
+            g["lr"] = ppo.lr
     build_s = time.time() - t_build
     from tqdm import tqdm
 
     per_iter = cfg.num_envs * cfg.steps_per_env
-    iterations = max(1, math.ceil(cfg.total_steps / per_iter))
+    first = ppo.iteration
+    iterations = max(0, math.ceil((cfg.total_steps - ppo.env_steps) / per_iter)) if payload is not None \
+        else max(1, math.ceil(cfg.total_steps / per_iter))
     curves = out / "curves.jsonl"
-    curves.write_text("")
+    if payload is None:
+        curves.write_text("")
     t0 = time.time()
+    wall_before = 0.0
+    if payload is not None:  # training seconds so far (checkpoints before resume existed: the last curve row's)
+        done = [json.loads(line) for line in curves.read_text().splitlines() if line.strip()] if curves.is_file() else []
+        wall_before = float(payload.get("wall_s", done[-1]["wall_s"] if done else 0.0))
     bar = tqdm(total=iterations * per_iter, unit="step", unit_scale=True, disable=not cfg.progress, desc="locomotion")
     rows = []
-    for it in range(iterations):
+    for it in range(first, first + iterations):
         roll = ppo.collect()
         upd = ppo.update()
         ppo.env_steps += per_iter
         ppo.iteration = it + 1
-        row = {"iteration": it + 1, "env_steps": ppo.env_steps, "wall_s": round(time.time() - t0, 2), **roll, **upd}
+        row = {"iteration": it + 1, "env_steps": ppo.env_steps, "wall_s": round(wall_before + time.time() - t0, 2), **roll, **upd}
         rows.append(row)
         with curves.open("a") as f:
             f.write(json.dumps(row) + "\n")
@@ -296,14 +316,34 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
             break
     bar.close()
     train_s = time.time() - t0
-    torch.save(ppo.state(), out / "checkpoint.pt")
+    torch.save(ppo.state() | {"wall_s": wall_before + train_s}, out / "checkpoint.pt")
     export_policy(ppo, out / "policy.npz")
-    summary = {"env_steps": ppo.env_steps, "iterations": ppo.iteration, "train_s": round(train_s, 1),
-               "build_s": round(build_s, 1), "env_steps_per_s": round(ppo.env_steps / max(train_s, 1e-9), 1),
+    summary = {"env_steps": ppo.env_steps, "iterations": ppo.iteration, "train_s": round(wall_before + train_s, 1),
+               "build_s": round(build_s, 1), "env_steps_per_s": round(len(rows) * per_iter / max(train_s, 1e-9), 1),
                "final": rows[-1], "device": cfg.device, "config": asdict(cfg)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    _plot(rows, out / "curves.png")
+    _plot([json.loads(line) for line in curves.read_text().splitlines() if line.strip()], out / "curves.png")
     return summary
+
+
+def _resumed(cfg: LocomotionTrainConfig):
+    """(checkpoint payload, the run's configuration with this invocation's overrides, its task configuration)."""
+    path = Path(cfg.resume)
+    if not path.is_file():
+        raise ValueError(f"--resume {str(path)!r} does not exist; give a run's checkpoint.pt")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=False)
+        saved, task = payload["train_config"], payload["task_config"]
+    except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
+        raise ValueError(f"--resume {str(path)!r} is not a train-locomotion checkpoint ({type(error).__name__}: {error})") from None
+    keep = {k: getattr(cfg, k) for k in ("total_steps", "time_budget_s", "device", "progress", "torch_threads")}
+    run_cfg = LocomotionTrainConfig(**(saved | keep | {"out": str(path.parent), "resume": str(path)}))
+    run_cfg.validate()
+    if payload["env_steps"] >= run_cfg.total_steps:
+        raise ValueError(f"the run in {str(path.parent)!r} already has {payload['env_steps']} env-steps; "
+                         f"give --total-steps above that (got {run_cfg.total_steps})")
+    task_cfg = LocomotionTaskConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in task.items()} | {"device": cfg.device})
+    return payload, run_cfg, task_cfg
 
 
 def _plot(rows: list[dict], path: Path) -> None:

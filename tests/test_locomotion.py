@@ -5,6 +5,7 @@ Small and seeded (2-4 robots, a few policy steps); no learning target here (that
 docs/physics.md, "Learned locomotion").
 """
 
+import json
 import math
 
 import numpy as np
@@ -168,3 +169,23 @@ def test_randomised_resets_keep_every_foot_above_the_ground():
     assert (foot[..., 2] >= task.params.foot_radius).all()
     assert foot[..., 2].amin(-1).sub(task.params.foot_radius + 0.005).abs().max() < 0.02  # lowest foot about 5 mm up
     assert task.joint_qd[:, :6].abs().max() > 0.1 and task.joint_qd[:, :6].abs().max() <= 0.5
+
+
+def test_a_run_resumes_where_it_stopped(trained, tmp_path):
+    import shutil
+
+    src, _ = trained
+    run = tmp_path / "run"
+    shutil.copytree(src, run)
+    before = torch.load(run / "checkpoint.pt", weights_only=False)
+    summary = train_locomotion(LocomotionTrainConfig(resume=str(run / "checkpoint.pt"), total_steps=4 * 8 * 4, progress=False))
+    assert (summary["env_steps"], summary["iterations"]) == (128, 4)
+    rows = [json.loads(line) for line in (run / "curves.jsonl").read_text().splitlines()]
+    assert [r["iteration"] for r in rows] == [1, 2, 3, 4] and rows[2]["wall_s"] >= rows[1]["wall_s"]
+    after = torch.load(run / "checkpoint.pt", weights_only=False)
+    assert after["train_config"]["hidden_dims"] == "32,16" and after["env_steps"] == 128
+    assert not torch.equal(before["net"]["actor.0.weight"], after["net"]["actor.0.weight"])  # it trained on
+    with pytest.raises(ValueError, match="already has 128 env-steps; give --total-steps above that"):
+        train_locomotion(LocomotionTrainConfig(resume=str(run / "checkpoint.pt"), total_steps=100, progress=False))
+    with pytest.raises(ValueError, match="does not exist"):
+        train_locomotion(LocomotionTrainConfig(resume=str(tmp_path / "none.pt"), progress=False))
