@@ -31,7 +31,7 @@ def train_locomotion(**options) -> None:
         raise typer.BadParameter(str(error)) from None
     summary = run(cfg)
     print(dumps({k: summary[k] for k in ("env_steps", "iterations", "train_s", "env_steps_per_s", "device")}
-                | {"out": cfg.out, "reward_per_step": summary["final"]["reward_per_step"],
+                | {"out": summary["config"]["out"], "reward_per_step": summary["final"]["reward_per_step"],
                    "abs_velocity_error": summary["final"]["abs_velocity_error"]}))
 
 
