@@ -236,6 +236,16 @@ def yaw_quat(q: wp.quat) -> wp.quat:
     return wp.quat(0.0, 0.0, wp.sin(0.5 * yaw), wp.cos(0.5 * yaw))
 
 
+@wp.func
+def momentum_observer(v_world: wp.vec3, ground: wp.vec3, momentum_in: wp.vec3, mass: float, gain: float, dt: float):
+    """Horizontal load estimate of a momentum observer: l = K (M v - p) with dp/dt = G + l, where v is
+    the trunk velocity [m/s] (world frame, only x, y used), G the ground force on the robot [N] (world
+    frame, horizontal) and p the integral ``momentum_in`` [N s]. Returns l and p after ``dt``."""
+    momentum = wp.vec3(v_world[0], v_world[1], 0.0) * mass
+    load = (momentum - momentum_in) * gain
+    return load, momentum_in + (ground + load) * dt
+
+
 @wp.kernel
 def trot_controller(
     body_q: wp.array[wp.transform],
@@ -389,9 +399,9 @@ def trot_controller(
             ground = ground + wp.vec3(f_ground[0], f_ground[1], 0.0)
     # load observer (world frame, horizontal): M dv/dt = ground + load; the momentum observer
     # r = K (M v - integral of (ground + r)) needs no differentiated velocity
-    momentum = wp.vec3(v_world[0], v_world[1], 0.0) * p.mass
-    load = (momentum - momentum_in[tid]) * p.load_observer_gain
-    momentum_out[tid] = momentum_in[tid] + (wp.quat_rotate(q_yaw, ground) + load) * dt
+    load, momentum = momentum_observer(v_world, wp.quat_rotate(q_yaw, ground), momentum_in[tid], p.mass,
+                                       p.load_observer_gain, dt)
+    momentum_out[tid] = momentum
     load_out[tid] = load
 
 

@@ -44,7 +44,7 @@ import warp as wp
 from physics import legged
 from physics.config import MUJOCO_BACKENDS, check_choice
 from physics.legged import BODIES_PER_ROBOT, LEG_JOINTS, LeggedRobot, LeggedRobotParams
-from physics.locomotion_policy import ACTION_CLIP, ACTION_DIM, OBS_DIM, action_targets, joint_pd, locomotion_observation
+from physics.locomotion_policy import ACTION_CLIP, ACTION_DIM, OBS_DIM, joint_pd, locomotion_observation, policy_targets
 
 Q_PER_ROBOT, DOF_PER_ROBOT = 7 + LEG_JOINTS, 6 + LEG_JOINTS
 
@@ -300,8 +300,8 @@ class LocomotionTask:
         of joint PD and SolverMuJoCo."""
         cfg, p = self.cfg, self.params
         self.actions_t.copy_(actions)
-        wp.launch(action_targets, dim=(self.num_envs, ACTION_DIM), device=self.device,
-                  inputs=[self._wp["actions"], wp.vec3(*p.standing_pose), cfg.action_scale, ACTION_CLIP],
+        wp.launch(policy_targets, dim=(self.num_envs, ACTION_DIM), device=self.device,
+                  inputs=[self._wp["actions"], self._all, wp.vec3(*p.standing_pose), cfg.action_scale, ACTION_CLIP],
                   outputs=[self._wp["targets"], self._wp["last_action"]])
         s0, s1 = self.state_0, self.state_1
         for _ in range(cfg.decimation):
@@ -330,10 +330,11 @@ class LocomotionTask:
                                                                              device=self.tdevice).expand(*calves.shape[:2], 3))
         return foot[..., 2] < self.params.foot_radius + 0.01
 
-    def reward_terms(self, prev_action: torch.Tensor) -> dict[str, torch.Tensor]:
-        """Each term [N] already weighted and times the control period (module docstring)."""
+    def reward_terms(self, prev_action: torch.Tensor, trunk=None) -> dict[str, torch.Tensor]:
+        """Each term [N] already weighted and times the control period (module docstring); ``trunk``:
+        :meth:`trunk_velocity` of the current state if already computed."""
         cfg = self.cfg
-        v, w, g = self.trunk_velocity()
+        v, w, g = self.trunk_velocity() if trunk is None else trunk
         c = self.commands_t
         qd = self.joint_qd[:, 6:]
         contact = self.foot_contact()
@@ -356,8 +357,9 @@ class LocomotionTask:
         self.prev_qd = qd.clone()
         return {k: t * cfg.dt for k, t in terms.items()}
 
-    def fallen(self) -> torch.Tensor:
-        _, _, g = self.trunk_velocity()
+    def fallen(self, trunk=None) -> torch.Tensor:
+        """[N] tilt past ``fall_tilt_rad`` or trunk below ``min_height``; ``trunk`` as for :meth:`reward_terms`."""
+        _, _, g = self.trunk_velocity() if trunk is None else trunk
         tilt = torch.acos((-g[:, 2]).clamp(-1.0, 1.0))
         return (tilt > self.cfg.fall_tilt_rad) | (self.body_q[:, 0, 2] < self.cfg.min_height)
 
@@ -365,13 +367,14 @@ class LocomotionTask:
         prev_action = self.last_action_t.clone()
         self.simulate(actions)
         self.episode_step += 1
-        terms = self.reward_terms(prev_action)
+        trunk = self.trunk_velocity()
+        terms = self.reward_terms(prev_action, trunk)
         reward = sum(terms.values())
         if self.cfg.only_positive_rewards:
             reward = reward.clamp(min=0.0)
-        v, w, _ = self.trunk_velocity()
+        v, w, _ = trunk
         info = {"terms": terms, "velocity": torch.stack([v[:, 0], v[:, 1], w[:, 2]], -1), "commands": self.commands_t.clone()}
-        terminated = self.fallen()
+        terminated = self.fallen(trunk)
         truncated = (self.episode_step >= self.max_episode_steps) & ~terminated
         info["terminal_obs"] = self.observe()
         resample = (self.episode_step % self.resample_steps == 0) & ~(terminated | truncated)

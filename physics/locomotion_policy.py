@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from physics.legged import LEG_JOINTS, leg_jacobian
+from physics.legged import LEG_JOINTS, leg_jacobian, momentum_observer
 
 OBS_DIM = 48
 """Observation size of the locomotion task (:mod:`physics.locomotion`)."""
@@ -104,22 +104,6 @@ def joint_pd(
     joint_f[leg_dof_start[r] + j] = tau
 
 
-@wp.kernel
-def action_targets(
-    actions: wp.array2d[float],
-    standing_pose: wp.vec3,
-    action_scale: float,
-    clip: float,
-    targets: wp.array2d[float],
-    last_action: wp.array2d[float],
-):
-    """targets = q0 + action_scale * clip(a) [rad]; the clipped action is kept as ``last_action``."""
-    r, j = wp.tid()
-    a = wp.clamp(actions[r, j], -clip, clip)
-    targets[r, j] = standing_pose[j % 3] + action_scale * a
-    last_action[r, j] = a
-
-
 ACTION_CLIP = 100.0
 """Bound on the raw action (legged_gym's clip_actions)."""
 
@@ -167,6 +151,8 @@ def policy_targets(
     targets: wp.array2d[float],
     last_action: wp.array2d[float],
 ):
+    """targets = q0 + action_scale * clip(a) [rad] for active robots; the clipped action is kept as
+    ``last_action`` (shared by the training task, where every robot is active)."""
     r, j = wp.tid()
     if active[r] == 0:
         return
@@ -218,11 +204,9 @@ def advance_and_observe_load(
             tau = wp.vec3(torques[r, 3 * leg], torques[r, 3 * leg + 1], torques[r, 3 * leg + 2])
             f = wp.quat_rotate(rot, -(wp.inverse(wp.transpose(J)) * tau))
             ground = ground + wp.vec3(f[0], f[1], 0.0)
-    v = wp.spatial_top(body_qd[b])
-    momentum = wp.vec3(v[0], v[1], 0.0) * mass
-    load = (momentum - momentum_in[r]) * gain
-    momentum_out[r] = momentum_in[r] + (ground + load) * dt
+    load, momentum = momentum_observer(wp.spatial_top(body_qd[b]), ground, momentum_in[r], mass, gain, dt)
     load_out[r] = load
+    momentum_out[r] = momentum
 
 
 class LocomotionPolicy:

@@ -22,7 +22,7 @@ from torch import nn
 from physics.locomotion import LocomotionTask, LocomotionTaskConfig
 from physics.locomotion_policy import ACTION_DIM, OBS_DIM
 from rl.checks import raise_if_nonfinite
-from rl.networks import gaussian_entropy, gaussian_log_prob
+from rl.networks import gaussian_entropy, gaussian_log_prob, mlp
 from rl.storage import compute_gae
 
 
@@ -111,20 +111,11 @@ class LocomotionTrainConfig:
         return w
 
 
-def elu_mlp(in_dim: int, widths: tuple[int, ...], out_dim: int) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for w in widths:
-        layers += [nn.Linear(in_dim, w), nn.ELU()]
-        in_dim = w
-    layers.append(nn.Linear(in_dim, out_dim))
-    return nn.Sequential(*layers)
-
-
 class LocomotionActorCritic(nn.Module):
     def __init__(self, widths: tuple[int, ...], init_std: float = 1.0):
         super().__init__()
-        self.actor = elu_mlp(OBS_DIM, widths, ACTION_DIM)
-        self.critic = elu_mlp(OBS_DIM, widths, 1)
+        self.actor = mlp(OBS_DIM, widths, ACTION_DIM, nn.ELU)
+        self.critic = mlp(OBS_DIM, widths, 1, nn.ELU)
         self.log_std = nn.Parameter(torch.full((ACTION_DIM,), math.log(init_std)))
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:

@@ -10,13 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from typing import Annotated
 
 import typer
 
 from colf_mb.jsonout import dumps
-
-_CLI_TYPES = {"str": str, "int": int, "float": float, "bool": bool}
 
 
 def train_locomotion(**options) -> None:
@@ -36,20 +33,10 @@ def train_locomotion(**options) -> None:
 
 
 def _signature() -> inspect.Signature:
-    from rl.config import field_docs
+    from colf_mb.commands.train import option_parameters
     from rl.locomotion import LocomotionTrainConfig
 
-    docs = field_docs(LocomotionTrainConfig)
-    params = []
-    for field in dataclasses.fields(LocomotionTrainConfig):
-        cli_type = _CLI_TYPES[field.type]
-        names = "--" + field.name.replace("_", "-")
-        if cli_type is bool:
-            names += "/--no-" + names[2:]
-        option = typer.Option(names, help=docs.get(field.name, "").replace("[", "\\["))
-        params.append(inspect.Parameter(field.name, inspect.Parameter.KEYWORD_ONLY, default=field.default,
-                                        annotation=Annotated[cli_type, option]))
-    return inspect.Signature(params)
+    return inspect.Signature(option_parameters((LocomotionTrainConfig, f) for f in dataclasses.fields(LocomotionTrainConfig)))
 
 
 train_locomotion.__signature__ = _signature()

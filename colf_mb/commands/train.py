@@ -97,11 +97,14 @@ def train(ctx: typer.Context, **options) -> None:
                           "r_obj_per_step": logged.get("step/r_obj")}))
 
 
-def _train_signature() -> inspect.Signature:
-    from rl.config import field_docs, option_fields
+def option_parameters(fields) -> list[inspect.Parameter]:
+    """One keyword-only typer option per (owner dataclass, field) in ``fields``: ``--field-name``
+    (``--x/--no-x`` for booleans), the default the field's, the help its docstring
+    (:func:`rl.config.field_docs`). Also builds ``colf-mb train-locomotion``'s options."""
+    from rl.config import field_docs
 
-    params = [inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=typer.Context)]
-    for owner, field in option_fields():
+    params = []
+    for owner, field in fields:
         cli_type = _CLI_TYPES[field.type]
         default = field.default
         help_text = field_docs(owner).get(field.name, "")
@@ -115,7 +118,14 @@ def _train_signature() -> inspect.Signature:
         option = typer.Option(names, help=help_text.replace("[", "\\["))
         params.append(inspect.Parameter(field.name, inspect.Parameter.KEYWORD_ONLY, default=default,
                                         annotation=Annotated[cli_type, option]))
-    return inspect.Signature(params)
+    return params
+
+
+def _train_signature() -> inspect.Signature:
+    from rl.config import option_fields
+
+    ctx = inspect.Parameter("ctx", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=typer.Context)
+    return inspect.Signature([ctx, *option_parameters(option_fields())])
 
 
 train.__signature__ = _train_signature()
