@@ -133,6 +133,7 @@ class PushController:
         for e in ids:
             self._plans.pop(e, None)
         self.approach.reset(env, None if env_ids is None else torch.as_tensor(env_ids, device=env.device))
+        self.follower.reset(env)
         if env_ids is None:
             self.stats_ = SolveStats()
 
@@ -154,7 +155,8 @@ class PushController:
 
     # ----- push phase ---------------------------------------------------------------------------
     def planner_for(self, env, e: int):
-        key = (round(float(env.box_mass[e]), 6), round(float(env.box_friction[e]), 6))
+        # the follower's gains are part of the key: the leader's model of its partner (per robot model)
+        key = (round(float(env.box_mass[e]), 6), round(float(env.box_friction[e]), 6), self.follower.gains)
         if key not in self._planners:
             self._planners[key] = self.make_planner(TransportParams.from_physics(box_mass=key[0], box_friction=key[1]))
         return self._planners[key]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import torch
 
-from controllers.follower_law import FollowerGains, follower_push_unclipped
+from controllers.follower_law import FollowerGains, follower_gains_for, follower_push_unclipped
 from controllers.sensing import contact_velocity, locomotion_load, robot_base_velocity
 
 FOLLOWER = 1
@@ -29,19 +29,31 @@ def clip_norm(vec: torch.Tensor, cap: float) -> torch.Tensor:
 class ForceFeedbackFollower:
     """Batched follower law for robot 1: ``command(env) -> [N, 3]`` (vx, vy [m/s], wz [rad/s]).
 
-    gains: :class:`FollowerGains`; the robot's mass, yaw inertia, time constant and command
-    limits come from ``physics.robots.BaseRobotParams`` (what its locomotion layer uses).
+    gains: :class:`FollowerGains`, or None for the robot model's defaults
+    (:data:`controllers.follower_law.ROBOT_FOLLOWER_GAINS`, bound by :meth:`reset`; ``base``'s
+    until then). The force-to-command gain uses the mass, yaw inertia, time constant and command
+    limits of ``physics.robots.BaseRobotParams`` (what the ``base`` locomotion layer uses); the
+    contact point is the robot model's front (``contact_reach``), read at :meth:`reset`.
     """
 
     def __init__(self, gains: FollowerGains | None = None, robot: int = FOLLOWER):
         from physics.robots import BaseRobotParams
 
+        self._given = gains
         self.gains = gains or FollowerGains()
         self.robot = robot
         p = BaseRobotParams()
         self.mass, self.izz, self.tau = p.mass, p.inertia_diag[2], p.tau
         self.reach = p.contact_reach  # its front: where it senses the box
         self.limits = (p.max_speed, p.max_speed, p.max_yaw_rate)
+
+    def reset(self, env) -> None:
+        """Bind the robot model's default gains (unless gains were given) and its contact reach."""
+        if self._given is None:
+            self.gains = follower_gains_for(env.cfg.robot)
+        model = getattr(env, "robot_model", None)
+        if model is not None:
+            self.reach = model.params.contact_reach
 
     def push(self, env) -> torch.Tensor:
         """Desired push wrench [N, 3] (F_x, F_y [N], T_z [N m]) in the follower's base frame."""

@@ -39,6 +39,8 @@ class FollowerGains(StrictOptions):
     contact_force f_c [N]: constant push toward the object centre that keeps a free contact closed;
     force_cap [N]: largest push (below the traction limit, so the leader keeps authority);
     torque_gain k_t [N m s/rad]: yaw torque per unit of sensed object yaw rate; torque_cap [N m].
+
+    Defaults are the ``base`` robot's; :data:`ROBOT_FOLLOWER_GAINS` holds each robot model's.
     """
 
     force_gain: float = 60.0
@@ -50,6 +52,33 @@ class FollowerGains(StrictOptions):
     option_noun = "follower gain"
     positive = ("force_cap", "torque_cap")
 
+
+
+LEGGED_FOLLOWER_GAINS = FollowerGains(force_gain=200.0, contact_force=60.0, force_cap=80.0, torque_gain=0.0)
+"""The follower's gains on the legged robot (``EnvConfig(robot="legged")``), chosen by measurement
+(2026-12-18, AMD EPYC, lf_mpc, legged, attached, one_goal; docs/results.md, "transfer", and the
+sweep in docs/results/transfer_cpu_2026-12-18_legged_follower/). With the ``base`` gains the
+follower adds force only once the box moves: on legs the leader alone delivers about 50-70 N,
+about the 54 N friction of the 11 kg box, so the composite crept and the follower never helped
+(SR<0.65 0.00). A constant push f_c of 60 N and a motion gain k_f of 200 N s/m (cap 80 N, below
+the about 100 N the trot's two stance feet can transmit) move the box from rest; the yaw-torque
+term is off because the legs' load observer is horizontal only (no yaw load l_z to close the
+torque loop, so k_t w_obj was open positive feedback on the box's yaw rate). SR<0.65 measured:
+f_c 60: 0.93 (100 trials, seed 0); f_c 50: 0.95 / 0.95 / 0.90 (20 trials, seeds 0/1/2) and 0.89
+(100 trials, seed 0, every failure stalled 0.65-0.68 m short); f_c 40: 0.95 / 0.80 / 1.00;
+f_c 30: 0.80 / 0.55; low-pass filters on the follower's velocity and load only added falls. The
+leader's model of the follower uses the same gains; it assumes the uncapped linear law, which
+overestimates the push above 0.1 m/s of box speed (a stated model error, corrected by re-planning)."""
+
+ROBOT_FOLLOWER_GAINS = {"base": FollowerGains(), "legged": LEGGED_FOLLOWER_GAINS}
+"""The follower's default gains per robot model (``EnvConfig.robot``); explicit gains override them."""
+
+
+def follower_gains_for(robot: str) -> FollowerGains:
+    """Default :class:`FollowerGains` of robot model ``robot``; raises listing the known models."""
+    if robot not in ROBOT_FOLLOWER_GAINS:
+        raise ValueError(f"no follower gains for robot model {robot!r}; valid: {sorted(ROBOT_FOLLOWER_GAINS)}")
+    return ROBOT_FOLLOWER_GAINS[robot]
 
 
 def follower_push_unclipped(gains: FollowerGains, vcx, vcy, w_obj, nx, ny):

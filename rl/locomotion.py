@@ -74,6 +74,9 @@ class LocomotionTrainConfig:
     """A run's checkpoint.pt to continue: its configuration, network, optimiser and step count; this
     invocation's total_steps (the run's total), time_budget_s, device, progress and torch_threads apply,
     and the run's folder is written (curves appended)."""
+    init_policy: str = ""
+    """An exported policy.npz whose actor starts this run (a fresh critic, optimiser and step count; the
+    widths must match hidden_dims). Set init_std near that run's last action_std (its curves), e.g. 0.5."""
     torch_threads: int = 0
     """torch CPU threads (0: torch's default)."""
     progress: bool = True
@@ -97,6 +100,8 @@ class LocomotionTrainConfig:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
         if not isinstance(self.torch_threads, int) or self.torch_threads < 0:
             raise ValueError(f"torch_threads must be an integer >= 0 (0: torch's default), got {self.torch_threads!r}")
+        if self.init_policy and self.resume:
+            raise ValueError("give --init-policy or --resume, not both (--resume continues a run with its own network)")
         if self.time_budget_s < 0:
             raise ValueError(f"time_budget_s must be >= 0, got {self.time_budget_s!r}")
         self.widths()
@@ -253,6 +258,28 @@ def export_policy(ppo: LocomotionPPO, path: str | Path) -> Path:
     return path
 
 
+def load_actor(ppo: LocomotionPPO, path: str | Path) -> None:
+    """Copy the actor weights of an exported ``policy.npz`` (:func:`export_policy`) into ``ppo``'s actor."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"--init-policy {str(path)!r} does not exist; give an exported policy.npz (colf-mb train-locomotion)")
+    try:
+        with np.load(path) as data:
+            arrays = {k: data[k] for k in data.files if k != "meta"}
+    except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
+        raise ValueError(f"--init-policy {str(path)!r} is not a policy.npz ({type(error).__name__}: {error})") from None
+    linears = [m for m in ppo.net.actor if isinstance(m, nn.Linear)]
+    shapes = [tuple(layer.weight.shape) for layer in linears]
+    given = [tuple(arrays[f"w{i}"].shape) if f"w{i}" in arrays else None for i in range(len(linears))]
+    if given != shapes or f"w{len(linears)}" in arrays:
+        raise ValueError(f"--init-policy {str(path)!r} has layers {[v.shape for k, v in sorted(arrays.items()) if k[0] == 'w']}, "
+                         f"this run's actor {shapes} (hidden_dims={ppo.cfg.hidden_dims!r})")
+    with torch.no_grad():
+        for i, layer in enumerate(linears):
+            layer.weight.copy_(torch.as_tensor(arrays[f"w{i}"]))
+            layer.bias.copy_(torch.as_tensor(arrays[f"b{i}"]))
+
+
 def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig | None = None) -> dict:
     """Train, save ``checkpoint.pt``, ``policy.npz``, ``curves.jsonl`` and ``curves.png`` in ``cfg.out``;
     return the summary (also ``summary.json``)."""
@@ -275,6 +302,8 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
         ppo.lr, ppo.env_steps, ppo.iteration = payload["lr"], payload["env_steps"], payload["iteration"]
         for g in ppo.opt.param_groups:
             g["lr"] = ppo.lr
+    if cfg.init_policy:
+        load_actor(ppo, cfg.init_policy)
     build_s = time.time() - t_build
     from tqdm import tqdm
 
@@ -328,7 +357,7 @@ def _resumed(cfg: LocomotionTrainConfig):
     except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
         raise ValueError(f"--resume {str(path)!r} is not a train-locomotion checkpoint ({type(error).__name__}: {error})") from None
     keep = {k: getattr(cfg, k) for k in ("total_steps", "time_budget_s", "device", "progress", "torch_threads")}
-    run_cfg = LocomotionTrainConfig(**(saved | keep | {"out": str(path.parent), "resume": str(path)}))
+    run_cfg = LocomotionTrainConfig(**(saved | keep | {"out": str(path.parent), "resume": str(path), "init_policy": ""}))
     run_cfg.validate()
     if payload["env_steps"] >= run_cfg.total_steps:
         raise ValueError(f"the run in {str(path.parent)!r} already has {payload['env_steps']} env-steps; "

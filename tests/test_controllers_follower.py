@@ -59,3 +59,41 @@ def test_follower_turns_toward_the_box_motion():
     final = _command_world(env, follower)
     assert final[0] > 0.2  # the follower now moves along +x with the box
     assert angles[-1] < 20.0 < angles[2]  # its command turned toward the box's motion
+
+
+def test_follower_gains_follow_the_robot_model_unless_given():
+    """Gains=None binds the robot model's defaults at reset, for the follower and for the leader's
+    model of it (the NMPC is built per gains); explicit gains are kept; an unknown model is refused."""
+    from controllers.follower_law import LEGGED_FOLLOWER_GAINS, follower_gains_for
+    from controllers.lf_mpc import LfMPC
+
+    assert follower_gains_for("base") == FollowerGains()
+    assert follower_gains_for("legged") == LEGGED_FOLLOWER_GAINS != FollowerGains()
+    with pytest.raises(ValueError, match=r"robot model 'wheeled'.*valid: \['base', 'legged'\]"):
+        follower_gains_for("wheeled")
+    env = make_env(robot="legged", scenario="one_goal", contact="attached")
+    controller, given = LfMPC(), LfMPC(follower_gains=FollowerGains(contact_force=7.0))
+    for c in (controller, given):
+        c.reset(env)
+    assert controller.follower.gains == LEGGED_FOLLOWER_GAINS
+    assert controller.follower.reach == pytest.approx(env.robot_model.params.contact_reach)
+    assert controller.planner_for(env, 0).follower_gains == LEGGED_FOLLOWER_GAINS
+    assert given.follower.gains.contact_force == 7.0 and given.planner_for(env, 0).follower_gains.contact_force == 7.0
+    base = make_env(scenario="one_goal", contact="attached")
+    controller.reset(base)
+    assert controller.follower.gains == FollowerGains() and controller.planner_for(base, 0).follower_gains == FollowerGains()
+
+
+def test_lf_mpc_moves_the_box_on_legs_in_attached_contact():
+    """lf_mpc on the legged robots, attached contact, two seeded one-goal episodes of 20 s: with the
+    legged follower gains the composite ends at the NMPC's stand-off (measured 0.60 and 0.62 m from
+    the goal after starting 1.77 and 1.68 m away); with the base gains the same two ended at 0.80
+    and 1.06 m (the follower pushed only once the box moved; docs/results.md, "transfer")."""
+    from colf_mb.evaluation import correct_goal_distance, evaluate
+    from controllers.lf_mpc import LfMPC
+
+    r = evaluate(LfMPC(), "one_goal", 2, contact="attached", seed=0, record=True, robot="legged", episode_length_s=20.0)
+    start = (r["rollout"].object_traj[0, :, :2] - r["rollout"].goal_pos[:, 0, :2]).norm(dim=-1)
+    final = correct_goal_distance(r["rollout"])
+    assert r["fallen"] == 0.0
+    assert bool((start - final > 0.8).all()) and bool((final < 0.7).all()), (start, final)

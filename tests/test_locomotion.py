@@ -189,3 +189,35 @@ def test_a_run_resumes_where_it_stopped(trained, tmp_path):
         train_locomotion(LocomotionTrainConfig(resume=str(run / "checkpoint.pt"), total_steps=100, progress=False))
     with pytest.raises(ValueError, match="does not exist"):
         train_locomotion(LocomotionTrainConfig(resume=str(tmp_path / "none.pt"), progress=False))
+
+
+def test_a_run_starts_from_an_exported_policy(trained, tmp_path):
+    """--init-policy copies an exported actor into a fresh run: before any update its actor gives the
+    exported MLP's numbers (numpy, ELU between layers); mismatched widths and missing files are refused."""
+    from rl.locomotion import load_actor
+
+    src, _ = trained
+    data = np.load(src / "policy.npz")
+    cfg = LocomotionTrainConfig(num_envs=4, steps_per_env=8, mini_batches=2, hidden_dims="32,16", seed=5, progress=False,
+                                init_policy=str(src / "policy.npz"))
+    run_task = LocomotionTask(LocomotionTaskConfig(num_envs=4, seed=5))
+    ppo = LocomotionPPO(cfg, run_task)
+    obs = torch.randn(6, 48, generator=torch.Generator().manual_seed(0))
+    assert not torch.allclose(ppo.net.actor(obs), torch.as_tensor(_numpy_mlp(data, obs.numpy())), atol=1e-3)  # fresh weights differ
+    load_actor(ppo, cfg.init_policy)
+    np.testing.assert_allclose(ppo.net.actor(obs).detach().numpy(), _numpy_mlp(data, obs.numpy()), rtol=1e-5, atol=1e-5)
+    with pytest.raises(ValueError, match=r"has layers .*this run's actor .*hidden_dims='64'"):
+        load_actor(LocomotionPPO(LocomotionTrainConfig(num_envs=4, steps_per_env=8, mini_batches=2, hidden_dims="64"), run_task), cfg.init_policy)
+    with pytest.raises(ValueError, match="does not exist"):
+        load_actor(ppo, tmp_path / "none.npz")
+    with pytest.raises(ValueError, match="--init-policy or --resume, not both"):
+        LocomotionTrainConfig(init_policy="a.npz", resume="b.pt").validate()
+
+
+def _numpy_mlp(data, x):
+    layers = sum(1 for k in data.files if k.startswith("w"))
+    for i in range(layers):
+        x = x @ data[f"w{i}"].T + data[f"b{i}"]
+        if i < layers - 1:
+            x = np.where(x > 0, x, np.expm1(np.minimum(x, 0)))
+    return x
