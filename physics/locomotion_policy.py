@@ -209,25 +209,33 @@ def advance_and_observe_load(
     momentum_out[r] = momentum
 
 
+def read_policy(path: Path, name: str, alternatives: str = "") -> tuple[dict, list[tuple[np.ndarray, np.ndarray]]]:
+    """(meta, [(w_i, b_i)]) of an exported ``policy.npz`` (:func:`rl.locomotion.export_policy`), checked
+    against this build's observation and action sizes; errors name the file as ``name`` and, when it is
+    missing, suggest ``alternatives`` before a policy.npz."""
+    if not path.is_file():
+        raise ValueError(f"{name} {str(path)!r} does not exist; give {alternatives}the path of a policy.npz "
+                         "written by colf-mb train-locomotion")
+    try:
+        data = np.load(path)
+        meta = json.loads(str(data["meta"]))
+        weights = [(data[f"w{i}"], data[f"b{i}"]) for i in range(meta["layers"])]
+    except (OSError, KeyError, ValueError) as error:
+        raise ValueError(f"{name} {str(path)!r} is not an exported policy.npz ({error})") from None
+    if meta.get("obs_dim") != OBS_DIM or meta.get("action_dim") != ACTION_DIM or meta.get("activation") != "elu":
+        raise ValueError(f"{name} {str(path)!r} has obs_dim={meta.get('obs_dim')}, action_dim="
+                         f"{meta.get('action_dim')}, activation={meta.get('activation')!r}; this build runs "
+                         f"obs_dim={OBS_DIM}, action_dim={ACTION_DIM}, elu")
+    return meta, weights
+
+
 class LocomotionPolicy:
     """An exported locomotion policy (``.npz`` from :func:`rl.locomotion.export_policy`) run in Warp."""
 
     def __init__(self, path: str | Path):
         path = Path(path)
-        if not path.is_file():
-            raise ValueError(f"locomotion policy {str(path)!r} does not exist; give 'trot' or the path of a policy.npz "
-                             "written by colf-mb train-locomotion")
-        try:
-            data = np.load(path)
-            meta = json.loads(str(data["meta"]))
-        except (OSError, KeyError, ValueError) as error:
-            raise ValueError(f"locomotion policy {str(path)!r} is not an exported policy.npz ({error})") from None
-        if meta.get("obs_dim") != OBS_DIM or meta.get("action_dim") != ACTION_DIM or meta.get("activation") != "elu":
-            raise ValueError(f"locomotion policy {str(path)!r} has obs_dim={meta.get('obs_dim')}, action_dim="
-                             f"{meta.get('action_dim')}, activation={meta.get('activation')!r}; this build runs "
-                             f"obs_dim={OBS_DIM}, action_dim={ACTION_DIM}, elu")
+        meta, self.weights = read_policy(path, "locomotion policy", "'trot' or ")
         self.path, self.meta = path, meta
-        self.weights = [(data[f"w{i}"], data[f"b{i}"]) for i in range(meta["layers"])]
         self.action_scale, self.kp, self.kd = float(meta["action_scale"]), float(meta["kp"]), float(meta["kd"])
         self.decimation = int(meta["decimation"])
         self.command_range = tuple(float(c) for c in meta["command_range"])

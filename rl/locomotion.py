@@ -20,7 +20,7 @@ import torch
 from torch import nn
 
 from physics.locomotion import LocomotionTask, LocomotionTaskConfig
-from physics.locomotion_policy import ACTION_DIM, OBS_DIM
+from physics.locomotion_policy import ACTION_DIM, OBS_DIM, read_policy
 from rl.checks import raise_if_nonfinite
 from rl.networks import gaussian_entropy, gaussian_log_prob, mlp
 from rl.storage import compute_gae
@@ -259,25 +259,19 @@ def export_policy(ppo: LocomotionPPO, path: str | Path) -> Path:
 
 
 def load_actor(ppo: LocomotionPPO, path: str | Path) -> None:
-    """Copy the actor weights of an exported ``policy.npz`` (:func:`export_policy`) into ``ppo``'s actor."""
+    """Copy the actor weights of an exported ``policy.npz`` (:func:`export_policy`, read and checked by
+    :func:`physics.locomotion_policy.read_policy`) into ``ppo``'s actor."""
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"--init-policy {str(path)!r} does not exist; give an exported policy.npz (colf-mb train-locomotion)")
-    try:
-        with np.load(path) as data:
-            arrays = {k: data[k] for k in data.files if k != "meta"}
-    except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
-        raise ValueError(f"--init-policy {str(path)!r} is not a policy.npz ({type(error).__name__}: {error})") from None
+    _, weights = read_policy(path, "--init-policy")
     linears = [m for m in ppo.net.actor if isinstance(m, nn.Linear)]
     shapes = [tuple(layer.weight.shape) for layer in linears]
-    given = [tuple(arrays[f"w{i}"].shape) if f"w{i}" in arrays else None for i in range(len(linears))]
-    if given != shapes or f"w{len(linears)}" in arrays:
-        raise ValueError(f"--init-policy {str(path)!r} has layers {[v.shape for k, v in sorted(arrays.items()) if k[0] == 'w']}, "
+    if [w.shape for w, _ in weights] != shapes:
+        raise ValueError(f"--init-policy {str(path)!r} has layers {[w.shape for w, _ in weights]}, "
                          f"this run's actor {shapes} (hidden_dims={ppo.cfg.hidden_dims!r})")
     with torch.no_grad():
-        for i, layer in enumerate(linears):
-            layer.weight.copy_(torch.as_tensor(arrays[f"w{i}"]))
-            layer.bias.copy_(torch.as_tensor(arrays[f"b{i}"]))
+        for layer, (w, b) in zip(linears, weights):
+            layer.weight.copy_(torch.as_tensor(w))
+            layer.bias.copy_(torch.as_tensor(b))
 
 
 def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig | None = None) -> dict:
