@@ -22,7 +22,11 @@ The task follows legged_gym / Isaac Lab's flat-ground velocity tracking (Rudin e
 - **Randomisation**: foot friction per robot (``friction_range``), a payload on the trunk
   (``payload_range``), both drawn once per robot at construction, before the solver is built;
   and pushes: every ``push_interval_s`` the trunk's horizontal velocity jumps by up to
-  ``push_speed``.
+  ``push_speed``; and a horizontal load (a box's friction, as in pushing): with probability
+  ``load_prob`` per command, a force of magnitude uniform in ``load_range`` on the trunk's centre of
+  mass, horizontal and against the commanded planar velocity (world frame, from the trunk's heading
+  at each policy step; none for a planar command under 0.1 m/s). It is not observed, so the policy
+  learns to push through it.
 
 Scene and solver as :class:`physics.legged_env.LeggedTransportEnv`: Newton's ``SolverMuJoCo``, MuJoCo's
 C library on the CPU (all robots in one MuJoCo world, ``physics.legged.TILE_SPACING`` apart), MuJoCo
@@ -87,6 +91,11 @@ class LocomotionTaskConfig:
     push_interval_s: float = 8.0
     push_speed: float = 0.5
     """[m/s] bound of each horizontal velocity jump."""
+    load_prob: float = 0.0
+    """Probability per command that the trunk carries a horizontal load against the commanded motion
+    (0: legged_gym's task, no load)."""
+    load_range: tuple[float, float] = (0.0, 60.0)
+    """[N] magnitude of that load, uniform in this range (the 11 kg box's friction at mu 0.5 is 54 N)."""
     fall_tilt_rad: float = 1.0
     min_height: float = 0.15
     """[m] trunk origin below this height is a fall."""
@@ -114,6 +123,10 @@ class LocomotionTaskConfig:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
         if self.friction_range[0] <= 0 or self.friction_range[1] < self.friction_range[0]:
             raise ValueError(f"friction_range must be (low, high) with 0 < low <= high, got {self.friction_range!r}")
+        if not 0.0 <= self.load_prob <= 1.0:
+            raise ValueError(f"load_prob must be in [0, 1], got {self.load_prob!r}")
+        if not 0.0 <= self.load_range[0] <= self.load_range[1]:
+            raise ValueError(f"load_range [N] must be (low, high) with 0 <= low <= high, got {self.load_range!r}")
         if not -5.0 < self.payload_range[0] <= self.payload_range[1]:
             raise ValueError(f"payload_range [kg] must be (low, high) with -5 < low <= high (the trunk is 5.2 kg), "
                              f"got {self.payload_range!r}")
@@ -157,6 +170,10 @@ class LocomotionTask:
         dev = self.tdevice
         self.commands_t = torch.zeros(n, 3, device=dev)
         self.commands = wp.from_torch(self.commands_t, dtype=wp.vec3)
+        self.load_t = torch.zeros(n, device=dev)
+        """[N] magnitude of each robot's horizontal load (module docstring), drawn with its command."""
+        self._body_f_t = torch.zeros(n, BODIES_PER_ROBOT, 6, device=dev)
+        self._body_f = wp.from_torch(self._body_f_t.view(-1, 6), dtype=wp.spatial_vector)
         self.actions_t = torch.zeros(n, ACTION_DIM, device=dev)
         self.last_action_t = torch.zeros(n, ACTION_DIM, device=dev)
         self.targets_t = torch.zeros(n, ACTION_DIM, device=dev)
@@ -251,6 +268,25 @@ class LocomotionTask:
         zero = torch.rand(k, generator=self.generator, device=self.tdevice) < self.cfg.zero_command_prob
         c[zero] = 0.0
         self.commands_t[mask] = c
+        if self.cfg.load_prob == 0.0:  # no draws: the unloaded task's random stream stays as it was
+            return
+        lo, hi = self.cfg.load_range
+        loaded = torch.rand(k, generator=self.generator, device=self.tdevice) < self.cfg.load_prob
+        self.load_t[mask] = torch.where(loaded, self._uniform(k, lo, hi), torch.zeros(k, device=self.tdevice))
+
+    def load_force(self) -> torch.Tensor:
+        """[N, 3] world-frame force [N] on each trunk now: ``load_t`` against the commanded planar
+        velocity, rotated by the trunk's heading (zero below a 0.1 m/s planar command)."""
+        rot = self.body_q[:, 0, 3:7]
+        c = torch.zeros(self.num_envs, 3, device=self.tdevice)
+        c[:, :2] = self.commands_t[:, :2]
+        heading = _quat_rotate(rot, torch.tensor([1.0, 0.0, 0.0], device=self.tdevice).expand_as(c))
+        yaw = torch.atan2(heading[:, 1], heading[:, 0])
+        cos, sin = torch.cos(yaw), torch.sin(yaw)
+        speed = c[:, :2].norm(dim=-1)
+        d = torch.stack([cos * c[:, 0] - sin * c[:, 1], sin * c[:, 0] + cos * c[:, 1], torch.zeros_like(cos)], -1)
+        d = d / speed.clamp(min=1e-6).unsqueeze(-1)
+        return -(self.load_t * (speed > 0.1)).unsqueeze(-1) * d
 
     def reset_envs(self, mask: torch.Tensor) -> None:
         """Put the robots in ``mask`` [N] (bool) at their origin with a random heading, the legs near the
@@ -304,12 +340,17 @@ class LocomotionTask:
                   inputs=[self._wp["actions"], self._all, wp.vec3(*p.standing_pose), cfg.action_scale, ACTION_CLIP],
                   outputs=[self._wp["targets"], self._wp["last_action"]])
         s0, s1 = self.state_0, self.state_1
+        loaded = cfg.load_prob > 0.0
+        if loaded:  # held over the policy step, applied at the trunk's centre of mass
+            self._body_f_t[:, 0, :3] = self.load_force()
         for _ in range(cfg.decimation):
             wp.launch(joint_pd, dim=(self.num_envs, ACTION_DIM), device=self.device,
                       inputs=[s0.joint_q, s0.joint_qd, self._wp["targets"], self.leg_q, self.leg_dof, cfg.kp, cfg.kd,
                               p.torque_limit_hip, p.torque_limit_knee],
                       outputs=[self._wp["torques"], self.control.joint_f])
             s0.clear_forces()
+            if loaded:
+                wp.copy(s0.body_f, self._body_f)
             self.solver.step(s0, s1, self.control, None, cfg.sim_dt)
             s0, s1 = s1, s0
         if s0 is not self.state_0:

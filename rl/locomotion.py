@@ -68,6 +68,14 @@ class LocomotionTrainConfig:
     """Actor and critic widths (ELU)."""
     push_speed: float = 0.5
     """[m/s] random pushes (physics.locomotion.LocomotionTaskConfig.push_speed; 0: none)."""
+    load_prob: float = 0.5
+    """Probability per command of a horizontal load on the trunk against the commanded motion, as a
+    pushed box's friction (physics.locomotion.LocomotionTaskConfig.load_prob; 0: none)."""
+    load_max: float = 60.0
+    """[N] that load is uniform in [0, load_max] (the 11 kg box's friction at mu 0.5 is 54 N)."""
+    critic_warmup: int = 20
+    """With --init-policy: iterations at the start that train the critic only (the loaded actor is
+    kept), so that the first policy updates see a fitted value function."""
     out: str = "runs/locomotion"
     """Run folder: checkpoint, exported policy, curves."""
     resume: str = ""
@@ -94,7 +102,11 @@ class LocomotionTrainConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and lo < v <= hi):
                 raise ValueError(f"{name} must be a number in ({lo:g}, {hi:g}], got {v!r}")
-        for name in ("value_coef", "entropy_coef", "push_speed"):
+        if not (isinstance(self.load_prob, (int, float)) and 0.0 <= self.load_prob <= 1.0):
+            raise ValueError(f"load_prob must be a number in [0, 1], got {self.load_prob!r}")
+        if not isinstance(self.critic_warmup, int) or self.critic_warmup < 0:
+            raise ValueError(f"critic_warmup must be an integer >= 0, got {self.critic_warmup!r}")
+        for name in ("value_coef", "entropy_coef", "push_speed", "load_max"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
@@ -180,7 +192,9 @@ class LocomotionPPO:
         out.update({f"r_{k}": v / T for k, v in terms_sum.items()})
         return out
 
-    def update(self) -> dict[str, float]:
+    def update(self, critic_only: bool = False) -> dict[str, float]:
+        """One PPO update on the last rollout; ``critic_only``: the value loss alone (the actor and its
+        log-std untouched, the learning rate not adapted)."""
         cfg, b = self.cfg, self.buf
         adv, returns = compute_gae(b["rewards"].unsqueeze(-1), b["values"], b["dones"], b["bootstrap"],
                                    self.last_values, cfg.gamma, cfg.lam)
@@ -213,14 +227,17 @@ class LocomotionPPO:
                 ret = flat["returns"][idx]
                 value_loss = torch.max((v - ret).square(), (v_clip - ret).square()).mean()
                 entropy = gaussian_entropy(self.net.log_std).mean()
-                loss = policy_loss + cfg.value_coef * value_loss - cfg.entropy_coef * entropy
+                loss = cfg.value_coef * value_loss if critic_only else \
+                    policy_loss + cfg.value_coef * value_loss - cfg.entropy_coef * entropy
                 raise_if_nonfinite({"loss": float(loss.detach())}, f"locomotion update, iteration {self.iteration + 1}")
                 self.opt.zero_grad(set_to_none=True)
                 loss.backward()
                 nn.utils.clip_grad_norm_(self.net.parameters(), cfg.max_grad_norm)
                 self.opt.step()
                 kl_v = float(kl)
-                if kl_v > 2.0 * cfg.desired_kl:
+                if critic_only:
+                    pass
+                elif kl_v > 2.0 * cfg.desired_kl:
                     self.lr = max(1e-5, self.lr / 1.5)
                 elif kl_v < 0.5 * cfg.desired_kl:
                     self.lr = min(1e-2, self.lr * 1.5)
@@ -284,7 +301,8 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
     if cfg.torch_threads:
         torch.set_num_threads(cfg.torch_threads)
     task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
-                                                push_speed=cfg.push_speed)
+                                                push_speed=cfg.push_speed, load_prob=cfg.load_prob,
+                                                load_range=(0.0, cfg.load_max))
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     t_build = time.time()
@@ -317,7 +335,8 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
     rows = []
     for it in range(first, first + iterations):
         roll = ppo.collect()
-        upd = ppo.update()
+        warmup = bool(cfg.init_policy) and it - first < cfg.critic_warmup
+        upd = ppo.update(critic_only=warmup) | {"critic_only": warmup}
         ppo.env_steps += per_iter
         ppo.iteration = it + 1
         row = {"iteration": it + 1, "env_steps": ppo.env_steps, "wall_s": round(wall_before + time.time() - t0, 2), **roll, **upd}

@@ -221,3 +221,65 @@ def _numpy_mlp(data, x):
         if i < layers - 1:
             x = np.where(x > 0, x, np.expm1(np.minimum(x, 0)))
     return x
+
+
+def test_the_training_load_adds_its_impulse_against_the_command():
+    """The horizontal load (load_prob, load_range): over one policy step of a robot in the air, the
+    robots' total linear momentum differs from the unloaded task's by exactly F dt, F of magnitude
+    load_t against the commanded planar velocity in the world frame; no load under 0.1 m/s."""
+    import newton
+
+    def one_step(load_prob):
+        t = LocomotionTask(LocomotionTaskConfig(num_envs=3, seed=3, push_speed=0.0, reset_joint_scale=(1.0, 1.0), reset_speed=0.0,
+                                                payload_range=(0.0, 0.0), load_prob=load_prob, load_range=(40.0, 40.0)))
+        t.reset()
+        t.commands_t[:] = torch.tensor([[0.5, 0.0, 0.0], [0.0, -0.3, 0.2], [0.05, 0.0, 0.8]])
+        t.joint_q[:, 2] += 1.0  # lifted 1 m: no ground contact within the step
+        newton.eval_fk(t.model, t.state_0.joint_q, t.state_0.joint_qd, t.state_0)
+        force = t.load_force().clone()
+        mass = torch.as_tensor(t.model.body_mass.numpy()).view(3, -1, 1)
+        p0 = (mass * t.body_qd[..., :3]).sum(1).clone()
+        t.simulate(torch.zeros(3, 12))
+        return (mass * t.body_qd[..., :3]).sum(1) - p0, force, t
+
+    dp_load, force, t = one_step(1.0)
+    dp_free, zero, _ = one_step(0.0)
+    assert torch.equal(t.load_t, torch.full((3,), 40.0))
+    np.testing.assert_allclose(force[:, :2].norm(dim=-1), [40.0, 40.0, 0.0], atol=1e-4)  # robot 2's 0.05 m/s: none
+    heading = torch.atan2(*reversed(_heading_xy(t).unbind(-1)))
+    cmd = t.commands_t[:, :2]
+    world = torch.stack([torch.cos(heading) * cmd[:, 0] - torch.sin(heading) * cmd[:, 1],
+                         torch.sin(heading) * cmd[:, 0] + torch.cos(heading) * cmd[:, 1]], -1)
+    cos = (force[:2, :2] * world[:2]).sum(-1) / (force[:2, :2].norm(dim=-1) * world[:2].norm(dim=-1))
+    np.testing.assert_allclose(cos, [-1.0, -1.0], atol=1e-4)
+    np.testing.assert_allclose((dp_load - dp_free).numpy(), (force * t.cfg.dt).numpy(), atol=2e-3)
+    assert torch.equal(zero, torch.zeros(3, 3))
+    with pytest.raises(ValueError, match="load_prob must be in \\[0, 1\\], got 1.5"):
+        LocomotionTaskConfig(load_prob=1.5)
+    with pytest.raises(ValueError, match="load_prob must be a number in \\[0, 1\\], got -0.1"):
+        LocomotionTrainConfig(load_prob=-0.1).validate()
+
+
+def _heading_xy(t):
+    from physics.locomotion import _quat_rotate
+
+    rot = t.body_q[:, 0, 3:7]
+    return _quat_rotate(rot, torch.tensor([1.0, 0.0, 0.0]).expand(rot.shape[0], 3))[:, :2]
+
+
+def test_critic_warmup_keeps_the_loaded_actor(trained, tmp_path):
+    """--init-policy with critic_warmup >= the run's iterations: the exported actor is the loaded one,
+    weight for weight, while the critic has trained."""
+    src, _ = trained
+    cfg = LocomotionTrainConfig(num_envs=4, total_steps=4 * 8 * 2, steps_per_env=8, mini_batches=2, epochs=2, hidden_dims="32,16",
+                                init_policy=str(src / "policy.npz"), critic_warmup=2, load_prob=0.5, out=str(tmp_path / "w"), progress=False)
+    train_locomotion(cfg)
+    before, after = np.load(src / "policy.npz"), np.load(tmp_path / "w" / "policy.npz")
+    for k in ("w0", "b0", "w1", "b1", "w2", "b2"):
+        np.testing.assert_array_equal(before[k], after[k])
+    rows = [json.loads(line) for line in (tmp_path / "w" / "curves.jsonl").read_text().splitlines()]
+    assert [r["critic_only"] for r in rows] == [True, True] and rows[-1]["value_loss"] > 0
+    ckpt = torch.load(tmp_path / "w" / "checkpoint.pt", weights_only=False)
+    assert ckpt["task_config"]["load_prob"] == 0.5 and ckpt["task_config"]["load_range"] == (0.0, 60.0)
+    fresh = LocomotionPPO(cfg, LocomotionTask(LocomotionTaskConfig(num_envs=4)))  # the run's initial critic (same seed)
+    assert not torch.equal(fresh.net.state_dict()["critic.0.weight"], ckpt["net"]["critic.0.weight"])
