@@ -7,7 +7,7 @@ locomotion layer apply exactly F_des: u = v + tau/m (F_des + l).
 
 Information used by the follower (robot 1) only: the box's velocity at its contact point and
 the box's yaw rate (local sensing at the contact), the direction to the box centre (its o_obj),
-its own base-frame velocity and its own locomotion load estimate (proprioception). Nothing about
+its own base-frame velocity, its own locomotion load estimate and tilt (proprioception). Nothing about
 the goal, nothing from the leader.
 """
 
@@ -61,7 +61,8 @@ class ForceFeedbackFollower:
         fx, fy, tz = follower_push_unclipped(self.gains, v_c[:, 0], v_c[:, 1], w_obj, n[:, 0], n[:, 1])
         force = clip_norm(torch.stack([fx, fy], -1), self.gains.force_cap)
         torque = tz.clamp(-self.gains.torque_cap, self.gains.torque_cap)
-        return torch.cat([force, torque[:, None]], -1)
+        relief = self.gains.tilt_relief(env.robot_tilt[:, self.robot])  # own IMU: stop pushing while tipping
+        return torch.cat([force, torque[:, None]], -1) * relief[:, None]
 
     def command(self, env) -> torch.Tensor:
         """Velocity command [N, 3] that makes the locomotion layer apply :meth:`push`."""

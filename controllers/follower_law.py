@@ -26,6 +26,7 @@ follower's own base-frame velocity; l (3): its load estimate; clip_c: norm clip 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from controllers.options import StrictOptions
@@ -38,7 +39,12 @@ class FollowerGains(StrictOptions):
     force_gain k_f [N s/m]: push force per unit of sensed contact velocity (Wang & Schwager's k);
     contact_force f_c [N]: constant push toward the object centre that keeps a free contact closed;
     force_cap [N]: largest push (below the traction limit, so the leader keeps authority);
-    torque_gain k_t [N m s/rad]: yaw torque per unit of sensed object yaw rate; torque_cap [N m].
+    torque_gain k_t [N m s/rad]: yaw torque per unit of sensed object yaw rate; torque_cap [N m];
+    relief_tilt_start, relief_tilt_end [rad]: tilt relief, a reflex on the follower's own IMU (the
+    angle between its trunk's up axis and the vertical): the push is scaled by
+    clip((relief_tilt_end - tilt) / (relief_tilt_end - relief_tilt_start), 0, 1), so a follower
+    that starts to tip stops pushing (both 0: off; a robot that cannot tip, ``base``, is never
+    relieved). The leader's model of the follower assumes the full push.
 
     Defaults are the ``base`` robot's; :data:`ROBOT_FOLLOWER_GAINS` holds each robot model's.
     """
@@ -48,13 +54,28 @@ class FollowerGains(StrictOptions):
     force_cap: float = 60.0
     torque_gain: float = 5.0
     torque_cap: float = 8.0
+    relief_tilt_start: float = 0.0
+    relief_tilt_end: float = 0.0
 
     option_noun = "follower gain"
     positive = ("force_cap", "torque_cap")
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        a, b = self.relief_tilt_start, self.relief_tilt_end
+        if (a, b) != (0.0, 0.0) and not a < b <= math.pi / 2:
+            raise ValueError(f"relief_tilt_start < relief_tilt_end <= pi/2 [rad] (or both 0: off), got {a!r} and {b!r}")
+
+    def tilt_relief(self, tilt):
+        """Scale [0, 1] of the push at ``tilt`` [rad] (a tensor), 1 where relief is off."""
+        if self.relief_tilt_end == 0.0:
+            return tilt * 0.0 + 1.0
+        return ((self.relief_tilt_end - tilt) / (self.relief_tilt_end - self.relief_tilt_start)).clamp(0.0, 1.0)
 
 
-LEGGED_FOLLOWER_GAINS = FollowerGains(force_gain=200.0, contact_force=60.0, force_cap=80.0, torque_gain=0.0)
+
+LEGGED_FOLLOWER_GAINS = FollowerGains(force_gain=200.0, contact_force=60.0, force_cap=80.0, torque_gain=0.0,
+                                      relief_tilt_start=math.radians(8.0), relief_tilt_end=math.radians(20.0))
 """The follower's gains on the legged robot (``EnvConfig(robot="legged")``), chosen by measurement
 (2026-12-18, AMD EPYC, lf_mpc, legged, attached, one_goal; docs/results.md, "transfer", and the
 sweep in docs/results/transfer_cpu_2026-12-18_legged_follower/). With the ``base`` gains the
@@ -68,7 +89,14 @@ f_c 60: 0.93 (100 trials, seed 0); f_c 50: 0.95 / 0.95 / 0.90 (20 trials, seeds 
 (100 trials, seed 0, every failure stalled 0.65-0.68 m short); f_c 40: 0.95 / 0.80 / 1.00;
 f_c 30: 0.80 / 0.55; low-pass filters on the follower's velocity and load only added falls. The
 leader's model of the follower uses the same gains; it assumes the uncapped linear law, which
-overestimates the push above 0.1 m/s of box speed (a stated model error, corrected by re-planning)."""
+overestimates the push above 0.1 m/s of box speed (a stated model error, corrected by re-planning).
+
+Tilt relief 8-20 deg (2026-12-18, docs/results/transfer_cpu_2026-12-18_tilt_relief/): on two goals
+in attached contact the latched follower, pushing hard while the leader turns the composite,
+tipped in 25-40 % of episodes (SR<0.65 0.15-0.20). Fading its push out between 8 and 20 deg of its
+own tilt: two goals 0.50 / 0.75 (20 trials, seeds 0 / 1) and 0.50 (40 trials, seed 2, held out),
+falls 5-7.5 %; one goal at 100 trials 0.92 (seed 1; 0.92 without) and 0.87 (seed 2; 0.90
+without), falls 1-2 % (2-6 % without)."""
 
 ROBOT_FOLLOWER_GAINS = {"base": FollowerGains(), "legged": LEGGED_FOLLOWER_GAINS}
 """The follower's default gains per robot model (``EnvConfig.robot``); explicit gains override them."""

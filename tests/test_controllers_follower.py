@@ -26,6 +26,47 @@ def test_gain_validation_lists_valid_names():
         FollowerGains.create(gain=1.0)
 
 
+def test_tilt_relief_by_hand():
+    """The push scale: 1 up to relief_tilt_start, 0 from relief_tilt_end, linear between; off (1) at
+    the base gains; bad bounds refused with both values."""
+    g = FollowerGains(relief_tilt_start=0.1, relief_tilt_end=0.3)
+    scale = g.tilt_relief(torch.tensor([0.0, 0.1, 0.2, 0.25, 0.3, 0.6]))
+    np.testing.assert_allclose(scale.numpy(), [1.0, 1.0, 0.5, 0.25, 0.0, 0.0], atol=1e-6)
+    assert torch.equal(FollowerGains().tilt_relief(torch.tensor([0.0, 1.0])), torch.ones(2))
+    with pytest.raises(ValueError, match="relief_tilt_start < relief_tilt_end <= pi/2 .*got 0.3 and 0.1"):
+        FollowerGains(relief_tilt_start=0.3, relief_tilt_end=0.1)
+
+
+def test_a_tipping_follower_stops_pushing():
+    """The follower's push on the legged robot, from the same box state, with its IMU tilt read as
+    0, midway through the legged relief band and past it: full, half and no push."""
+    from controllers.follower_law import LEGGED_FOLLOWER_GAINS as g
+
+    env = make_env(robot="legged", scenario="one_goal", contact="attached")
+    env.reset()
+    follower = ForceFeedbackFollower()
+    follower.reset(env)
+
+    class Tilted:  # the environment, with robot 1's tilt replaced
+        def __init__(self, tilt):
+            self.tilt = tilt
+
+        def __getattr__(self, name):
+            return getattr(env, name)
+
+        @property
+        def robot_tilt(self):
+            t = env.robot_tilt.clone()
+            t[:, 1] = self.tilt
+            return t
+
+    full = follower.push(Tilted(0.0))
+    assert float(full[0, :2].norm()) == pytest.approx(g.contact_force, rel=0.05)  # at rest: the contact push
+    half = follower.push(Tilted(0.5 * (g.relief_tilt_start + g.relief_tilt_end)))
+    torch.testing.assert_close(half, 0.5 * full)
+    assert torch.equal(follower.push(Tilted(g.relief_tilt_end + 0.01)), torch.zeros_like(full))
+
+
 def _command_world(env, follower) -> np.ndarray:
     cmd = follower.command(env)[0]
     yaw = float(env.robot_pose[0, 1, 2])
@@ -86,9 +127,10 @@ def test_follower_gains_follow_the_robot_model_unless_given():
 
 def test_lf_mpc_moves_the_box_on_legs_in_attached_contact():
     """lf_mpc on the legged robots, attached contact, two seeded one-goal episodes of 20 s: with the
-    legged follower gains the composite ends at the NMPC's stand-off (measured 0.60 and 0.62 m from
-    the goal after starting 1.77 and 1.68 m away); with the base gains the same two ended at 0.80
-    and 1.06 m (the follower pushed only once the box moved; docs/results.md, "transfer")."""
+    legged follower gains the composite ends at the NMPC's stand-off (measured 0.598 and 0.605 m from
+    the goal after starting 1.77 and 1.68 m away; 0.60 and 0.62 before the tilt relief); with the
+    base gains the same two ended at 0.80 and 1.06 m (the follower pushed only once the box moved;
+    docs/results.md, "transfer")."""
     from colf_mb.evaluation import correct_goal_distance, evaluate
     from controllers.lf_mpc import LfMPC
 
