@@ -84,7 +84,9 @@ class LocomotionTrainConfig:
     and the run's folder is written (curves appended)."""
     init_policy: str = ""
     """An exported policy.npz whose actor starts this run (a fresh critic, optimiser and step count; the
-    widths must match hidden_dims). Set init_std near that run's last action_std (its curves), e.g. 0.5."""
+    widths must match hidden_dims). Set init_std near that run's last action_std (its curves), e.g. 0.4, and
+    lr low, e.g. 1e-4: Adam's first steps move every actor weight by about lr, and at 1e-3 the first
+    update after the critic warm-up had a KL of 14 (docs/physics.md, "Learned locomotion")."""
     torch_threads: int = 0
     """torch CPU threads (0: torch's default)."""
     progress: bool = True
