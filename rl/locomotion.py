@@ -116,6 +116,9 @@ class LocomotionTrainConfig:
             raise ValueError(f"torch_threads must be an integer >= 0 (0: torch's default), got {self.torch_threads!r}")
         if self.init_policy and self.resume:
             raise ValueError("give --init-policy or --resume, not both (--resume continues a run with its own network)")
+        if self.init_policy and not Path(self.init_policy).is_file():
+            raise ValueError(f"--init-policy {self.init_policy!r} does not exist; give the policy.npz "
+                             "of a train-locomotion run folder")
         if self.time_budget_s < 0:
             raise ValueError(f"time_budget_s must be >= 0, got {self.time_budget_s!r}")
         self.widths()

@@ -212,6 +212,8 @@ def test_a_run_starts_from_an_exported_policy(trained, tmp_path):
         load_actor(ppo, tmp_path / "none.npz")
     with pytest.raises(ValueError, match="--init-policy or --resume, not both"):
         LocomotionTrainConfig(init_policy="a.npz", resume="b.pt").validate()
+    with pytest.raises(ValueError, match="--init-policy '.*none.npz' does not exist; give the policy.npz of a train-locomotion run"):
+        LocomotionTrainConfig(init_policy=str(tmp_path / "none.npz")).validate()  # at parsing, before the task is built
 
 
 def _numpy_mlp(data, x):
