@@ -49,6 +49,7 @@ from physics import legged
 from physics.config import MUJOCO_BACKENDS, check_choice
 from physics.legged import BODIES_PER_ROBOT, LEG_JOINTS, LeggedRobot, LeggedRobotParams
 from physics.locomotion_policy import ACTION_CLIP, ACTION_DIM, OBS_DIM, joint_pd, locomotion_observation, policy_targets
+from physics.observations import yaw_from_quat
 
 Q_PER_ROBOT, DOF_PER_ROBOT = 7 + LEG_JOINTS, 6 + LEG_JOINTS
 
@@ -277,13 +278,10 @@ class LocomotionTask:
     def load_force(self) -> torch.Tensor:
         """[N, 3] world-frame force [N] on each trunk now: ``load_t`` against the commanded planar
         velocity, rotated by the trunk's heading (zero below a 0.1 m/s planar command)."""
-        rot = self.body_q[:, 0, 3:7]
-        c = torch.zeros(self.num_envs, 3, device=self.tdevice)
-        c[:, :2] = self.commands_t[:, :2]
-        heading = _quat_rotate(rot, torch.tensor([1.0, 0.0, 0.0], device=self.tdevice).expand_as(c))
-        yaw = torch.atan2(heading[:, 1], heading[:, 0])
+        yaw = yaw_from_quat(self.body_q[:, 0, 3:7])
         cos, sin = torch.cos(yaw), torch.sin(yaw)
-        speed = c[:, :2].norm(dim=-1)
+        c = self.commands_t[:, :2]
+        speed = c.norm(dim=-1)
         d = torch.stack([cos * c[:, 0] - sin * c[:, 1], sin * c[:, 0] + cos * c[:, 1], torch.zeros_like(cos)], -1)
         d = d / speed.clamp(min=1e-6).unsqueeze(-1)
         return -(self.load_t * (speed > 0.1)).unsqueeze(-1) * d

@@ -240,12 +240,11 @@ class LocomotionPPO:
                 nn.utils.clip_grad_norm_(self.net.parameters(), cfg.max_grad_norm)
                 self.opt.step()
                 kl_v = float(kl)
-                if critic_only:
-                    pass
-                elif kl_v > 2.0 * cfg.desired_kl:
-                    self.lr = max(1e-5, self.lr / 1.5)
-                elif kl_v < 0.5 * cfg.desired_kl:
-                    self.lr = min(1e-2, self.lr * 1.5)
+                if not critic_only:  # the warm-up leaves the learning rate as it is
+                    if kl_v > 2.0 * cfg.desired_kl:
+                        self.lr = max(1e-5, self.lr / 1.5)
+                    elif kl_v < 0.5 * cfg.desired_kl:
+                        self.lr = min(1e-2, self.lr * 1.5)
                 for g in self.opt.param_groups:
                     g["lr"] = self.lr
                 log["policy_loss"] += float(policy_loss.detach())

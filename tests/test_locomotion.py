@@ -231,6 +231,8 @@ def test_the_training_load_adds_its_impulse_against_the_command():
     load_t against the commanded planar velocity in the world frame; no load under 0.1 m/s."""
     import newton
 
+    from physics.observations import yaw_from_quat
+
     def one_step(load_prob):
         t = LocomotionTask(LocomotionTaskConfig(num_envs=3, seed=3, push_speed=0.0, reset_joint_scale=(1.0, 1.0), reset_speed=0.0,
                                                 payload_range=(0.0, 0.0), load_prob=load_prob, load_range=(40.0, 40.0)))
@@ -248,7 +250,7 @@ def test_the_training_load_adds_its_impulse_against_the_command():
     dp_free, zero, _ = one_step(0.0)
     assert torch.equal(t.load_t, torch.full((3,), 40.0))
     np.testing.assert_allclose(force[:, :2].norm(dim=-1), [40.0, 40.0, 0.0], atol=1e-4)  # robot 2's 0.05 m/s: none
-    heading = torch.atan2(*reversed(_heading_xy(t).unbind(-1)))
+    heading = yaw_from_quat(t.body_q[:, 0, 3:7])
     cmd = t.commands_t[:, :2]
     world = torch.stack([torch.cos(heading) * cmd[:, 0] - torch.sin(heading) * cmd[:, 1],
                          torch.sin(heading) * cmd[:, 0] + torch.cos(heading) * cmd[:, 1]], -1)
@@ -260,13 +262,6 @@ def test_the_training_load_adds_its_impulse_against_the_command():
         LocomotionTaskConfig(load_prob=1.5)
     with pytest.raises(ValueError, match="load_prob must be a number in \\[0, 1\\], got -0.1"):
         LocomotionTrainConfig(load_prob=-0.1).validate()
-
-
-def _heading_xy(t):
-    from physics.locomotion import _quat_rotate
-
-    rot = t.body_q[:, 0, 3:7]
-    return _quat_rotate(rot, torch.tensor([1.0, 0.0, 0.0]).expand(rot.shape[0], 3))[:, :2]
 
 
 def test_critic_warmup_keeps_the_loaded_actor(trained, tmp_path):
