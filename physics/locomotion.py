@@ -5,7 +5,8 @@ The task follows legged_gym / Isaac Lab's flat-ground velocity tracking (Rudin e
 (:mod:`physics.legged`, ``go1_class.xml``) per environment on flat ground, no box.
 
 - **Command** (vx, vy [m/s] base frame, wz [rad/s]): uniform in +-``command_range``, a zero command
-  with probability ``zero_command_prob``; resampled every ``command_resample_s``.
+  with probability ``zero_command_prob``, else a turn in place (vx = vy = 0, wz unchanged) with
+  probability ``turn_prob``; resampled every ``command_resample_s``.
 - **Observation** (``OBS_DIM`` = 48, kernel :func:`physics.locomotion_policy.locomotion_observation`,
   shared with the deployed controller): base-frame linear velocity x 2, base-frame angular velocity x 0.25, gravity
   in the base frame, command x (2, 2, 0.25), joint positions minus the standing pose, joint
@@ -75,6 +76,10 @@ class LocomotionTaskConfig:
     """[m/s, m/s, rad/s] commands are uniform in +-these (covers the tracking targets 0.5 forward, 0.3
     sideways, 0.8 rad/s)."""
     zero_command_prob: float = 0.1
+    turn_prob: float = 0.0
+    """Probability per non-zero command that it turns in place: vx = vy = 0, wz kept (uniform commands
+    almost never ask for that: a planar command under 0.1 m/s comes 1.6 % of the time; 0: legged_gym's
+    sampling, no extra draws)."""
     action_scale: float = 0.25
     """[rad] joint target offset per unit action."""
     kp: float = 20.0
@@ -124,8 +129,9 @@ class LocomotionTaskConfig:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
         if self.friction_range[0] <= 0 or self.friction_range[1] < self.friction_range[0]:
             raise ValueError(f"friction_range must be (low, high) with 0 < low <= high, got {self.friction_range!r}")
-        if not 0.0 <= self.load_prob <= 1.0:
-            raise ValueError(f"load_prob must be in [0, 1], got {self.load_prob!r}")
+        for name in ("zero_command_prob", "turn_prob", "load_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
         if not 0.0 <= self.load_range[0] <= self.load_range[1]:
             raise ValueError(f"load_range [N] must be (low, high) with 0 <= low <= high, got {self.load_range!r}")
         if not -5.0 < self.payload_range[0] <= self.payload_range[1]:
@@ -268,6 +274,9 @@ class LocomotionTask:
         c = (2.0 * torch.rand(k, 3, generator=self.generator, device=self.tdevice) - 1.0) * rng
         zero = torch.rand(k, generator=self.generator, device=self.tdevice) < self.cfg.zero_command_prob
         c[zero] = 0.0
+        if self.cfg.turn_prob > 0.0:  # no draws at 0: legged_gym's random stream stays as it was
+            turn = torch.rand(k, generator=self.generator, device=self.tdevice) < self.cfg.turn_prob
+            c[turn & ~zero, :2] = 0.0
         self.commands_t[mask] = c
         if self.cfg.load_prob == 0.0:  # no draws: the unloaded task's random stream stays as it was
             return

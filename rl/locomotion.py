@@ -71,6 +71,9 @@ class LocomotionTrainConfig:
     load_prob: float = 0.5
     """Probability per command of a horizontal load on the trunk against the commanded motion, as a
     pushed box's friction (physics.locomotion.LocomotionTaskConfig.load_prob; 0: none)."""
+    turn_prob: float = 0.0
+    """Probability per non-zero command that it is a turn in place (vx = vy = 0;
+    physics.locomotion.LocomotionTaskConfig.turn_prob; 0: commands uniform in the whole box, as legged_gym)."""
     load_max: float = 60.0
     """[N] that load is uniform in [0, load_max] (the 11 kg box's friction at mu 0.5 is 54 N)."""
     critic_warmup: int = 20
@@ -104,8 +107,10 @@ class LocomotionTrainConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and lo < v <= hi):
                 raise ValueError(f"{name} must be a number in ({lo:g}, {hi:g}], got {v!r}")
-        if not (isinstance(self.load_prob, (int, float)) and 0.0 <= self.load_prob <= 1.0):
-            raise ValueError(f"load_prob must be a number in [0, 1], got {self.load_prob!r}")
+        for name in ("load_prob", "turn_prob"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0.0 <= v <= 1.0):
+                raise ValueError(f"{name} must be a number in [0, 1], got {v!r}")
         if not isinstance(self.critic_warmup, int) or self.critic_warmup < 0:
             raise ValueError(f"critic_warmup must be an integer >= 0, got {self.critic_warmup!r}")
         for name in ("value_coef", "entropy_coef", "push_speed", "load_max"):
@@ -305,7 +310,7 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
     if cfg.torch_threads:
         torch.set_num_threads(cfg.torch_threads)
     task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
-                                                push_speed=cfg.push_speed, load_prob=cfg.load_prob,
+                                                push_speed=cfg.push_speed, load_prob=cfg.load_prob, turn_prob=cfg.turn_prob,
                                                 load_range=(0.0, cfg.load_max))
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)

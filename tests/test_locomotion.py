@@ -280,3 +280,37 @@ def test_critic_warmup_keeps_the_loaded_actor(trained, tmp_path):
     assert ckpt["task_config"]["load_prob"] == 0.5 and ckpt["task_config"]["load_range"] == (0.0, 60.0)
     fresh = LocomotionPPO(cfg, LocomotionTask(LocomotionTaskConfig(num_envs=4)))  # the run's initial critic (same seed)
     assert not torch.equal(fresh.net.state_dict()["critic.0.weight"], ckpt["net"]["critic.0.weight"])
+
+
+def _sampled_commands(n, **cfg):
+    """Draw n commands with LocomotionTask's own sampler on a bare holder (no MuJoCo scene needed)."""
+    from types import SimpleNamespace
+
+    holder = SimpleNamespace(cfg=LocomotionTaskConfig(**cfg), generator=torch.Generator().manual_seed(7), tdevice="cpu",
+                             commands_t=torch.zeros(n, 3), load_t=torch.zeros(n))
+    LocomotionTask._resample_commands(holder, torch.ones(n, dtype=torch.bool))
+    return holder.commands_t, holder.generator
+
+
+def test_turn_in_place_commands_keep_the_yaw_rate():
+    """turn_prob: that share of the non-zero commands turns in place (vx = vy = 0, wz still uniform in
+    +-1 rad/s); at 0 the sampler draws exactly legged_gym's numbers (the same stream as before)."""
+    n = 4000
+    c, _ = _sampled_commands(n, zero_command_prob=0.1, turn_prob=0.5)
+    planar_zero = (c[:, :2] == 0).all(-1)
+    zero = (c == 0).all(-1)
+    turning = planar_zero & ~zero
+    assert abs(zero.float().mean().item() - 0.1) < 0.02
+    assert abs(turning.float().mean().item() - 0.45) < 0.03  # 0.9 x 0.5
+    assert abs(c[turning, 2].abs().mean().item() - 0.5) < 0.03  # |wz| uniform in [0, 1]
+    assert (c[~planar_zero, :2] != 0).all()
+    c0, g0 = _sampled_commands(n, zero_command_prob=0.1, turn_prob=0.0)
+    ref = torch.Generator().manual_seed(7)
+    expected = (2.0 * torch.rand(n, 3, generator=ref) - 1.0) * torch.tensor([1.0, 0.5, 1.0])
+    expected[torch.rand(n, generator=ref) < 0.1] = 0.0
+    assert torch.equal(c0, expected)
+    assert torch.equal(torch.rand(5, generator=g0), torch.rand(5, generator=ref))  # no extra draws
+    with pytest.raises(ValueError, match="turn_prob must be in \\[0, 1\\], got 1.2"):
+        LocomotionTaskConfig(turn_prob=1.2)
+    with pytest.raises(ValueError, match="turn_prob must be a number in \\[0, 1\\], got -0.5"):
+        LocomotionTrainConfig(turn_prob=-0.5).validate()
