@@ -33,6 +33,23 @@ after 10 QPs the solve is retried by ``cold_retry_solver`` (IPOPT) from the same
 both statuses are reported (``warm_retries`` in ``stats()``)."""
 
 
+LEGGED_LEADER_WEIGHTS = {"w_yaw": 4.0, "terminal_yaw": 20.0}
+"""The leader NMPC's yaw weights on the legged robot (``EnvConfig(robot="legged")``), in place of
+:class:`controllers.nmpc.NMPCOptions`' 1 and 5. Chosen by measurement (2026-12-18, AMD EPYC, legged,
+attached, one_goal, seed 2; docs/results.md, "transfer", and
+docs/results/transfer_cpu_2026-12-18_lf_mpc_yaw/). On legs the follower has no yaw-torque term
+(:data:`controllers.follower_law.LEGGED_FOLLOWER_GAINS`) and the leader pushes at its lateral
+offset, so the composite turned away from the line to the goal (counter-clockwise in 87 of 100
+trials); a box face more than acos(0.595 / 0.65) = 23.7 deg off that line touches the 0.3 m landmark
+before its centre is within 0.65 m, and 8 of the 14 failures stopped against it there (within 3 mm
+of that contact distance). Median final misalignment, 40 trials: 12.8 deg with 1 and 5, 3.4 deg with
+4 and 20 (SR<0.65 0.975 -> 1.00, falls 0 -> 1), 6.5 deg with 10 and 50 (11 falls: the twist tips
+the latched robots)."""
+
+ROBOT_LEADER_WEIGHTS = {"base": {}, "legged": LEGGED_LEADER_WEIGHTS}
+"""NMPC options per robot model (``EnvConfig.robot``) that the leader uses unless given in ``options``."""
+
+
 def nmpc_options(solver: str, horizon: int, dt: float, extra: dict | None) -> NMPCOptions:
     """NMPCOptions from the common arguments; unknown or bad values raise listing valid ones."""
     return NMPCOptions.create(solver=solver, horizon=horizon, dt=dt, **(extra or {}))
@@ -53,8 +70,22 @@ class LfMPC(PushController):
                  follower_gains: FollowerGains | None = None, approach: ApproachConfig | None = None):
         if solver == "osqp_sqp":
             options = {**OSQP_SQP_LEADER_DEFAULTS, **(options or {})}
+        self._given = (solver, horizon, dt, dict(options or {}))
         self.options = nmpc_options(solver, horizon, dt, options)
         super().__init__("leader", self.options.dt, approach, ForceFeedbackFollower(follower_gains))
+
+    def reset(self, env, env_ids=None) -> None:
+        """Bind the robot model's leader weights (:data:`ROBOT_LEADER_WEIGHTS`, under any given in
+        ``options``), then reset as every push controller does."""
+        robot = env.cfg.robot
+        if robot not in ROBOT_LEADER_WEIGHTS:
+            raise ValueError(f"no leader NMPC weights for robot model {robot!r}; valid: {sorted(ROBOT_LEADER_WEIGHTS)}")
+        solver, horizon, dt, given = self._given
+        options = nmpc_options(solver, horizon, dt, {**ROBOT_LEADER_WEIGHTS[robot], **given})
+        if options != self.options:
+            self.options = options
+            self._planners.clear()  # planners are built with the options
+        super().reset(env, env_ids)
 
     def make_planner(self, params):
         return RigidTransportNMPC("leader", params, self.options, self.follower.gains)

@@ -104,7 +104,8 @@ def test_follower_turns_toward_the_box_motion():
 
 def test_follower_gains_follow_the_robot_model_unless_given():
     """Gains=None binds the robot model's defaults at reset, for the follower and for the leader's
-    model of it (the NMPC is built per gains); explicit gains are kept; an unknown model is refused."""
+    model of it (the NMPC is built per gains), and the leader's yaw weights; explicit gains and
+    options are kept; an unknown model is refused."""
     from controllers.follower_law import LEGGED_FOLLOWER_GAINS, follower_gains_for
     from controllers.lf_mpc import LfMPC
 
@@ -120,9 +121,17 @@ def test_follower_gains_follow_the_robot_model_unless_given():
     assert controller.follower.reach == pytest.approx(env.robot_model.params.contact_reach)
     assert controller.planner_for(env, 0).follower_gains == LEGGED_FOLLOWER_GAINS
     assert given.follower.gains.contact_force == 7.0 and given.planner_for(env, 0).follower_gains.contact_force == 7.0
+    # the leader NMPC's yaw weights follow the robot model too, under any given in options
+    assert (controller.options.w_yaw, controller.options.terminal_yaw) == (4.0, 20.0)
+    assert controller.planner_for(env, 0).options.terminal_yaw == 20.0
+    explicit = LfMPC(options={"w_yaw": 2.0})
+    explicit.reset(env)
+    assert (explicit.options.w_yaw, explicit.options.terminal_yaw) == (2.0, 20.0)
     base = make_env(scenario="one_goal", contact="attached")
     controller.reset(base)
     assert controller.follower.gains == FollowerGains() and controller.planner_for(base, 0).follower_gains == FollowerGains()
+    assert (controller.options.w_yaw, controller.options.terminal_yaw) == (1.0, 5.0)
+    assert controller.planner_for(base, 0).options.terminal_yaw == 5.0
 
 
 def test_lf_mpc_moves_the_box_on_legs_in_attached_contact():
