@@ -257,6 +257,15 @@ class TransportEnv:
         return self._body_qd
 
     @property
+    def env_origins(self) -> torch.Tensor:
+        """[N, 3] [m] origin of each environment in the simulated Newton state (``state_0``), in which
+        every pose the environment reports is expressed: zero, one Newton world per environment (the
+        legged robots on the CPU tile the environments in one world instead, see
+        :class:`physics.legged_env.LeggedTransportEnv`). What renders ``state_0`` (the onboard cameras)
+        adds it to the poses it takes from ``body_q``."""
+        return torch.zeros(self.num_envs, 3, device=self.device)
+
+    @property
     def object_pose(self) -> torch.Tensor:
         """Box (x, y [m], yaw [rad]), shape [N, 3]."""
         q = self._body_q[:, 0]

@@ -285,6 +285,13 @@ class LeggedTransportEnv(TransportEnv):
         self._gather()
         return role, shape_env
 
+    @property
+    def env_origins(self) -> torch.Tensor:
+        """[N, 3] [m] origin of each environment in ``state_0``: the tile grid (``physics.legged.TILE_SPACING``
+        apart) on the CPU, where all environments share one Newton world; zero on CUDA."""
+        offsets = torch.as_tensor(self._offsets, device=self.device)
+        return torch.cat([offsets, torch.zeros(self.num_envs, 1, device=self.device)], 1)
+
     # bits of MuJoCo's contype / conaffinity (a pair collides when contype1 & conaffinity2 or
     # contype2 & conaffinity1 is nonzero)
     MASK_GROUND, MASK_BOX, MASK_ROBOT0, MASK_ROBOT1, MASK_SCENERY = 1, 2, 4, 8, 16

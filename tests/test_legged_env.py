@@ -242,3 +242,26 @@ def test_load_observer_senses_a_robot_pushed_while_it_stands():
     friction = 0.5 * 3.0 * 9.81
     assert float(load[1, 0]) > 40.0 and float(load[0, 0]) < -40.0, load
     assert float(load[0, 0] + load[1, 0]) == pytest.approx(-friction, abs=10.0), load
+
+
+def test_onboard_cameras_see_their_own_environment(env):
+    """On the CPU the environments are tiled in one Newton world (``TILE_SPACING`` apart) while every
+    pose is reported in its own environment's frame: each camera must render its own tile. Every shape a
+    camera of environment k sees is environment k's (or the shared ground), and the box placed in front
+    of robot 0 fills part of every environment's image (before ``env_origins`` the cameras of
+    environments 1 and 2 looked at environment 0's scene from their own poses). The other tiles lie
+    ``TILE_SPACING`` (40 m) apart and may show, below a pixel, beyond 30 m."""
+    from colf_mb.perception.camera import OnboardCameras
+    from physics.legged import TILE_SPACING
+
+    boxes = torch.tensor([[-1.8, -2.0, 0.0], [-1.6, -2.0, 0.3], [-2.0, -2.0, -0.2]])
+    _place(env, _far(), boxes)
+    assert torch.allclose(env.env_origins[:, :2], torch.as_tensor(env._offsets))
+    frame = OnboardCameras(env).render(shape_index=True)
+    per_world, box = env.layout.shapes_per_world, env.layout.shape_index("box")
+    for k in range(3):
+        shapes, depth = frame.shape_index[k], frame.depth[k]
+        world = torch.where(shapes > 0, (shapes - 1) // per_world, torch.full_like(shapes, k))  # -1: no hit, 0: the ground
+        assert bool((depth[world != k] > TILE_SPACING - 10.0).all()), (k, depth[world != k].min())
+        assert int((world != k).sum()) < 10
+        assert int((shapes[0] == int(box[k])).sum()) > 50
