@@ -50,12 +50,13 @@ class ResultsFolder:
         return cls(path)
 
     def write_rows(self, name: str, rows: list[dict]) -> Path:
-        """Write ``rows`` as ``name.csv`` and ``name.md`` (Markdown table)."""
+        """Write ``rows`` as ``name.csv`` and ``name.md`` (Markdown table); the columns are every key of
+        any row, in first-seen order, empty where a row lacks one."""
         if not rows:
             raise ValueError(f"no rows to write for {name}")
-        keys = list(rows[0])
+        keys = _keys(rows)
         with open(self.path / f"{name}.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=keys)
+            writer = csv.DictWriter(f, fieldnames=keys, restval="")
             writer.writeheader()
             writer.writerows(rows)
         (self.path / f"{name}.md").write_text(markdown_table(rows))
@@ -80,10 +81,14 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _keys(rows: list[dict]) -> list[str]:
+    return list(dict.fromkeys(k for r in rows for k in r))
+
+
 def markdown_table(rows: list[dict]) -> str:
-    keys = list(rows[0])
+    keys = _keys(rows)
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    lines += ["| " + " | ".join(_fmt(r[k]) for k in keys) + " |" for r in rows]
+    lines += ["| " + " | ".join(_fmt(r[k]) if k in r else "" for k in keys) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 

@@ -323,6 +323,33 @@ def test_quick_transfer_study_runs_base_made_controllers_on_both_robots(tmp_path
     assert (tmp_path / "transfer" / "transfer.png").stat().st_size > 0
 
 
+def test_quick_transfer_study_perceives_on_both_robots(tmp_path, monkeypatch):
+    """Issue 21's perception cells: the same controller with both robots perceiving (builtin grounder,
+    onboard cameras; on legs the camera rides the trunk) beside ground truth, one table; a bad
+    execution or camera is refused with the valid choices."""
+    pytest.importorskip("mujoco")
+    from studies import transfer
+
+    monkeypatch.setitem(transfer.QUICK, "contacts", ["attached"])
+    summary = transfer.run(str(tmp_path), quick=True, controllers=["lf_mpc"], execution="ground_truth,perception")
+    rows = list(csv.DictReader(open(tmp_path / "transfer" / "transfer.csv")))
+    assert [(r["execution"], r["robot"]) for r in rows] == [
+        ("ground_truth", "base"), ("ground_truth", "legged"), ("perception", "base"), ("perception", "legged")]
+    for r in rows:
+        assert 0.0 <= float(r["sr_065"]) <= 1.0 and 0.0 < float(r["ogd_mean"]) < 5.0
+        if r["execution"] == "perception":  # the perception report's errors and search shares, finite
+            errors = [float(r[k]) for k in ("object_error_median_m", "goal_error_median_m")]
+            assert all(math.isfinite(e) and 0.0 <= e < 3.0 for e in errors)
+            assert 0.0 <= float(r["object_searching"]) <= 1.0 and 0.0 <= float(r["goal_searching"]) <= 1.0
+        else:  # ground truth has no perception columns: empty, not made up
+            assert r["object_error_median_m"] == ""
+    assert "lf_mpc (perception)" in summary and (tmp_path / "transfer" / "transfer.png").stat().st_size > 0
+    with pytest.raises(ValueError, match="valid choices: ground_truth, perception, leader_oracle"):
+        transfer.run(str(tmp_path / "bad"), quick=True, controllers=["lf_mpc"], execution="camera")
+    with pytest.raises(ValueError, match="valid choices: fast, paper"):
+        transfer.run(str(tmp_path / "bad"), quick=True, controllers=["lf_mpc"], execution="perception", camera="hd")
+
+
 def test_quick_paper_and_real_scenarios_studies_run_on_the_legged_robots(tmp_path):
     """Issue 21: ``--robot legged``: the same checkpoints on the Go1-class quadrupeds, finite tables."""
     pytest.importorskip("mujoco")

@@ -22,10 +22,11 @@ def register(groups: dict) -> None:
                                        "learned policy.npz (colf-mb train-locomotion)."),
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),
-        execution: str = typer.Option("all", help="paper only: ground_truth, perception (both robots perceive), leader_oracle (the leader gets "
-                                      "the true object and goal, the follower perceives), a comma-separated list, all, or both (ground_truth,perception)."),
+        execution: str = typer.Option("", help="paper and transfer: ground_truth, perception (both robots perceive), leader_oracle (the leader "
+                                      "gets the true object and goal, the follower perceives), a comma-separated list, all, or both "
+                                      "(ground_truth,perception); default: the study's protocol (paper: all, transfer: ground_truth)."),
         checkpoints: str = typer.Option("runs", help="paper only: runs (each seed's run in --runs) or shipped (the shipped seed-0 checkpoints on every seed's trials)."),
-        camera: str = typer.Option("fast", help="paper only, perception executions: fast (96 x 56) or paper (1280 x 720 resized to 224 x 224 before grounding)."),
+        camera: str = typer.Option("fast", help="paper and transfer, perception executions: fast (96 x 56) or paper (1280 x 720 resized to 224 x 224 before grounding)."),
         figures: bool = typer.Option(True, help="paper only: draw the learning-curve and trajectory figures."),
         methods: str = typer.Option("", help="paper, real_scenarios and misalignment: comma-separated subset of the study's methods "
                                     "(paper: mappo, mappo_aac, colf_no_aac, colf_no_ce, colf; default: all)."),
@@ -48,9 +49,12 @@ def register(groups: dict) -> None:
             if err.name != f"studies.{name}":
                 raise
             raise typer.BadParameter(f"study {name!r} is not implemented yet") from err
-        paper = {"runs": runs, "execution": execution, "checkpoints": checkpoints, "camera": camera, "trials": trials or None, "figures": figures}
-        if name != "paper" and (execution != "all" or checkpoints != "runs" or camera != "fast" or not figures):
-            raise typer.BadParameter("--execution, --checkpoints, --camera and --no-figures apply to paper only")
+        paper = {"runs": runs, "execution": execution or "all", "checkpoints": checkpoints, "camera": camera, "trials": trials or None,
+                 "figures": figures}
+        if name not in ("paper", "transfer") and (execution or camera != "fast"):
+            raise typer.BadParameter(f"--execution and --camera apply to paper and transfer only, not {name}")
+        if name != "paper" and (checkpoints != "runs" or not figures):
+            raise typer.BadParameter(f"--checkpoints and --no-figures apply to paper only, not {name}")
         subset = {}
         if methods:
             if name not in ("paper", "real_scenarios", "misalignment"):
@@ -90,7 +94,8 @@ def register(groups: dict) -> None:
             raise typer.BadParameter(f"--locomotion applies to legged only, not {name}")
         kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid,
                   "legged": {"trials": trials or None, "locomotion": locomotion},
-                  "transfer": {"trials": trials or None, "controllers": rigid["controllers"]}}.get(name, {}) | subset
+                  "transfer": {"trials": trials or None, "controllers": rigid["controllers"], "execution": execution or "ground_truth",
+                               "camera": camera}}.get(name, {}) | subset
         if robot != "base":
             kwargs["robot"] = robot
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))
