@@ -10,7 +10,10 @@ The task follows legged_gym / Isaac Lab's flat-ground velocity tracking (Rudin e
 - **Observation** (``OBS_DIM`` = 48, kernel :func:`physics.locomotion_policy.locomotion_observation`,
   shared with the deployed controller): base-frame linear velocity x 2, base-frame angular velocity x 0.25, gravity
   in the base frame, command x (2, 2, 0.25), joint positions minus the standing pose, joint
-  velocities x 0.05, last action.
+  velocities x 0.05, last action; with ``error_memory_s`` > 0, three more values
+  (:func:`physics.locomotion_policy.error_memory`): a leaky integral of the velocity error (command
+  minus velocity: vx, vy, wz) with that time constant, the memory a memoryless policy lacks to tell a
+  loaded robot from an unloaded one.
 - **Action** (:data:`ACTION_DIM` = 12) at 1 / (``decimation`` ``sim_dt``) = 50 Hz: joint position
   targets q0 + ``action_scale`` a, tracked by joint PD (``kp``, ``kd``) at every physics substep
   (kernel :func:`physics.locomotion_policy.joint_pd`), torques clamped to the description's limits.
@@ -26,8 +29,8 @@ The task follows legged_gym / Isaac Lab's flat-ground velocity tracking (Rudin e
   ``push_speed``; and a horizontal load (a box's friction, as in pushing): with probability
   ``load_prob`` per command, a force of magnitude uniform in ``load_range`` on the trunk's centre of
   mass, horizontal and against the commanded planar velocity (world frame, from the trunk's heading
-  at each policy step; none for a planar command under 0.1 m/s). It is not observed, so the policy
-  learns to push through it.
+  at each policy step; none for a planar command under 0.1 m/s). It is not observed; the error
+  memory, when on, is the policy's only trace of it.
 
 Scene and solver as :class:`physics.legged_env.LeggedTransportEnv`: Newton's ``SolverMuJoCo``, MuJoCo's
 C library on the CPU (all robots in one MuJoCo world, ``physics.legged.TILE_SPACING`` apart), MuJoCo
@@ -49,7 +52,8 @@ import warp as wp
 from physics import legged
 from physics.config import MUJOCO_BACKENDS, check_choice
 from physics.legged import BODIES_PER_ROBOT, LEG_JOINTS, LeggedRobot, LeggedRobotParams
-from physics.locomotion_policy import ACTION_CLIP, ACTION_DIM, OBS_DIM, joint_pd, locomotion_observation, policy_targets
+from physics.locomotion_policy import (ACTION_CLIP, ACTION_DIM, MEMORY_DIM, OBS_DIM, error_memory, joint_pd,
+                                       locomotion_observation, policy_targets)
 from physics.observations import yaw_from_quat
 
 Q_PER_ROBOT, DOF_PER_ROBOT = 7 + LEG_JOINTS, 6 + LEG_JOINTS
@@ -102,6 +106,9 @@ class LocomotionTaskConfig:
     (0: legged_gym's task, no load)."""
     load_range: tuple[float, float] = (0.0, 60.0)
     """[N] magnitude of that load, uniform in this range (the 11 kg box's friction at mu 0.5 is 54 N)."""
+    error_memory_s: float = 0.0
+    """[s] time constant of the velocity-error memory appended to the observation (module docstring;
+    0: none, the 48-value observation of legged_gym)."""
     fall_tilt_rad: float = 1.0
     min_height: float = 0.15
     """[m] trunk origin below this height is a fall."""
@@ -134,6 +141,9 @@ class LocomotionTaskConfig:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
         if not 0.0 <= self.load_range[0] <= self.load_range[1]:
             raise ValueError(f"load_range [N] must be (low, high) with 0 <= low <= high, got {self.load_range!r}")
+        if not (isinstance(self.error_memory_s, (int, float)) and math.isfinite(self.error_memory_s)
+                and self.error_memory_s >= 0):
+            raise ValueError(f"error_memory_s [s] must be a finite number >= 0 (0: no memory), got {self.error_memory_s!r}")
         if not -5.0 < self.payload_range[0] <= self.payload_range[1]:
             raise ValueError(f"payload_range [kg] must be (low, high) with -5 < low <= high (the trunk is 5.2 kg), "
                              f"got {self.payload_range!r}")
@@ -142,6 +152,11 @@ class LocomotionTaskConfig:
     def dt(self) -> float:
         """[s] policy (control) period."""
         return self.sim_dt * self.decimation
+
+    @property
+    def obs_dim(self) -> int:
+        """Observation size: 48, plus 3 with the error memory."""
+        return OBS_DIM + (MEMORY_DIM if self.error_memory_s > 0 else 0)
 
 
 def _quat_rotate_inv(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
@@ -159,7 +174,7 @@ def _quat_rotate(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
 
 # ---------------------------------------------------------------------------------- the task
 class LocomotionTask:
-    """Batched velocity-tracking task (module docstring): ``reset()`` -> obs [N, 48];
+    """Batched velocity-tracking task (module docstring): ``reset()`` -> obs [N, ``cfg.obs_dim``];
     ``step(actions [N, 12])`` -> (obs, reward [N], terminated [N], truncated [N], info); terminated or
     truncated environments are reset inside ``step`` (the returned obs is the reset one)."""
 
@@ -186,8 +201,11 @@ class LocomotionTask:
         self.targets_t = torch.zeros(n, ACTION_DIM, device=dev)
         self.torques_t = torch.zeros(n, ACTION_DIM, device=dev)
         self._all = wp.ones(n, dtype=wp.int32, device=cfg.device)
-        self.obs_t = torch.zeros(n, OBS_DIM, device=dev)
+        self.obs_t = torch.zeros(n, cfg.obs_dim, device=dev)
         self._wp = {k: wp.from_torch(getattr(self, k + "_t")) for k in ("actions", "last_action", "targets", "torques", "obs")}
+        self.memory_t = torch.zeros(n, MEMORY_DIM, device=dev)
+        """Velocity-error memory (vx [m s], vy [m s], wz [rad]) per robot, when ``error_memory_s`` > 0."""
+        self._memory = wp.from_torch(self.memory_t, dtype=wp.vec3)
         self.episode_step = torch.zeros(n, dtype=torch.long, device=dev)
         self.air_time = torch.zeros(n, 4, device=dev)
         self.prev_contact = torch.zeros(n, 4, dtype=torch.bool, device=dev)
@@ -323,6 +341,7 @@ class LocomotionTask:
         self.air_time[mask] = 0.0
         self.prev_contact[mask] = False
         self.prev_qd[mask] = 0.0
+        self.memory_t[mask] = 0.0
         self._resample_commands(mask)
 
     def reset(self) -> torch.Tensor:
@@ -336,7 +355,16 @@ class LocomotionTask:
                           self.trunk_body, self.leg_q, self.leg_dof, self.commands, self._wp["last_action"],
                           wp.vec3(*self.params.standing_pose), wp.vec3(*self.cfg.command_range), self._all],
                   outputs=[self._wp["obs"]])
+        self._error_memory(update=False)
         return self.obs_t.clone()
+
+    def _error_memory(self, update: bool) -> None:
+        """Write the memory into the observation buffer; with ``update``, advance it by one policy step
+        with the error the buffer's observation shows (the one the policy acts on now)."""
+        if self.cfg.error_memory_s > 0:
+            wp.launch(error_memory, dim=self.num_envs, device=self.device,
+                      inputs=[self._all, math.exp(-self.cfg.dt / self.cfg.error_memory_s), self.cfg.dt, int(update)],
+                      outputs=[self._memory, self._wp["obs"]])
 
     def simulate(self, actions: torch.Tensor) -> None:
         """One policy step of physics: joint targets from ``actions`` [N, 12], ``decimation`` substeps
@@ -413,6 +441,7 @@ class LocomotionTask:
 
     def step(self, actions: torch.Tensor):
         prev_action = self.last_action_t.clone()
+        self._error_memory(update=True)  # the buffer holds the observation of this state (the last observe)
         self.simulate(actions)
         self.episode_step += 1
         trunk = self.trunk_velocity()

@@ -25,7 +25,12 @@ import warp as wp
 from physics.legged import LEG_JOINTS, leg_jacobian, momentum_observer
 
 OBS_DIM = 48
-"""Observation size of the locomotion task (:mod:`physics.locomotion`)."""
+"""Observation size of the locomotion task (:mod:`physics.locomotion`) without the error memory."""
+MEMORY_DIM = 3
+"""Values the velocity-error memory (:func:`error_memory`) appends to the observation when the task's
+``error_memory_s`` is positive (``OBS_DIM + MEMORY_DIM`` in all)."""
+MEMORY_SCALE = wp.constant(wp.vec3(2.0, 2.0, 1.0))
+"""Observation scales of the memory's (vx [m s], vy [m s], wz [rad]) components."""
 ACTION_DIM = LEG_JOINTS
 LIN_VEL_SCALE, ANG_VEL_SCALE, DOF_VEL_SCALE = 2.0, 0.25, 0.05
 """Observation scales (legged_gym's): base linear velocity, angular velocity, joint velocity."""
@@ -102,6 +107,34 @@ def joint_pd(
     tau = wp.clamp(kp * (targets[r, j] - q) - kd * qd, -lim, lim)
     torques[r, j] = tau
     joint_f[leg_dof_start[r] + j] = tau
+
+
+@wp.kernel
+def error_memory(
+    active: wp.array[wp.int32],
+    decay: float,
+    dt: float,
+    update: int,
+    memory: wp.array[wp.vec3],
+    obs: wp.array2d[float],
+):
+    """The velocity-error memory of each active robot r: obs[r, 48:51] = ``MEMORY_SCALE`` * m_r, then
+    (when ``update``) m_r <- ``decay`` m_r + e_r ``dt``, where e_r = (command - velocity) for vx, vy
+    [m/s] and wz [rad/s] as :func:`locomotion_observation` wrote them into obs[r, 0:12] (base frame,
+    the command clipped), ``dt`` [s] the policy period and ``decay`` = exp(-dt / tau). m_r is a leaky
+    integral of the tracking error (time constant tau [s]): it tells a loaded robot, whose velocity
+    lags the command, from an unloaded one; zero after a reset. Each robot reads and writes only its own
+    row, so ``obs`` may be the array the observation kernel wrote."""
+    r = wp.tid()
+    if active[r] == 0:
+        return
+    m = memory[r]
+    for k in range(3):
+        obs[r, OBS_DIM + k] = m[k] * MEMORY_SCALE[k]
+    if update != 0:
+        e = wp.vec3((obs[r, 9] - obs[r, 0]) / LIN_VEL_SCALE, (obs[r, 10] - obs[r, 1]) / LIN_VEL_SCALE,
+                    (obs[r, 11] - obs[r, 5]) / ANG_VEL_SCALE)
+        memory[r] = m * decay + e * dt
 
 
 ACTION_CLIP = 100.0
@@ -222,10 +255,16 @@ def read_policy(path: Path, name: str, alternatives: str = "") -> tuple[dict, li
         weights = [(data[f"w{i}"], data[f"b{i}"]) for i in range(meta["layers"])]
     except (OSError, KeyError, ValueError) as error:
         raise ValueError(f"{name} {str(path)!r} is not an exported policy.npz ({error})") from None
-    if meta.get("obs_dim") != OBS_DIM or meta.get("action_dim") != ACTION_DIM or meta.get("activation") != "elu":
+    memory_s = meta.get("error_memory_s", 0.0)
+    expected = OBS_DIM + (MEMORY_DIM if isinstance(memory_s, (int, float)) and memory_s > 0 else 0)
+    if meta.get("obs_dim") != expected or meta.get("action_dim") != ACTION_DIM or meta.get("activation") != "elu":
         raise ValueError(f"{name} {str(path)!r} has obs_dim={meta.get('obs_dim')}, action_dim="
-                         f"{meta.get('action_dim')}, activation={meta.get('activation')!r}; this build runs "
-                         f"obs_dim={OBS_DIM}, action_dim={ACTION_DIM}, elu")
+                         f"{meta.get('action_dim')}, activation={meta.get('activation')!r}, error_memory_s={memory_s!r}; "
+                         f"this build runs obs_dim={OBS_DIM} (error_memory_s 0) or {OBS_DIM + MEMORY_DIM} "
+                         f"(error_memory_s > 0), action_dim={ACTION_DIM}, elu")
+    if weights[0][0].shape[1] != expected:
+        raise ValueError(f"{name} {str(path)!r} declares obs_dim={expected} but its first layer takes "
+                         f"{weights[0][0].shape[1]} inputs")
     return meta, weights
 
 
@@ -239,11 +278,15 @@ class LocomotionPolicy:
         self.action_scale, self.kp, self.kd = float(meta["action_scale"]), float(meta["kp"]), float(meta["kd"])
         self.decimation = int(meta["decimation"])
         self.command_range = tuple(float(c) for c in meta["command_range"])
+        self.error_memory_s = float(meta.get("error_memory_s", 0.0))
+        """[s] time constant of the velocity-error memory in the policy's observation (0: none)."""
+        self.obs_dim = int(meta["obs_dim"])
 
     def allocate(self, num_robots: int, device: str) -> None:
         self.device = device
         self._w = [(wp.array(w, dtype=float, device=device), wp.array(b, dtype=float, device=device)) for w, b in self.weights]
-        self.obs = wp.zeros((num_robots, OBS_DIM), dtype=float, device=device)
+        self.obs = wp.zeros((num_robots, self.obs_dim), dtype=float, device=device)
+        self.memory = wp.zeros(num_robots, dtype=wp.vec3, device=device)
         self.hidden = [wp.zeros((num_robots, w.shape[0]), dtype=float, device=device) for w, _ in self.weights]
         self.targets = wp.zeros((num_robots, ACTION_DIM), dtype=float, device=device)
         self.torques = wp.zeros((num_robots, LEG_JOINTS), dtype=float, device=device)
@@ -272,6 +315,11 @@ class LocomotionPolicy:
                   inputs=[state.body_q, state.body_qd, state.joint_q, state.joint_qd, robot._trunk, robot._leg_q, robot._leg_dof,
                           commands, self.last_action, wp.vec3(*p.standing_pose), rng, self.active],
                   outputs=[self.obs])
+        if self.error_memory_s > 0:
+            period = dt * self.decimation
+            wp.launch(error_memory, dim=n, device=dev,
+                      inputs=[self.active, float(np.exp(-period / self.error_memory_s)), period, 1],
+                      outputs=[self.memory, self.obs])
         x = self.obs
         for i, ((w, b), y) in enumerate(zip(self._w, self.hidden)):
             wp.launch(dense_layer, dim=(n, w.shape[0]), device=dev,
@@ -292,8 +340,8 @@ class LocomotionPolicy:
         wp.copy(counter_in, counter_out)
 
     def reset(self, robot_mask) -> None:
-        """Zero the counter (the policy runs at the next substep), last action and targets of the
-        robots in ``robot_mask`` (torch bool [num_robots])."""
-        for arr in (self.counter[0], self.counter[1], self.last_action, self.targets):
+        """Zero the counter (the policy runs at the next substep), last action, targets and error
+        memory of the robots in ``robot_mask`` (torch bool [num_robots])."""
+        for arr in (self.counter[0], self.counter[1], self.last_action, self.targets, self.memory):
             view = wp.to_torch(arr, requires_grad=False)
             view.masked_fill_(robot_mask.view(-1, *[1] * (view.dim() - 1)).to(view.device), 0)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +76,10 @@ class LocomotionTrainConfig:
     physics.locomotion.LocomotionTaskConfig.turn_prob; 0: commands uniform in the whole box, as legged_gym)."""
     load_max: float = 60.0
     """[N] that load is uniform in [0, load_max] (the 11 kg box's friction at mu 0.5 is 54 N)."""
+    error_memory_s: float = 0.0
+    """[s] time constant of a velocity-error memory in the observation (3 more inputs: a leaky integral of
+    command minus velocity, from which the policy can tell a load; physics.locomotion.LocomotionTaskConfig.
+    error_memory_s; 0: none). An --init-policy without it starts with zero weights on those inputs."""
     critic_warmup: int = 20
     """With --init-policy: iterations at the start that train the critic only (the loaded actor is
     kept), so that the first policy updates see a fitted value function."""
@@ -113,7 +117,7 @@ class LocomotionTrainConfig:
                 raise ValueError(f"{name} must be a number in [0, 1], got {v!r}")
         if not isinstance(self.critic_warmup, int) or self.critic_warmup < 0:
             raise ValueError(f"critic_warmup must be an integer >= 0, got {self.critic_warmup!r}")
-        for name in ("value_coef", "entropy_coef", "push_speed", "load_max"):
+        for name in ("value_coef", "entropy_coef", "push_speed", "load_max", "error_memory_s"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
@@ -139,10 +143,10 @@ class LocomotionTrainConfig:
 
 
 class LocomotionActorCritic(nn.Module):
-    def __init__(self, widths: tuple[int, ...], init_std: float = 1.0):
+    def __init__(self, widths: tuple[int, ...], init_std: float = 1.0, obs_dim: int = OBS_DIM):
         super().__init__()
-        self.actor = mlp(OBS_DIM, widths, ACTION_DIM, nn.ELU)
-        self.critic = mlp(OBS_DIM, widths, 1, nn.ELU)
+        self.actor = mlp(obs_dim, widths, ACTION_DIM, nn.ELU)
+        self.critic = mlp(obs_dim, widths, 1, nn.ELU)
         self.log_std = nn.Parameter(torch.full((ACTION_DIM,), math.log(init_std)))
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
@@ -157,7 +161,7 @@ class LocomotionPPO:
         self.cfg, self.task = cfg, task
         self.device = task.tdevice
         torch.manual_seed(cfg.seed)
-        self.net = LocomotionActorCritic(cfg.widths(), cfg.init_std).to(self.device)
+        self.net = LocomotionActorCritic(cfg.widths(), cfg.init_std, task.cfg.obs_dim).to(self.device)
         self.opt = torch.optim.Adam(self.net.parameters(), lr=cfg.lr)
         self.lr = cfg.lr
         self.generator = torch.Generator(device=self.device).manual_seed(cfg.seed + 1)
@@ -165,7 +169,7 @@ class LocomotionPPO:
         self.iteration = 0
         T, N = cfg.steps_per_env, task.num_envs
         z = lambda *s, **k: torch.zeros(*s, device=self.device, **k)  # noqa: E731
-        self.buf = {"obs": z(T, N, OBS_DIM), "actions": z(T, N, ACTION_DIM), "log_probs": z(T, N), "values": z(T, N),
+        self.buf = {"obs": z(T, N, task.cfg.obs_dim), "actions": z(T, N, ACTION_DIM), "log_probs": z(T, N), "values": z(T, N),
                     "means": z(T, N, ACTION_DIM), "rewards": z(T, N), "dones": z(T, N, dtype=torch.bool), "bootstrap": z(T, N)}
         self.obs = task.reset()
 
@@ -275,7 +279,8 @@ def export_policy(ppo: LocomotionPPO, path: str | Path) -> Path:
     for i, layer in enumerate(linears):
         arrays[f"w{i}"] = layer.weight.detach().cpu().numpy().astype(np.float32)
         arrays[f"b{i}"] = layer.bias.detach().cpu().numpy().astype(np.float32)
-    meta = {"layers": len(linears), "activation": "elu", "obs_dim": OBS_DIM, "action_dim": ACTION_DIM,
+    meta = {"layers": len(linears), "activation": "elu", "obs_dim": cfg.obs_dim, "error_memory_s": cfg.error_memory_s,
+            "action_dim": ACTION_DIM,
             "action_scale": cfg.action_scale, "kp": cfg.kp, "kd": cfg.kd, "decimation": cfg.decimation,
             "sim_dt": cfg.sim_dt, "command_range": list(cfg.command_range), "env_steps": ppo.env_steps}
     path = Path(path)
@@ -286,10 +291,20 @@ def export_policy(ppo: LocomotionPPO, path: str | Path) -> Path:
 
 def load_actor(ppo: LocomotionPPO, path: str | Path) -> None:
     """Copy the actor weights of an exported ``policy.npz`` (:func:`export_policy`, read and checked by
-    :func:`physics.locomotion_policy.read_policy`) into ``ppo``'s actor."""
+    :func:`physics.locomotion_policy.read_policy`) into ``ppo``'s actor. A policy without the error
+    memory loads into an actor with it: the memory's inputs get zero weights, so the actor acts as the
+    loaded one did until training moves them. The reverse (dropping inputs a policy uses) is refused."""
     path = Path(path)
-    _, weights = read_policy(path, "--init-policy")
+    meta, weights = read_policy(path, "--init-policy")
     linears = [m for m in ppo.net.actor if isinstance(m, nn.Linear)]
+    obs_dim = linears[0].weight.shape[1]
+    if meta["obs_dim"] != obs_dim:
+        if meta["obs_dim"] > obs_dim:
+            raise ValueError(f"--init-policy {str(path)!r} observes the error memory (error_memory_s="
+                             f"{meta['error_memory_s']:g} s, {meta['obs_dim']} inputs); give --error-memory-s > 0 "
+                             f"(this run has {obs_dim} inputs)")
+        w0, b0 = weights[0]
+        weights = [(np.concatenate([w0, np.zeros((w0.shape[0], obs_dim - w0.shape[1]), np.float32)], 1), b0), *weights[1:]]
     shapes = [tuple(layer.weight.shape) for layer in linears]
     if [w.shape for w, _ in weights] != shapes:
         raise ValueError(f"--init-policy {str(path)!r} has layers {[w.shape for w, _ in weights]}, "
@@ -311,7 +326,7 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
         torch.set_num_threads(cfg.torch_threads)
     task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
                                                 push_speed=cfg.push_speed, load_prob=cfg.load_prob, turn_prob=cfg.turn_prob,
-                                                load_range=(0.0, cfg.load_max))
+                                                load_range=(0.0, cfg.load_max), error_memory_s=cfg.error_memory_s)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     t_build = time.time()
@@ -371,6 +386,13 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
 def _resumed(cfg: LocomotionTrainConfig):
     """(checkpoint payload, the run's configuration with this invocation's overrides, its task configuration)."""
     path = Path(cfg.resume)
+    allowed = ("total_steps", "time_budget_s", "device", "progress", "torch_threads")
+    default = LocomotionTrainConfig()
+    changed = [f.name for f in fields(cfg) if f.name not in (*allowed, "resume") and getattr(cfg, f.name) != getattr(default, f.name)]
+    if changed:  # e.g. --out: the resumed run writes into its own folder
+        name = lambda k: "--" + k.replace("_", "-")  # noqa: E731
+        raise ValueError(f"--resume keeps the run's saved configuration and folder ({str(path.parent)!r}); cannot change "
+                         f"{', '.join(map(name, changed))} (allowed: {', '.join(map(name, allowed))})")
     if not path.is_file():
         raise ValueError(f"--resume {str(path)!r} does not exist; give a run's checkpoint.pt")
     try:
@@ -378,7 +400,7 @@ def _resumed(cfg: LocomotionTrainConfig):
         saved, task = payload["train_config"], payload["task_config"]
     except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
         raise ValueError(f"--resume {str(path)!r} is not a train-locomotion checkpoint ({type(error).__name__}: {error})") from None
-    keep = {k: getattr(cfg, k) for k in ("total_steps", "time_budget_s", "device", "progress", "torch_threads")}
+    keep = {k: getattr(cfg, k) for k in allowed}
     run_cfg = LocomotionTrainConfig(**(saved | keep | {"out": str(path.parent), "resume": str(path), "init_policy": ""}))
     run_cfg.validate()
     if payload["env_steps"] >= run_cfg.total_steps:

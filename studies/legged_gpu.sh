@@ -4,7 +4,7 @@
 # after the wheel parts (.gpu1-.gpu5) are in /tmp/gpu-parts (../shared/gpu/README.md):
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
-#   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU (TRAIN_S s), then the legged study with it
+#   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU (TRAIN_S s; LOCO_ARGS: more options), then the legged study with it
 # Results are also kept in /tmp/colf-gpu/legged on the host.
 set -uo pipefail
 phase=${1:?phase: tests, bench or locomotion}
@@ -38,7 +38,7 @@ bench)
   ;;
 locomotion)
   timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device cuda:0 --num-envs ${LOCO_ENVS:-4096} \
-    --time-budget-s ${TRAIN_S:-420} --no-progress --out "$keep/locomotion" > "$keep/locomotion_train.txt" 2>&1; tail -2 "$keep/locomotion_train.txt"
+    --time-budget-s ${TRAIN_S:-420} ${LOCO_ARGS:-} --no-progress --out "$keep/locomotion" > "$keep/locomotion_train.txt" 2>&1; tail -2 "$keep/locomotion_train.txt"
   stamp "locomotion training done"
   timeout ${STUDY_S:-150} python3 -m colf_mb study legged --device cuda:0 --trials ${STUDY_TRIALS:-100} --locomotion "$keep/locomotion/policy.npz" \
     --out "$keep/learned" > "$keep/study_learned.txt" 2>&1; tail -2 "$keep/study_learned.txt"

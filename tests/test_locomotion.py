@@ -189,6 +189,10 @@ def test_a_run_resumes_where_it_stopped(trained, tmp_path):
         train_locomotion(LocomotionTrainConfig(resume=str(run / "checkpoint.pt"), total_steps=100, progress=False))
     with pytest.raises(ValueError, match="does not exist"):
         train_locomotion(LocomotionTrainConfig(resume=str(tmp_path / "none.pt"), progress=False))
+    # options of the saved run (its folder included) cannot change on resume: an error, not ignored
+    with pytest.raises(ValueError, match=r"cannot change --lr, --out \(allowed: --total-steps, --time-budget-s"):
+        train_locomotion(LocomotionTrainConfig(resume=str(run / "checkpoint.pt"), out=str(tmp_path / "elsewhere"), lr=5e-4,
+                                               total_steps=1000, progress=False))
 
 
 def test_a_run_starts_from_an_exported_policy(trained, tmp_path):
@@ -314,3 +318,94 @@ def test_turn_in_place_commands_keep_the_yaw_rate():
         LocomotionTaskConfig(turn_prob=1.2)
     with pytest.raises(ValueError, match="turn_prob must be a number in \\[0, 1\\], got -0.5"):
         LocomotionTrainConfig(turn_prob=-0.5).validate()
+
+
+def test_error_memory_is_a_leaky_integral_of_the_velocity_error():
+    """error_memory: k updates with a constant error e give m = e dt (1 - d^k) / (1 - d) (a geometric
+    sum), written into obs[48:51] times (2, 2, 1) before each update; inactive robots are untouched."""
+    from physics.locomotion_policy import error_memory
+
+    obs = np.zeros((3, 51), np.float32)
+    obs[:, 0:3] = [[0.2, -0.4, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]  # 2 x (0.1, -0.2, 0) m/s
+    obs[:, 5] = [0.25 * 0.3, 0.0, 0.0]  # 0.25 x 0.3 rad/s
+    obs[:, 9:12] = [[1.0, 0.0, 0.25 * 0.8], [1.0, 0.0, 0.0], [0.4, 0.0, 0.0]]  # commands (0.5, 0, 0.8), (0.5, 0, 0), (0.2, 0, 0)
+    obs_wp = wp.array(obs, dtype=float, device="cpu")
+    memory = wp.zeros(3, dtype=wp.vec3, device="cpu")
+    active = wp.array([1, 1, 0], dtype=wp.int32, device="cpu")
+    tau, dt, k = 0.5, 0.02, 25
+    d = math.exp(-dt / tau)
+    for _ in range(k):
+        wp.launch(error_memory, dim=3, device="cpu", inputs=[active, d, dt, 1], outputs=[memory, obs_wp])
+    geometric = dt * (1 - d ** k) / (1 - d)
+    expected = np.array([[0.4, 0.2, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]) * geometric  # e = command - velocity
+    np.testing.assert_allclose(memory.numpy(), expected, rtol=1e-5, atol=1e-7)
+    before_last = np.array([0.4, 0.2, 0.5]) * dt * (1 - d ** (k - 1)) / (1 - d)
+    np.testing.assert_allclose(obs_wp.numpy()[0, 48:51], before_last * [2.0, 2.0, 1.0], rtol=1e-5)
+    assert (obs_wp.numpy()[2, 48:51] == 0).all()
+    wp.launch(error_memory, dim=3, device="cpu", inputs=[active, d, dt, 0], outputs=[memory, obs_wp])  # write only
+    np.testing.assert_allclose(memory.numpy(), expected, rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(obs_wp.numpy()[0, 48:51], expected[0] * [2.0, 2.0, 1.0], rtol=1e-5)
+
+
+def test_the_task_advances_the_memory_by_the_error_it_observed():
+    """With error_memory_s > 0 the task's observation has 51 values; each step advances the memory by the
+    error in the observation the policy acted on, and a reset zeroes it."""
+    t = LocomotionTask(LocomotionTaskConfig(num_envs=2, seed=4, push_speed=0.0, error_memory_s=0.5))
+    assert t.cfg.obs_dim == 51
+    obs0 = t.reset()
+    assert obs0.shape == (2, 51) and (obs0[:, 48:] == 0).all()
+
+    def error(obs):
+        return torch.stack([(obs[:, 9] - obs[:, 0]) / 2.0, (obs[:, 10] - obs[:, 1]) / 2.0, (obs[:, 11] - obs[:, 5]) / 0.25], -1)
+
+    obs1, *_ = t.step(torch.zeros(2, 12))
+    m1 = error(obs0) * t.cfg.dt
+    assert torch.allclose(t.memory_t, m1, atol=1e-6) and m1.abs().max() > 1e-4
+    assert torch.allclose(obs1[:, 48:], m1 * torch.tensor([2.0, 2.0, 1.0]), atol=1e-6)
+    t.step(torch.zeros(2, 12))
+    assert torch.allclose(t.memory_t, m1 * math.exp(-t.cfg.dt / 0.5) + error(obs1) * t.cfg.dt, atol=1e-6)
+    t.reset_envs(torch.tensor([True, False]))
+    assert (t.memory_t[0] == 0).all() and (t.memory_t[1] != 0).any()
+    with pytest.raises(ValueError, match="error_memory_s \\[s\\] must be a finite number >= 0 \\(0: no memory\\), got -1"):
+        LocomotionTaskConfig(error_memory_s=-1.0)
+    with pytest.raises(ValueError, match="error_memory_s must be a finite number >= 0, got nan"):
+        LocomotionTrainConfig(error_memory_s=float("nan")).validate()
+
+
+def test_a_policy_without_memory_starts_a_run_with_memory(trained, tmp_path):
+    """--init-policy of a 48-input policy into a run with --error-memory-s: the memory's inputs get zero
+    weights, so the actor gives the loaded policy's numbers whatever the memory holds; the trained
+    memory policy exports 51 inputs and error_memory_s, runs inside the legged transport env (its memory
+    moves, a reset zeroes it) and cannot start a run without memory."""
+    from rl.locomotion import load_actor
+
+    src, _ = trained
+    data = np.load(src / "policy.npz")
+    cfg = LocomotionTrainConfig(num_envs=4, total_steps=4 * 8 * 2, steps_per_env=8, mini_batches=2, epochs=2, hidden_dims="32,16",
+                                init_policy=str(src / "policy.npz"), critic_warmup=0, error_memory_s=1.0,
+                                out=str(tmp_path / "m"), progress=False)
+    ppo = LocomotionPPO(cfg, LocomotionTask(LocomotionTaskConfig(num_envs=4, error_memory_s=1.0)))
+    load_actor(ppo, cfg.init_policy)
+    obs = torch.randn(6, 51, generator=torch.Generator().manual_seed(2))
+    np.testing.assert_allclose(ppo.net.actor(obs).detach().numpy(), _numpy_mlp(data, obs[:, :48].numpy()), rtol=1e-5, atol=1e-5)
+    train_locomotion(cfg)
+    exported = np.load(tmp_path / "m" / "policy.npz")
+    meta = json.loads(str(exported["meta"]))
+    assert meta["obs_dim"] == 51 and meta["error_memory_s"] == 1.0 and exported["w0"].shape == (32, 51)
+    assert np.abs(exported["w0"][:, 48:]).max() > 0  # training moved the memory's weights
+    env = TransportEnv(EnvConfig(num_envs=2, robot="legged", scenario="one_goal", locomotion=str(tmp_path / "m" / "policy.npz"), seed=0))
+    env.reset()
+    commands = torch.zeros(2, 2, 3)
+    commands[..., 0] = 0.4
+    for _ in range(5):
+        _, reward, *_ = env.step(commands)
+        assert torch.isfinite(reward).all()
+    policy = env.robot_model.policy
+    memory = wp.to_torch(policy.memory)
+    assert policy.obs.shape == (4, 51) and memory[:, 0].min() > 0.01  # forward command ahead of a standing start
+    policy.reset(torch.tensor([True, False, False, False]))
+    assert (memory[0] == 0).all() and (memory[1] != 0).any()
+    plain = LocomotionPPO(LocomotionTrainConfig(num_envs=4, steps_per_env=8, mini_batches=2, hidden_dims="32,16"),
+                          LocomotionTask(LocomotionTaskConfig(num_envs=4)))
+    with pytest.raises(ValueError, match="observes the error memory \\(error_memory_s=1 s, 51 inputs\\); give --error-memory-s > 0"):
+        load_actor(plain, tmp_path / "m" / "policy.npz")
