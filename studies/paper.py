@@ -121,7 +121,7 @@ def evaluate_method(method, seeds, runs, cfg, device, execution, scenario) -> tu
     from rl.policy import LearnedPolicy
 
     checkpoints = cfg.get("checkpoints", "runs")
-    kwargs = {} if execution == "ground_truth" else {"perception": _perception_config(cfg, execution)}
+    kwargs = {} if execution == "ground_truth" else {"perception": perception_config(cfg, execution)}
     extra = {"episode_length_s": cfg["episode_length_s"]} if "episode_length_s" in cfg else {}
     extra["robot"] = cfg.get("robot", "base")
     trial_seeds = [100 + seed for seed in seeds]
@@ -157,7 +157,10 @@ def evaluate_method(method, seeds, runs, cfg, device, execution, scenario) -> tu
     return row, seed_rows
 
 
-def _perception_config(cfg: dict, execution: str = "perception"):
+def perception_config(cfg: dict, execution: str = "perception"):
+    """The perceiving executions' :class:`PerceptionConfig` (builtin grounder, ``cfg``'s camera and
+    ``perception_every``; the leader perceives, or gets the truth under ``leader_oracle``); the
+    ``transfer`` study uses it too."""
     from colf_mb.perception.pipeline import PerceptionConfig
 
     return PerceptionConfig(grounder="builtin", every=cfg.get("perception_every", 1), camera=cfg.get("camera", "fast"),
@@ -281,7 +284,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/pa
     ``figures``: False skips the learning-curve and trajectory figures (a split run's other parts);
     ``robot``: the robot model the policies run on (``base``, or ``legged``: the same checkpoints on
     the Go1-class quadrupeds)."""
-    from colf_mb.perception.camera import CAMERAS
+    from colf_mb.perception.camera import camera_spec
 
     wanted = parse_executions(execution)
     unknown = [m for m in methods if m not in METHODS]
@@ -289,8 +292,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", runs: str = "runs/pa
         raise ValueError(f"unknown or no methods {unknown or list(methods)}; valid choices: {', '.join(METHODS)}")
     if checkpoints not in CHECKPOINTS:
         raise ValueError(f"unknown checkpoints {checkpoints!r}; valid choices: {', '.join(CHECKPOINTS)}")
-    if camera not in CAMERAS:
-        raise ValueError(f"unknown camera {camera!r}; valid choices: {', '.join(CAMERAS)}")
+    camera_spec(camera)  # an unknown name raises, listing the presets
     if trials is not None and (not isinstance(trials, int) or trials < 1):
         raise ValueError(f"trials must be a positive integer, got {trials!r}")
     from physics.config import check_choice

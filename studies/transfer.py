@@ -98,13 +98,12 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
     """``execution``: one of the ``paper`` study's executions (module docstring), a comma-separated
     list, ``all`` or ``both``; ``camera``: ``fast`` or ``paper`` for the perceiving ones."""
     from colf_mb.evaluation import evaluate
-    from colf_mb.perception.camera import CAMERAS
+    from colf_mb.perception.camera import camera_spec
     from colf_mb.registry import make_agent
-    from studies.paper import _perception_config, parse_executions
+    from studies.paper import perception_config, parse_executions
 
     executions = parse_executions(execution)
-    if camera not in CAMERAS:
-        raise ValueError(f"unknown camera {camera!r}; valid choices: {', '.join(CAMERAS)}")
+    camera_spec(camera)  # an unknown name raises, listing the presets
     cfg = dict(QUICK if quick else FULL) | {"executions": executions}
     if any(e != "ground_truth" for e in executions):
         cfg |= {"camera": camera, "perception_every": PERCEPTION_EVERY}
@@ -120,7 +119,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
     cells = [(e, n, r, c, s) for e in executions for n in names for s in cfg["scenarios"] for c in cfg["contacts"] for r in ROBOTS]
     for k, (ex, name, robot, contact, scenario) in enumerate(cells):
         agent = make_agent("", name, device)
-        perception = None if ex == "ground_truth" else _perception_config(cfg, ex)
+        perception = None if ex == "ground_truth" else perception_config(cfg, ex)
         t0 = time.perf_counter()
         result = evaluate(agent, scenario, cfg["trials"], contact=contact, seed=0, device=device, record=True,
                           episode_length_s=cfg["episode_length_s"], robot=robot, perception=perception)

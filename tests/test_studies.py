@@ -283,8 +283,8 @@ def test_paper_study_executions_and_their_perception():
     assert paper.parse_executions("leader_oracle,ground_truth") == ["leader_oracle", "ground_truth"]
     with pytest.raises(ValueError, match="valid choices: ground_truth, perception, leader_oracle"):
         paper.parse_executions("oracle")
-    perceive = paper._perception_config({"perception_every": 5, "camera": "paper"}, "perception")
-    oracle = paper._perception_config({"perception_every": 5}, "leader_oracle")
+    perceive = paper.perception_config({"perception_every": 5, "camera": "paper"}, "perception")
+    oracle = paper.perception_config({"perception_every": 5}, "leader_oracle")
     assert (perceive.leader, perceive.every, perceive.camera.width, oracle.leader, oracle.camera.width) == ("perceive", 5, 1280, "oracle", 96)
     assert perceive.follower_searches_goal is None  # decided per method by the wrapper
     for bad, match in (({"checkpoints": "mine"}, "valid choices: runs, shipped"), ({"camera": "hd"}, "valid choices: fast, paper"),

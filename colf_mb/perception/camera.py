@@ -312,11 +312,12 @@ class OnboardCameras:
         # each view renders its own environment: its Newton world where each environment has one, and
         # where all share one world (the tiled legged scene on the CPU), world 0 from a camera shifted
         # by the environment's origin (env.env_origins)
-        worlds = torch.arange(env.num_envs) if env.model.world_count == env.num_envs else torch.zeros(env.num_envs, dtype=torch.long)
         if env.model.world_count not in (1, env.num_envs):
             raise ValueError(f"the scene has {env.model.world_count} Newton worlds for {env.num_envs} environments; "
                              "the cameras render one world per environment or all in one")
+        worlds = torch.arange(env.num_envs) if env.model.world_count == env.num_envs else torch.zeros(env.num_envs, dtype=torch.long)
         self._worlds = worlds.repeat_interleave(2)
+        self._origins = env.env_origins[:, None].expand(env.num_envs, 2, 3)  # fixed when the scene is built
 
     def pose(self) -> CameraPose:
         """Current cv camera poses [N, 2, ...] from the robots' base poses."""
@@ -328,8 +329,7 @@ class OnboardCameras:
         ``env.env_origins`` into the simulated state's frame."""
         n, s = self.env.num_envs, self.spec
         pose = self.pose()
-        origins = self.env.env_origins.to(pose.position)[:, None].expand(n, 2, 3)
-        flat = CameraPose((pose.position + origins).reshape(-1, 3), pose.rotation.reshape(-1, 3, 3))
+        flat = CameraPose((pose.position + self._origins.to(pose.position)).reshape(-1, 3), pose.rotation.reshape(-1, 3, 3))
         rgb, depth, shapes = self.renderer.render(self.env.state_0, flat, self._worlds, shape_index)
         view = (n, 2, s.height, s.width)
         return Frame(
