@@ -124,6 +124,7 @@ class LocomotionTaskConfig:
     w_orientation: float = -1.0
     w_feet_air_time: float = 1.0
     tracking_sigma: float = 0.25
+    """[(m/s)^2, (rad/s)^2] width of the tracking rewards exp(-err^2 / tracking_sigma) (legged_gym's 0.25)."""
 
     def __post_init__(self):
         check_choice("MuJoCo backend", self.mujoco, MUJOCO_BACKENDS)
@@ -144,6 +145,9 @@ class LocomotionTaskConfig:
         if not (isinstance(self.error_memory_s, (int, float)) and math.isfinite(self.error_memory_s)
                 and self.error_memory_s >= 0):
             raise ValueError(f"error_memory_s [s] must be a finite number >= 0 (0: no memory), got {self.error_memory_s!r}")
+        if not (isinstance(self.tracking_sigma, (int, float)) and math.isfinite(self.tracking_sigma)
+                and self.tracking_sigma > 0):
+            raise ValueError(f"tracking_sigma [(m/s)^2] must be a finite number > 0, got {self.tracking_sigma!r}")
         if not -5.0 < self.payload_range[0] <= self.payload_range[1]:
             raise ValueError(f"payload_range [kg] must be (low, high) with -5 < low <= high (the trunk is 5.2 kg), "
                              f"got {self.payload_range!r}")

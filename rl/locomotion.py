@@ -80,6 +80,10 @@ class LocomotionTrainConfig:
     """[s] time constant of a velocity-error memory in the observation (3 more inputs: a leaky integral of
     command minus velocity, from which the policy can tell a load; physics.locomotion.LocomotionTaskConfig.
     error_memory_s; 0: none). An --init-policy without it starts with zero weights on those inputs."""
+    tracking_sigma: float = 0.25
+    """[(m/s)^2, (rad/s)^2] width of the velocity-tracking rewards exp(-err^2 / sigma)
+    (physics.locomotion.LocomotionTaskConfig.tracking_sigma; legged_gym's 0.25). Smaller penalises a
+    steady error more: at 0.25 a 0.07 m/s overshoot keeps 98 % of the reward, at 0.05 it keeps 91 %."""
     critic_warmup: int = 20
     """With --init-policy: iterations at the start that train the critic only (the loaded actor is
     kept), so that the first policy updates see a fitted value function."""
@@ -115,6 +119,9 @@ class LocomotionTrainConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and 0.0 <= v <= 1.0):
                 raise ValueError(f"{name} must be a number in [0, 1], got {v!r}")
+        if not (isinstance(self.tracking_sigma, (int, float)) and math.isfinite(self.tracking_sigma)
+                and self.tracking_sigma > 0):
+            raise ValueError(f"tracking_sigma must be a finite number > 0, got {self.tracking_sigma!r}")
         if not isinstance(self.critic_warmup, int) or self.critic_warmup < 0:
             raise ValueError(f"critic_warmup must be an integer >= 0, got {self.critic_warmup!r}")
         for name in ("value_coef", "entropy_coef", "push_speed", "load_max", "error_memory_s"):
@@ -326,7 +333,8 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
         torch.set_num_threads(cfg.torch_threads)
     task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
                                                 push_speed=cfg.push_speed, load_prob=cfg.load_prob, turn_prob=cfg.turn_prob,
-                                                load_range=(0.0, cfg.load_max), error_memory_s=cfg.error_memory_s)
+                                                load_range=(0.0, cfg.load_max), error_memory_s=cfg.error_memory_s,
+                                                tracking_sigma=cfg.tracking_sigma)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     t_build = time.time()

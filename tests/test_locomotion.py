@@ -409,3 +409,24 @@ def test_a_policy_without_memory_starts_a_run_with_memory(trained, tmp_path):
                           LocomotionTask(LocomotionTaskConfig(num_envs=4)))
     with pytest.raises(ValueError, match="observes the error memory \\(error_memory_s=1 s, 51 inputs\\); give --error-memory-s > 0"):
         load_actor(plain, tmp_path / "m" / "policy.npz")
+
+
+def test_tracking_sigma_sets_the_width_of_the_tracking_rewards():
+    """track_lin = w dt exp(-|c_xy - v_xy|^2 / sigma) and track_ang likewise on wz, with the configured
+    sigma; bad widths are refused with the value, by the task and by the training options."""
+    t = LocomotionTask(LocomotionTaskConfig(num_envs=2, seed=5, push_speed=0.0, tracking_sigma=0.05))
+    t.reset()
+    t.step(torch.zeros(2, 12))
+    v, w, g = t.trunk_velocity()
+    c = t.commands_t
+    terms = t.reward_terms(t.last_action_t.clone(), (v, w, g))
+    dt = t.cfg.dt
+    err_lin = (c[:, :2] - v[:, :2]).square().sum(-1)
+    assert err_lin.min() > 1e-3  # a command the robot does not yet follow, so sigma matters
+    assert torch.allclose(terms["track_lin"], t.cfg.w_track_lin * dt * torch.exp(-err_lin / 0.05), rtol=1e-5)
+    assert torch.allclose(terms["track_ang"], t.cfg.w_track_ang * dt * torch.exp(-(c[:, 2] - w[:, 2]).square() / 0.05), rtol=1e-5)
+    assert not torch.allclose(terms["track_lin"], t.cfg.w_track_lin * dt * torch.exp(-err_lin / 0.25), rtol=1e-3)
+    with pytest.raises(ValueError, match="tracking_sigma \\[\\(m/s\\)\\^2\\] must be a finite number > 0, got 0"):
+        LocomotionTaskConfig(tracking_sigma=0.0)
+    with pytest.raises(ValueError, match="tracking_sigma must be a finite number > 0, got -0.1"):
+        LocomotionTrainConfig(tracking_sigma=-0.1).validate()
