@@ -52,8 +52,8 @@ import warp as wp
 from physics import legged
 from physics.config import MUJOCO_BACKENDS, check_choice
 from physics.legged import BODIES_PER_ROBOT, LEG_JOINTS, LeggedRobot, LeggedRobotParams
-from physics.locomotion_policy import (ACTION_CLIP, ACTION_DIM, MEMORY_DIM, OBS_DIM, error_memory, joint_pd,
-                                       locomotion_observation, policy_targets)
+from physics.locomotion_policy import (ACTION_CLIP, ACTION_DIM, MEMORY_DIM, error_memory, joint_pd,
+                                       locomotion_observation, observation_size, policy_targets)
 from physics.observations import yaw_from_quat
 
 Q_PER_ROBOT, DOF_PER_ROBOT = 7 + LEG_JOINTS, 6 + LEG_JOINTS
@@ -160,7 +160,7 @@ class LocomotionTaskConfig:
     @property
     def obs_dim(self) -> int:
         """Observation size: 48, plus 3 with the error memory."""
-        return OBS_DIM + (MEMORY_DIM if self.error_memory_s > 0 else 0)
+        return observation_size(self.error_memory_s)
 
 
 def _quat_rotate_inv(q: torch.Tensor, v: torch.Tensor) -> torch.Tensor:

@@ -36,6 +36,12 @@ LIN_VEL_SCALE, ANG_VEL_SCALE, DOF_VEL_SCALE = 2.0, 0.25, 0.05
 """Observation scales (legged_gym's): base linear velocity, angular velocity, joint velocity."""
 
 
+def observation_size(error_memory_s: float) -> int:
+    """Observation size of a policy whose error memory has time constant ``error_memory_s`` [s]:
+    ``OBS_DIM``, plus ``MEMORY_DIM`` when it is positive (one rule for the task, export and loading)."""
+    return OBS_DIM + (MEMORY_DIM if error_memory_s > 0 else 0)
+
+
 # ------------------------------------------------------------- kernels shared with the training task
 @wp.kernel
 def locomotion_observation(
@@ -256,7 +262,7 @@ def read_policy(path: Path, name: str, alternatives: str = "") -> tuple[dict, li
     except (OSError, KeyError, ValueError) as error:
         raise ValueError(f"{name} {str(path)!r} is not an exported policy.npz ({error})") from None
     memory_s = meta.get("error_memory_s", 0.0)
-    expected = OBS_DIM + (MEMORY_DIM if isinstance(memory_s, (int, float)) and memory_s > 0 else 0)
+    expected = observation_size(memory_s if isinstance(memory_s, (int, float)) else 0.0)
     if meta.get("obs_dim") != expected or meta.get("action_dim") != ACTION_DIM or meta.get("activation") != "elu":
         raise ValueError(f"{name} {str(path)!r} has obs_dim={meta.get('obs_dim')}, action_dim="
                          f"{meta.get('action_dim')}, activation={meta.get('activation')!r}, error_memory_s={memory_s!r}; "
