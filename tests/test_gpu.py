@@ -9,14 +9,14 @@ import torch
 
 from physics import EnvConfig, TransportEnv
 
-pytestmark = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+cuda = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
 
 
 def pushing_rollout(device: str, steps: int = 50, **cfg) -> torch.Tensor:
     """1 s of two robots pushing the box from fixed poses with a fixed command sequence."""
     env = TransportEnv(EnvConfig(num_envs=4, device=device, scenario="one_goal", episode_length_s=10.0, **cfg))
     obj = torch.tensor([[0.0, 0.0, 0.0]]).expand(4, 3)
-    robots = torch.tensor([[[-0.6, 0.25, 0.0], [-0.6, -0.25, 0.1]]]).expand(4, 2, 3)  # 0.2 m apart
+    robots = torch.tensor([[[-0.62, 0.25, 0.0], [-0.62, -0.25, 0.1]]]).expand(4, 2, 3)  # 0.2 m apart, clear of the box
     goals = torch.tensor([[[3.0, 0.0]]]).expand(4, 1, 2)
     env.reset_to(obj.to(device), robots.to(device), goals.to(device))
     gen = torch.Generator().manual_seed(0)
@@ -34,6 +34,7 @@ def _poses(env, commands: torch.Tensor, device: str) -> torch.Tensor:
     return torch.stack(poses)
 
 
+@cuda
 def test_cpu_and_gpu_give_the_same_trajectory():
     cpu = pushing_rollout("cpu")
     gpu = pushing_rollout("cuda:0", deterministic=True, cuda_graph=False)
@@ -51,12 +52,14 @@ def _capture_gap(rollout) -> tuple[torch.Tensor, float, float]:
     return captured, (captured - plain).abs().max().item(), (plain - plain_again).abs().max().item()
 
 
+@cuda
 def test_graph_captured_step_equals_uncaptured_step():
     captured, diff, spread = _capture_gap(pushing_rollout)
     assert captured[-1, :, 0].min() > 0.3  # the box was pushed
     assert diff <= max(10 * spread, 1e-4), f"captured vs uncaptured {diff:.2e} m, uncaptured run-to-run {spread:.2e} m"
 
 
+@cuda
 def test_graph_step_resets_by_mask_and_reports_nonfinite_actions():
     """Inside the captured step: time-outs reset (random re-draws from the registered generator),
     and a NaN action becomes a zero command that the deferred check reports."""
@@ -78,6 +81,7 @@ def test_graph_step_resets_by_mask_and_reports_nonfinite_actions():
     assert torch.isfinite(env.body_q).all()
 
 
+@cuda
 def test_kernel_profile_lists_the_task_kernels_and_the_physics():
     from physics.bench import kernel_profile
 
@@ -95,6 +99,7 @@ def test_kernel_profile_lists_the_task_kernels_and_the_physics():
     assert "at::native" in every_names and every["ms_per_step"] > 0  # torch's own kernels are listed
 
 
+@cuda
 def test_every_registered_scenario_resets_inside_the_captured_step():
     """A sampler that makes a host tensor in the step cannot be captured (it would also be a
     blocking copy every step): each registered scenario, the real-world counterparts included,
@@ -114,6 +119,7 @@ def test_every_registered_scenario_resets_inside_the_captured_step():
         assert torch.isfinite(env.body_q).all(), name
 
 
+@cuda
 def test_train_distributed_runs_on_cuda_under_torchrun(tmp_path):
     """The NCCL path of colf-mb train --distributed (tests/test_rl_distributed.py holds the CPU ranks
     to one-rank training): one rank per GPU, up to 2."""
@@ -151,6 +157,7 @@ def legged_rollout(device: str, steps: int = 50, **cfg) -> torch.Tensor:
     return _poses(env, commands, device)
 
 
+@cuda
 def test_legged_graph_captured_step_equals_uncaptured_step():
     """Issue 20: the legged step (MuJoCo Warp, trot controller inside) captured in one CUDA graph."""
     captured, diff, spread = _capture_gap(legged_rollout)
@@ -158,6 +165,7 @@ def test_legged_graph_captured_step_equals_uncaptured_step():
     assert diff <= max(10 * spread, 1e-4), f"captured vs uncaptured {diff:.2e}, uncaptured run-to-run {spread:.2e}"
 
 
+@cuda
 def test_legged_cuda_mujoco_warp_follows_the_cpu_mujoco_c_trajectory():
     """The same second on MuJoCo's C library (CPU, tiled worlds) and on MuJoCo Warp (CUDA, one world
     each): two implementations of one model, so agreement to centimetres, not bits."""
@@ -179,6 +187,7 @@ def tiny_locomotion_policy(tmp_path_factory):
     return str(out / "policy.npz")
 
 
+@cuda
 def test_learned_locomotion_policy_runs_inside_the_captured_legged_step(tiny_locomotion_policy):
     """Issue 20: the policy's MLP and joint PD run batched inside the environment step's CUDA graph."""
     def rollout(device, **cfg):
@@ -189,6 +198,7 @@ def test_learned_locomotion_policy_runs_inside_the_captured_legged_step(tiny_loc
     assert diff <= max(10 * spread, 1e-4), f"captured vs uncaptured {diff:.2e}, uncaptured run-to-run {spread:.2e}"
 
 
+@cuda
 def test_locomotion_task_on_cuda_follows_the_cpu_task():
     """The training task (physics.locomotion) on MuJoCo Warp (CUDA) and MuJoCo C (CPU): same seeded
     reset and actions, observations within centimetres-scale tolerance after 0.5 s."""
@@ -204,3 +214,14 @@ def test_locomotion_task_on_cuda_follows_the_cpu_task():
         oc, *_ = cpu.step(a)
         og, *_ = gpu.step(a.to("cuda:0"))
     assert (oc - og.cpu()).abs().max() < 0.1
+
+
+def test_the_gpu_tests_rollouts_run_on_the_cpu():
+    """The CPU halves of the comparisons above, here in every CI run: on 2026-12-22 the first two GPU
+    tests failed on an H100 because their start poses had become invalid input (the footprint check
+    refuses a robot 1 mm into the box), which no CPU run had shown."""
+    base = pushing_rollout("cpu")
+    assert torch.isfinite(base).all() and base[-1, :, 0].min() > 0.3  # the box was pushed
+    pytest.importorskip("mujoco")
+    legged = legged_rollout("cpu")
+    assert torch.isfinite(legged).all() and legged[-1, :, 0].min() > 0.03
