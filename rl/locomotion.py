@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -36,8 +36,9 @@ class LocomotionTrainConfig:
     """Env-steps to train (robots x policy steps)."""
     time_budget_s: float = 0.0
     """Stop after this many seconds of training (0: no limit); the run is saved either way."""
-    device: str = "cpu"
-    """Torch and Warp device: ``cpu`` (MuJoCo C) or ``cuda:0`` (MuJoCo Warp)."""
+    device: str = ""
+    """Torch and Warp device: ``cpu`` (MuJoCo C) or ``cuda:0`` (MuJoCo Warp); empty: ``cpu`` for a new
+    run, and with --resume the device the run trained on."""
     seed: int = 0
     """Seeds the task (commands, randomisation) and the networks."""
     steps_per_env: int = 24
@@ -91,8 +92,8 @@ class LocomotionTrainConfig:
     """Run folder: checkpoint, exported policy, curves."""
     resume: str = ""
     """A run's checkpoint.pt to continue: its configuration, network, optimiser and step count; this
-    invocation's total_steps (the run's total), time_budget_s, device, progress and torch_threads apply,
-    and the run's folder is written (curves appended)."""
+    invocation's total_steps (the run's total), time_budget_s, device (if given), progress and torch_threads
+    apply, and the run's folder is written (curves appended)."""
     init_policy: str = ""
     """An exported policy.npz whose actor starts this run (a fresh critic, optimiser and step count; the
     widths must match hidden_dims). Set init_std near that run's last action_std (its curves), e.g. 0.4, and
@@ -329,6 +330,8 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
     payload = None
     if cfg.resume:
         payload, cfg, task_cfg = _resumed(cfg)
+    elif not cfg.device:
+        cfg = replace(cfg, device="cpu")
     if cfg.torch_threads:
         torch.set_num_threads(cfg.torch_threads)
     task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
@@ -409,12 +412,17 @@ def _resumed(cfg: LocomotionTrainConfig):
     except Exception as error:  # noqa: BLE001 - any unreadable file is the same user error
         raise ValueError(f"--resume {str(path)!r} is not a train-locomotion checkpoint ({type(error).__name__}: {error})") from None
     keep = {k: getattr(cfg, k) for k in allowed}
+    if not keep["device"]:  # not given: where the run trained (a 8,192-robot GPU run moved to a 2-core CPU runs out of memory)
+        keep["device"] = saved.get("device") or "cpu"
+        if keep["device"].startswith("cuda") and not torch.cuda.is_available():
+            raise ValueError(f"--resume: the run in {str(path.parent)!r} trained on {keep['device']} and this machine has no "
+                             "CUDA device; give --device cpu to continue it on the CPU")
     run_cfg = LocomotionTrainConfig(**(saved | keep | {"out": str(path.parent), "resume": str(path), "init_policy": ""}))
     run_cfg.validate()
     if payload["env_steps"] >= run_cfg.total_steps:
         raise ValueError(f"the run in {str(path.parent)!r} already has {payload['env_steps']} env-steps; "
                          f"give --total-steps above that (got {run_cfg.total_steps})")
-    task_cfg = LocomotionTaskConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in task.items()} | {"device": cfg.device})
+    task_cfg = LocomotionTaskConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in task.items()} | {"device": run_cfg.device})
     return payload, run_cfg, task_cfg
 
 

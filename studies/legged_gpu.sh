@@ -4,7 +4,9 @@
 # after the wheel parts (.gpu1-.gpu5) are in /tmp/gpu-parts (../shared/gpu/README.md):
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
-#   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU (TRAIN_S s; LOCO_ARGS: more options), then the legged study with it
+#   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options), then the legged study with it
+# Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/checkpoint.pt --time-budget-s S
+# (it stays on cuda:0; copy the folder first, --resume writes into it).
 # Results are also kept in /tmp/colf-gpu/legged on the host.
 set -uo pipefail
 phase=${1:?phase: tests, bench or locomotion}
@@ -22,14 +24,20 @@ python3 -c "import mujoco, mujoco_warp, newton, warp, torch; print('mujoco', muj
 cat "$keep/gpu.txt"
 case $phase in
 tests)
-  timeout ${TEST_S:-300} python3 -m pytest -q -p no:cacheprovider -rA tests/test_gpu.py > "$keep/gpu_tests.txt" 2>&1
-  grep -E "PASSED|FAILED|SKIPPED|passed|failed|^E  " "$keep/gpu_tests.txt" | tail -16
+  # legged tests first (issue 20), each half under its own limit, one line per test as it ends (-v), so a
+  # killed run still says which tests passed; failure details come at the end of each half
+  timeout ${TEST_S:-240} python3 -m pytest -v --tb=short -p no:cacheprovider -rA tests/test_gpu.py -k "legged or locomotion" > "$keep/gpu_tests_legged.txt" 2>&1
+  timeout ${TEST_S:-240} python3 -m pytest -v --tb=short -p no:cacheprovider -rA tests/test_gpu.py -k "not legged and not locomotion" > "$keep/gpu_tests.txt" 2>&1
+  grep -hE "PASSED|FAILED|ERROR|passed|failed|^E  " "$keep/gpu_tests_legged.txt" "$keep/gpu_tests.txt" | grep -v "^PASSED\|^FAILED" | tail -24
   stamp "gpu tests done"
   timeout ${STUDY_S:-200} python3 -m colf_mb study legged --device cuda:0 --out "$keep" > "$keep/study.txt" 2>&1; tail -3 "$keep/study.txt"
   cat "$keep/legged/tracking.md" "$keep/legged/pushing.md" 2>/dev/null
   stamp "legged study done"
   ;;
 bench)
+  # the first process compiles MuJoCo Warp's kernels (most of a 100 s limit on an H100, 2026-12-22): warm the cache first
+  timeout ${WARM_S:-300} python3 -m colf_mb bench env --device cuda:0 --robot legged --num-envs 64 --steps 5 --json > "$keep/bench_warmup.json" 2>&1
+  stamp "bench warm-up done"
   for n in ${SIZES:-1024 4096 16384}; do
     timeout ${BENCH_S:-150} python3 -m colf_mb bench env --device cuda:0 --robot legged,base --num-envs $n --steps ${STEPS:-200} --json \
       > "$keep/bench_env_$n.json" 2> "$keep/bench_env_$n.err" && cat "$keep/bench_env_$n.json" || tail -4 "$keep/bench_env_$n.err"
@@ -37,8 +45,8 @@ bench)
   done
   ;;
 locomotion)
-  timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device cuda:0 --num-envs ${LOCO_ENVS:-4096} \
-    --time-budget-s ${TRAIN_S:-420} ${LOCO_ARGS:-} --no-progress --out "$keep/locomotion" > "$keep/locomotion_train.txt" 2>&1; tail -2 "$keep/locomotion_train.txt"
+  timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device cuda:0 --num-envs ${LOCO_ENVS:-8192} \
+    --time-budget-s ${TRAIN_S:-420} --total-steps ${LOCO_STEPS:-2000000000} ${LOCO_ARGS:-} --no-progress --out "$keep/locomotion" > "$keep/locomotion_train.txt" 2>&1; tail -2 "$keep/locomotion_train.txt"
   stamp "locomotion training done"
   timeout ${STUDY_S:-150} python3 -m colf_mb study legged --device cuda:0 --trials ${STUDY_TRIALS:-100} --locomotion "$keep/locomotion/policy.npz" \
     --out "$keep/learned" > "$keep/study_learned.txt" 2>&1; tail -2 "$keep/study_learned.txt"

@@ -195,6 +195,27 @@ def test_a_run_resumes_where_it_stopped(trained, tmp_path):
                                                total_steps=1000, progress=False))
 
 
+def test_a_resumed_run_stays_on_its_own_device_unless_one_is_given(trained, tmp_path):
+    """Without --device a resumed run continues where it trained: a GPU run is refused on a machine
+    without CUDA (before, it silently moved to the CPU default, where 8,192 robots ran out of memory);
+    an explicit --device cpu continues it on the CPU."""
+    import shutil
+
+    src, _ = trained
+    run = tmp_path / "run"
+    shutil.copytree(src, run)
+    payload = torch.load(run / "checkpoint.pt", weights_only=False)
+    payload["train_config"]["device"] = "cuda:0"  # as a GPU run saves it
+    torch.save(payload, run / "checkpoint.pt")
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match=r"trained on cuda:0 and this machine has no CUDA device; give --device cpu"):
+            train_locomotion(LocomotionTrainConfig(resume=str(run / "checkpoint.pt"), total_steps=4 * 8 * 3, progress=False))
+    summary = train_locomotion(LocomotionTrainConfig(resume=str(run / "checkpoint.pt"), device="cpu", total_steps=4 * 8 * 3,
+                                                     progress=False))
+    assert summary["device"] == "cpu" and summary["env_steps"] == 96
+    assert torch.load(run / "checkpoint.pt", weights_only=False)["train_config"]["device"] == "cpu"
+
+
 def test_a_run_starts_from_an_exported_policy(trained, tmp_path):
     """--init-policy copies an exported actor into a fresh run: before any update its actor gives the
     exported MLP's numbers (numpy, ELU between layers); mismatched widths and missing files are refused."""
