@@ -24,7 +24,9 @@ def usage_errors(command):
     def wrapper(*args, **kwargs):
         try:
             device = kwargs.get("device")
-            if isinstance(device, str):
+            # an empty --device is the command's own default where it declares one (train-locomotion:
+            # cpu for a new run, the run's device on --resume)
+            if isinstance(device, str) and not (device == "" and getattr(command, "device_default_empty", False)):
                 from physics.config import check_device
 
                 check_device(device, name="--device")

@@ -19,6 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from physics.config import check_device
 from physics.locomotion import LocomotionTask, LocomotionTaskConfig
 from physics.locomotion_policy import ACTION_DIM, OBS_DIM, read_policy
 from rl.checks import raise_if_nonfinite
@@ -332,6 +333,8 @@ def train_locomotion(cfg: LocomotionTrainConfig, task_cfg: LocomotionTaskConfig 
         payload, cfg, task_cfg = _resumed(cfg)
     elif not cfg.device:
         cfg = replace(cfg, device="cpu")
+    else:
+        check_device(cfg.device)
     if cfg.torch_threads:
         torch.set_num_threads(cfg.torch_threads)
     task_cfg = task_cfg or LocomotionTaskConfig(num_envs=cfg.num_envs, device=cfg.device, seed=cfg.seed,
@@ -417,6 +420,7 @@ def _resumed(cfg: LocomotionTrainConfig):
         if keep["device"].startswith("cuda") and not torch.cuda.is_available():
             raise ValueError(f"--resume: the run in {str(path.parent)!r} trained on {keep['device']} and this machine has no "
                              "CUDA device; give --device cpu to continue it on the CPU")
+        check_device(keep["device"], name="the resumed run's device", hint="give --device")
     run_cfg = LocomotionTrainConfig(**(saved | keep | {"out": str(path.parent), "resume": str(path), "init_policy": ""}))
     run_cfg.validate()
     if payload["env_steps"] >= run_cfg.total_steps:

@@ -40,6 +40,7 @@ def _signature() -> inspect.Signature:
 
 
 train_locomotion.__signature__ = _signature()
+train_locomotion.device_default_empty = True  # LocomotionTrainConfig.device "" (see colf_mb.cli_errors.usage_errors)
 
 
 def register(groups: dict) -> None:
