@@ -1,7 +1,7 @@
 """Evaluate trained runs with ground-truth positions and pack them for shipping.
 
-For each run folder in RUNS: evaluate its latest checkpoint on ``one_goal`` and ``two_goal``
-(``--trials`` episodes each; 0 skips the evaluation, to run it elsewhere) and write ``eval.json``;
+For each run folder in RUNS: evaluate its latest checkpoint on ``one_goal`` and ``two_goal``, on the
+robot model it trained on (``--trials`` episodes each; 0 skips the evaluation, to run it elsewhere) and write ``eval.json``;
 then write ``trained_<method>.tgz`` with, per run, a weights-only checkpoint (``<run>.pt``: no
 optimiser or RNG state), ``config.json``, ``scalars.jsonl`` (learning curves) and the evaluation.
 """
@@ -22,6 +22,11 @@ def weights_only(checkpoint: Path, dest: Path) -> None:
     for key in ("optimizer", "rng"):
         payload.pop(key, None)
     torch.save(payload, dest)
+
+
+def run_robot(run: Path) -> str:
+    """The robot model a run trained on (``config.json``'s ``env.robot``; runs from before it existed: base)."""
+    return json.loads((run / "config.json").read_text()).get("env", {}).get("robot", "base")
 
 
 def main() -> None:
@@ -45,8 +50,10 @@ def main() -> None:
             print(run.name, "env_steps", results[run.name]["env_steps"], flush=True)
             continue
         policy = LearnedPolicy(run, device=args.device)
+        robot = run_robot(run)  # a policy trained on legs is evaluated on legs
+        results[run.name]["robot"] = robot
         for scenario in ("one_goal", "two_goal"):
-            results[run.name][scenario] = dict(evaluate(policy, scenario=scenario, trials=args.trials, device=args.device))
+            results[run.name][scenario] = dict(evaluate(policy, scenario=scenario, trials=args.trials, device=args.device, robot=robot))
         print(run.name, json.dumps({s: {k: results[run.name][s][k] for k in ("sr_065", "sr_075", "ogd_mean")} for s in ("one_goal", "two_goal")}), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

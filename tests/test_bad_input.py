@@ -376,6 +376,10 @@ def test_robot_option_names_the_valid_models(command):
 def test_robot_option_is_refused_where_a_study_cannot_use_it():
     result = cli.invoke(app, ["study", "rigid_vs_free", "--quick", "--robot", "legged"], env=WIDE)
     _usage_error(result, "--robot applies to paper and real_scenarios")
+    result = cli.invoke(app, ["study", "paper", "--quick", "--legged-checkpoints", "runs/colf_legged"], env=WIDE)
+    _usage_error(result, "--legged-checkpoints applies to transfer only, not paper")
+    result = cli.invoke(app, ["study", "transfer", "--quick", "--legged-checkpoints", "no/such/run"], env=WIDE)
+    _usage_error(result, "legged checkpoint 'no/such/run'", "no/such/run")
 
 
 @pytest.mark.parametrize("args, fragments", [

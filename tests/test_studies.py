@@ -365,3 +365,54 @@ def test_quick_paper_and_real_scenarios_studies_run_on_the_legged_robots(tmp_pat
     assert len(rows) == 1 and 0 <= int(rows[0]["fixed_successes"]) <= int(rows[0]["fixed_trials"])
     with pytest.raises(ValueError, match="robot model"):
         paper.run(str(tmp_path / "bad"), quick=True, methods=("colf",), robot="wheeled")
+
+
+@pytest.fixture(scope="module")
+def tiny_legged_run(tmp_path_factory):
+    """A CoLF run trained on the legged robots for one iteration of 4 x 4 env-steps (its numbers do not matter)."""
+    pytest.importorskip("mujoco")
+    from typer.testing import CliRunner
+
+    from colf_mb.cli import app
+
+    out = tmp_path_factory.mktemp("legged_runs")
+    result = CliRunner().invoke(app, ["train", "--method", "colf", "--robot", "legged", "--num-envs", "4", "--num-steps-per-env", "4",
+                                      "--total-steps", "16", "--hidden-dims", "16,16", "--no-progress", "--out", str(out), "--run-name", "colf_legged"])
+    assert result.exit_code == 0, result.output
+    return out / "colf_legged"
+
+
+def test_quick_transfer_study_puts_policies_made_on_legs_beside_the_base_ones(tmp_path, monkeypatch, tiny_legged_run):
+    """Issue 21's legged-on-legged column: a policy trained with --robot legged runs on legs only, in
+    the same cells as the base-made one; a base-trained checkpoint is refused as a legged one."""
+    from studies import transfer
+    from studies.pack_runs import run_robot
+
+    monkeypatch.setitem(transfer.QUICK, "contacts", ["attached"])
+    summary = transfer.run(str(tmp_path), quick=True, controllers=["colf"], legged_checkpoints=[str(tiny_legged_run)])
+    rows = list(csv.DictReader(open(tmp_path / "transfer" / "transfer.csv")))
+    assert [(r["controller"], r["made_on"], r["robot"]) for r in rows] == [
+        ("colf", "base", "base"), ("colf", "base", "legged"), ("colf", "legged", "legged")]
+    assert all(0.0 <= float(r["sr_065"]) <= 1.0 and 0.0 < float(r["ogd_mean"]) < 5.0 for r in rows)
+    assert "colf made on legs" in summary
+    config = json.loads((tmp_path / "transfer" / "provenance.json").read_text())["config"]
+    assert "colf_legged" in config["legged_checkpoints"]["colf"]
+    assert run_robot(tiny_legged_run) == "legged"  # studies/pack_runs.py evaluates it on legs
+    with pytest.raises(ValueError, match="trained on robot 'base'; give checkpoints of colf-mb train --robot legged"):
+        transfer.run(str(tmp_path / "bad"), quick=True, controllers=["colf"], legged_checkpoints=["colf"])
+
+
+def test_a_policy_made_on_legs_evaluates_with_the_same_json_keys_as_a_base_one(tiny_legged_run):
+    """colf-mb eval --robot legged of a legged-trained run gives the keys of the shipped base policy's
+    evaluation (issue 21's shipped legged checkpoint will be read the same way)."""
+    from typer.testing import CliRunner
+
+    from colf_mb.cli import app
+
+    common = ["--trials", "2", "--episode-length-s", "1", "--json"]
+    legged = CliRunner().invoke(app, ["eval", "--checkpoint", str(tiny_legged_run), "--robot", "legged", *common])
+    base = CliRunner().invoke(app, ["eval", "--checkpoint", "colf", *common])
+    assert legged.exit_code == 0 and base.exit_code == 0, legged.output + base.output
+    a, b = json.loads(legged.output.strip().splitlines()[-1]), json.loads(base.output.strip().splitlines()[-1])
+    assert a.keys() == b.keys() and a["method"] == b["method"] == "colf"
+    assert all(math.isfinite(a[k]) for k in ("sr_065", "sr_075", "ogd_mean"))

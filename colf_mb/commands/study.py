@@ -31,6 +31,8 @@ def register(groups: dict) -> None:
         methods: str = typer.Option("", help="paper, real_scenarios and misalignment: comma-separated subset of the study's methods "
                                     "(paper: mappo, mappo_aac, colf_no_aac, colf_no_ce, colf; default: all)."),
         controllers: str = typer.Option("", help="rigid_vs_free and transfer: comma-separated registry names (default: the study's list)."),
+        legged_checkpoints: str = typer.Option("", help="transfer only: comma-separated checkpoints or run folders of colf-mb train "
+                                               "--robot legged (one per method), run on legged beside the policies made on base."),
         jobs: int = typer.Option(1, help="rigid_vs_free only: processes evaluating the grid's work units (cells or groups, see --batch) in parallel (1 torch thread each)."),
         trials: int = typer.Option(0, help="rigid_vs_free, paper, transfer and legged: trials per cell (paper: per seed; legged: environments per "
                                    "experiment) instead of the protocol's (0: the protocol's)."),
@@ -75,6 +77,8 @@ def register(groups: dict) -> None:
         rigid = {"controllers": [c.strip() for c in controllers.split(",") if c.strip()] or None, "jobs": jobs, "trials": trials or None, "batch": batch}
         if name != "rigid_vs_free" and (jobs != 1 or batch != "cell"):
             raise typer.BadParameter("--jobs and --batch apply to rigid_vs_free only")
+        if name != "transfer" and legged_checkpoints:
+            raise typer.BadParameter(f"--legged-checkpoints applies to transfer only, not {name}")
         if name not in ("rigid_vs_free", "transfer") and controllers:
             raise typer.BadParameter("--controllers applies to rigid_vs_free and transfer only")
         if name not in ("rigid_vs_free", "paper", "legged", "transfer") and trials:
@@ -95,7 +99,7 @@ def register(groups: dict) -> None:
         kwargs = {"scaling": {"gpu_results": gpu_results}, "paper": paper, "rigid_vs_free": rigid,
                   "legged": {"trials": trials or None, "locomotion": locomotion},
                   "transfer": {"trials": trials or None, "controllers": rigid["controllers"], "execution": execution or "ground_truth",
-                               "camera": camera}}.get(name, {}) | subset
+                               "camera": camera, "legged_checkpoints": [c.strip() for c in legged_checkpoints.split(",") if c.strip()]}}.get(name, {}) | subset
         if robot != "base":
             kwargs["robot"] = robot
         typer.echo(module.run(out, quick=quick, device=device, **kwargs))
