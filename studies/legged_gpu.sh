@@ -43,6 +43,10 @@ bench)
       > "$keep/bench_env_$n.json" 2> "$keep/bench_env_$n.err" && cat "$keep/bench_env_$n.json" || tail -4 "$keep/bench_env_$n.err"
     stamp "bench $n done"
   done
+  # where the legged step's time goes (each Warp kernel, MuJoCo Warp's included; uncaptured)
+  timeout ${PROFILE_S:-120} python3 -m colf_mb bench env --device cuda:0 --robot legged --num-envs ${PROFILE_ENVS:-16384} --steps 20 --profile \
+    > "$keep/profile_legged.txt" 2>&1; head -16 "$keep/profile_legged.txt"
+  stamp "legged profile done"
   ;;
 locomotion)
   timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device cuda:0 --num-envs ${LOCO_ENVS:-8192} \

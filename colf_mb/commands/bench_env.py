@@ -29,7 +29,7 @@ def _register_env(groups: dict) -> None:
         cpu_graph: bool = typer.Option(True, help="On the CPU, replay the physics substeps from a Warp CPU graph (EnvConfig.cpu_graph)."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
         plot: str = typer.Option("", help="Write a PNG of env-steps/s against the number of environments here."),
-        profile: bool = typer.Option(False, help="CUDA only: time each Warp kernel of the (uncaptured) step instead; prints ms per step per kernel."),
+        profile: bool = typer.Option(False, help="CUDA only: time each Warp kernel of the (uncaptured) step instead, per size and --robot; prints ms per step per kernel."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object (a list when sweeping)."),
     ) -> None:
         """Env-steps per second of the full step: physics, observations, rewards and resets."""
@@ -43,12 +43,13 @@ def _register_env(groups: dict) -> None:
         if profile:
             if not device.startswith("cuda"):
                 raise typer.BadParameter(f"--profile needs a CUDA device (Warp's CUDA activity timing), got {device!r}")
-            profiles = [kernel_profile(n, steps, device, **physics) for n in sizes]
+            robots = [r.strip() for r in robot.split(",") if r.strip()]
+            profiles = [kernel_profile(n, steps, device, robot=r, **physics) | {"robot": r} for n in sizes for r in robots]
             if as_json:
                 typer.echo(dumps(profiles[0] if len(profiles) == 1 else profiles))
                 return
             for p in profiles:
-                typer.echo(f"{p['num_envs']} envs, {p['device_name']}: Warp kernels {p['warp_kernel_ms_per_step']:.3f} ms/step "
+                typer.echo(f"{p['num_envs']} envs, robot {p['robot']}, {p['device_name']}: Warp kernels {p['warp_kernel_ms_per_step']:.3f} ms/step "
                            f"({p['warp_launches_per_step']:.0f} launches), uncaptured wall {p['wall_ms_per_step_uncaptured']:.3f} ms/step")
                 for k in p["kernels"]:
                     typer.echo(f"  {k['ms_per_step']:8.4f} ms  {k['launches_per_step']:5.1f}x  {100 * k['share']:5.1f} %  {k['kernel']}")
