@@ -211,6 +211,10 @@ class Runner:
         if payload.get("method") != self.cfg.method:
             raise ValueError(f"init_from must be a checkpoint of the run's method {self.cfg.method!r}, got a {payload.get('method')!r} "
                              f"checkpoint ({path}); use --method {payload.get('method')} or another checkpoint")
+        theirs, ours = list(payload.get("config", {}).get("hidden_dims", [])), list(self.cfg.hidden_dims)
+        if theirs and theirs != ours:  # before the weights: load_weights would blame the file
+            raise ValueError(f"init_from checkpoint {path} has hidden layers {theirs}, this run {ours}; fine-tuning keeps the "
+                             f"network: give --hidden-dims {','.join(map(str, theirs))}")
         if payload.get("input_dims") != self.input_dims:
             raise ValueError(f"init_from checkpoint {path} has observation sizes {payload.get('input_dims')}, this run "
                              f"{self.input_dims}; fine-tune on an environment with the same observation groups")

@@ -4,14 +4,15 @@
 # after the wheel parts (.gpu1-.gpu5) are in /tmp/gpu-parts (../shared/gpu/README.md):
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
+#   bash studies/legged_gpu.sh train-legged OUT   # issue 21: METHODS x SEEDS trained on legs for WALL s (INIT_FROM=shipped: fine-tuned), evaluated, then study transfer
 #   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options), then the legged study with it
-# Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/checkpoint.pt --time-budget-s S
+# Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
 # (it stays on cuda:0; copy the folder first, --resume writes into it).
-# Results are also kept in /tmp/colf-gpu/legged on the host.
+# Results are also kept in /tmp/colf-gpu/legged/<phase> on the host.
 set -uo pipefail
-phase=${1:?phase: tests, bench or locomotion}
+phase=${1:?phase: tests, bench, locomotion or train-legged}
 OUT=${2:?output folder}
-keep=/tmp/colf-gpu/legged
+keep=/tmp/colf-gpu/legged/$phase  # one folder per phase: OUT gets this phase's files only
 mkdir -p "$OUT" "$keep"
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 t0=$(date +%s)
@@ -57,5 +58,18 @@ locomotion)
   cat "$keep"/learned/legged*/tracking.md "$keep"/learned/legged*/pushing.md 2>/dev/null
   stamp "legged study with the learned policy done"
   ;;
+train-legged)
+  # issue 21: METHODS x SEEDS transport policies trained on the legged robots for WALL s each, in parallel (INIT_FROM=shipped:
+  # fine-tuned from the shipped base checkpoints), evaluated on legs (pack_runs), then the transfer study with them
+  TRAIN_FLAGS="--robot legged ${TRAIN_FLAGS:-}" METHODS="${METHODS:-colf}" SEEDS="${SEEDS:-0 1 2}" WALL=${WALL:-300} TRIALS=${TRIALS:-100} \
+    NUM_ENVS=${NUM_ENVS:-4096} bash studies/gpu_train.sh "$keep/legged_train" > "$keep/legged_train.txt" 2>&1; tail -8 "$keep/legged_train.txt"
+  stamp "legged training done"
+  first=$(ls -d "$keep"/legged_train/runs/*_seed0 2>/dev/null | paste -sd, -)
+  [ -n "$first" ] && timeout ${STUDY_S:-200} python3 -m colf_mb study transfer --device cuda:0 --trials ${STUDY_TRIALS:-20} \
+    --controllers "$(echo ${METHODS:-colf} | tr ' ' ',')" --legged-checkpoints "$first" --out "$keep/transfer" > "$keep/transfer.txt" 2>&1
+  tail -1 "$keep/transfer.txt" 2>/dev/null
+  stamp "transfer with the legged policies done"
+  ;;
 esac
-cp -r "$keep"/. "$OUT"/
+# the trained runs' full checkpoints stay on the host (pack_runs's trained_<method>.tgz holds their weights)
+tar -C "$keep" --exclude=./legged_train/runs -cf - . | tar -C "$OUT" -xf -

@@ -136,3 +136,5 @@ def test_init_from_starts_a_new_run_from_a_checkpoints_weights(tmp_path):
     assert not all(torch.equal(fresh.model.state_dict()[k].cpu(), v.cpu()) for k, v in saved.items())
     with pytest.raises(ValueError, match="init_from must be a checkpoint of the run's method 'mappo', got a 'colf'"):
         Runner(_cfg(tmp_path, iterations=1, run_name="other", method="mappo", init_from=str(source)), env=PointTransportEnv(NUM_ENVS))
+    with pytest.raises(ValueError, match=r"has hidden layers \[32, 32\], this run \[16, 16\]; fine-tuning keeps the network: give --hidden-dims 32,32"):
+        Runner(_cfg(tmp_path, iterations=1, run_name="narrow", hidden_dims=(16, 16), init_from=str(source)), env=PointTransportEnv(NUM_ENVS))
