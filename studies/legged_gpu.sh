@@ -5,10 +5,11 @@
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
 #   bash studies/legged_gpu.sh train-legged OUT   # issue 21: METHODS x SEEDS trained on legs for WALL s (INIT_FROM=shipped: fine-tuned), evaluated, then study transfer
-#   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options), then the legged study with it
+#   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options;
+#                                               # TRAIN2_S: then a narrow-reward fine-tune), then the legged study with each
 # Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
 # (it stays on cuda:0; copy the folder first, --resume writes into it).
-# Results are also kept in /tmp/colf-gpu/legged/<phase> on the host.
+# Results are also kept in /tmp/colf-gpu/legged/<phase> on the host. DEVICE=cpu runs a phase on the CPU (a check of the script).
 set -uo pipefail
 phase=${1:?phase: tests, bench, locomotion or train-legged}
 OUT=${2:?output folder}
@@ -31,32 +32,45 @@ tests)
   timeout ${TEST_S:-240} python3 -m pytest -v --tb=short -p no:cacheprovider -rA tests/test_gpu.py -k "not legged and not locomotion" > "$keep/gpu_tests.txt" 2>&1
   grep -hE "PASSED|FAILED|ERROR|passed|failed|^E  " "$keep/gpu_tests_legged.txt" "$keep/gpu_tests.txt" | grep -v "^PASSED\|^FAILED" | tail -24
   stamp "gpu tests done"
-  timeout ${STUDY_S:-200} python3 -m colf_mb study legged --device cuda:0 --out "$keep" > "$keep/study.txt" 2>&1; tail -3 "$keep/study.txt"
+  timeout ${STUDY_S:-200} python3 -m colf_mb study legged --device ${DEVICE:-cuda:0} --out "$keep" > "$keep/study.txt" 2>&1; tail -3 "$keep/study.txt"
   cat "$keep/legged/tracking.md" "$keep/legged/pushing.md" 2>/dev/null
   stamp "legged study done"
   ;;
 bench)
   # the first process compiles MuJoCo Warp's kernels (most of a 100 s limit on an H100, 2026-12-22): warm the cache first
-  timeout ${WARM_S:-300} python3 -m colf_mb bench env --device cuda:0 --robot legged --num-envs 64 --steps 5 --json > "$keep/bench_warmup.json" 2>&1
+  timeout ${WARM_S:-300} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged --num-envs 64 --steps 5 --json > "$keep/bench_warmup.json" 2>&1
   stamp "bench warm-up done"
   for n in ${SIZES:-1024 4096 16384}; do
-    timeout ${BENCH_S:-150} python3 -m colf_mb bench env --device cuda:0 --robot legged,base --num-envs $n --steps ${STEPS:-200} --json \
+    timeout ${BENCH_S:-150} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged,base --num-envs $n --steps ${STEPS:-200} --json \
       > "$keep/bench_env_$n.json" 2> "$keep/bench_env_$n.err" && cat "$keep/bench_env_$n.json" || tail -4 "$keep/bench_env_$n.err"
     stamp "bench $n done"
   done
   # where the legged step's time goes (each Warp kernel, MuJoCo Warp's included; uncaptured)
-  timeout ${PROFILE_S:-120} python3 -m colf_mb bench env --device cuda:0 --robot legged --num-envs ${PROFILE_ENVS:-16384} --steps 20 --profile \
+  timeout ${PROFILE_S:-120} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged --num-envs ${PROFILE_ENVS:-16384} --steps 20 --profile \
     > "$keep/profile_legged.txt" 2>&1; head -16 "$keep/profile_legged.txt"
   stamp "legged profile done"
   ;;
 locomotion)
-  timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device cuda:0 --num-envs ${LOCO_ENVS:-8192} \
+  # stage 1: TRAIN_S s from scratch; stage 2 (TRAIN2_S > 0): the CPU recipe that met the targets, a fine-tune of stage 1's
+  # actor with the narrow tracking reward (--tracking-sigma SIGMA2, low lr, critic warm-up), LOCO_ARGS the same
+  timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device ${DEVICE:-cuda:0} --num-envs ${LOCO_ENVS:-8192} \
     --time-budget-s ${TRAIN_S:-420} --total-steps ${LOCO_STEPS:-2000000000} ${LOCO_ARGS:-} --no-progress --out "$keep/locomotion" > "$keep/locomotion_train.txt" 2>&1; tail -2 "$keep/locomotion_train.txt"
   stamp "locomotion training done"
-  timeout ${STUDY_S:-150} python3 -m colf_mb study legged --device cuda:0 --trials ${STUDY_TRIALS:-100} --locomotion "$keep/locomotion/policy.npz" \
-    --out "$keep/learned" > "$keep/study_learned.txt" 2>&1; tail -2 "$keep/study_learned.txt"
-  cat "$keep"/learned/legged*/tracking.md "$keep"/learned/legged*/pushing.md 2>/dev/null
-  stamp "legged study with the learned policy done"
+  stages="locomotion"
+  if [ "${TRAIN2_S:-0}" -gt 0 ]; then
+    timeout $(( TRAIN2_S + 120 )) python3 -m colf_mb train-locomotion --device ${DEVICE:-cuda:0} --num-envs ${LOCO_ENVS:-8192} \
+      --time-budget-s $TRAIN2_S --total-steps ${LOCO_STEPS:-2000000000} ${LOCO_ARGS:-} --init-policy "$keep/locomotion/policy.npz" \
+      --tracking-sigma ${SIGMA2:-0.05} --init-std ${STD2:-0.45} --lr 1e-4 --critic-warmup 20 --no-progress --out "$keep/locomotion2" \
+      > "$keep/locomotion2_train.txt" 2>&1; tail -2 "$keep/locomotion2_train.txt"
+    stamp "locomotion stage 2 done"
+    stages="locomotion locomotion2"
+  fi
+  for st in $stages; do
+    timeout ${STUDY_S:-150} python3 -m colf_mb study legged --device ${DEVICE:-cuda:0} --trials ${STUDY_TRIALS:-100} --locomotion "$keep/$st/policy.npz" \
+      --out "$keep/learned_$st" > "$keep/study_$st.txt" 2>&1; tail -2 "$keep/study_$st.txt"
+    cat "$keep"/learned_$st/legged*/tracking.md "$keep"/learned_$st/legged*/pushing.md 2>/dev/null
+    stamp "legged study with $st done"
+  done
   ;;
 train-legged)
   # issue 21: METHODS x SEEDS transport policies trained on the legged robots for WALL s each, in parallel (INIT_FROM=shipped:
@@ -65,7 +79,7 @@ train-legged)
     NUM_ENVS=${NUM_ENVS:-4096} bash studies/gpu_train.sh "$keep/legged_train" > "$keep/legged_train.txt" 2>&1; tail -8 "$keep/legged_train.txt"
   stamp "legged training done"
   first=$(ls -d "$keep"/legged_train/runs/*_seed0 2>/dev/null | paste -sd, -)
-  [ -n "$first" ] && timeout ${STUDY_S:-200} python3 -m colf_mb study transfer --device cuda:0 --trials ${STUDY_TRIALS:-20} \
+  [ -n "$first" ] && timeout ${STUDY_S:-200} python3 -m colf_mb study transfer --device ${DEVICE:-cuda:0} --trials ${STUDY_TRIALS:-20} \
     --controllers "$(echo ${METHODS:-colf} | tr ' ' ',')" --legged-checkpoints "$first" --out "$keep/transfer" > "$keep/transfer.txt" 2>&1
   tail -1 "$keep/transfer.txt" 2>/dev/null
   stamp "transfer with the legged policies done"
