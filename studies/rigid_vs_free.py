@@ -75,9 +75,14 @@ def initial_states(scenario: str, trials: int, device: str, seed: int = 0) -> tu
     return env.object_pose, env.robot_pose, env.goal_pos, env.goal_index
 
 
-def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: int, episode_length_s: float, device: str, seed: int = 0):
+def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: int, episode_length_s: float, device: str, seed: int = 0,
+                robot: str = "base"):
     """One environment of ``len(conditions) * trials`` envs: condition i = (friction, mass) in envs
     ``[i * trials, (i + 1) * trials)``, each block at the same :func:`initial_states`.
+
+    ``robot="legged"``: one condition, built into the scene (``EnvConfig.box_mass`` / ``box_friction``
+    / ``robot_box_friction``; SolverMuJoCo takes no per-environment box parameters after the build,
+    see ``LeggedTransportEnv.set_box_params``), so ``batch="group"`` is refused there.
 
     Built at EnvConfig's default mass and friction, then every env gets its condition's through
     ``set_box_params`` (which also sets the landmarks' friction to the box-ground friction, as a
@@ -89,6 +94,15 @@ def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: in
     from physics import EnvConfig, TransportEnv
 
     n = len(conditions) * trials
+    if robot == "legged":
+        if len(conditions) != 1:
+            raise ValueError(f"robot='legged' runs one (friction, mass) condition per environment (--batch cell), got {len(conditions)}")
+        (friction, mass), = conditions
+        env = TransportEnv(EnvConfig(num_envs=n, device=device, scenario=scenario, contact=contact, episode_length_s=episode_length_s, seed=seed,
+                                     robot="legged", box_mass=mass, box_friction=friction, robot_box_friction=max(0.5, friction / 2)))
+        obj, robots, goals, index = initial_states(scenario, trials, device, seed)
+        env.reset_to(obj, robots, goals, goal_index=index)
+        return env
     env = TransportEnv(EnvConfig(num_envs=n, device=device, scenario=scenario, contact=contact, episode_length_s=episode_length_s, seed=seed))
 
     def per_env(values):
@@ -126,12 +140,12 @@ def _row(name: str, contact: str, friction: float, mass: float, scenario: str, t
 
 
 def evaluate_cells(controller, name: str, contact: str, scenario: str, conditions: list[tuple], trials: int, episode_length_s: float,
-                   device: str, seed: int = 0) -> list[dict]:
+                   device: str, seed: int = 0, robot: str = "base") -> list[dict]:
     """Rows of the cells (name, contact, friction, mass, scenario), one per (friction, mass) of
     ``conditions``, from one rollout of :func:`batched_env` (one condition: a single cell)."""
     from colf_mb.evaluation import rollout
 
-    result = rollout(batched_env(contact, scenario, conditions, trials, episode_length_s, device, seed), controller)
+    result = rollout(batched_env(contact, scenario, conditions, trials, episode_length_s, device, seed, robot), controller)
     return [_row(name, contact, f, m, scenario, trials, _envs(result, slice(i * trials, (i + 1) * trials))) for i, (f, m) in enumerate(conditions)]
 
 
@@ -201,18 +215,18 @@ def work_units(grid: list[tuple], batch: str) -> list[tuple]:
     return list(units.values())
 
 
-def _evaluate_with(built: dict, unit: tuple, trials: int, episode_length_s: float, device: str) -> list[dict]:
+def _evaluate_with(built: dict, unit: tuple, trials: int, episode_length_s: float, device: str, robot: str = "base") -> list[dict]:
     """Rows of work ``unit`` with its controller, built once per name into ``built``."""
     from colf_mb.registry import make_controller
 
     name = unit[0]
     if name not in built:
         built[name] = make_controller(name, device)
-    return evaluate_cells(built[name], *unit, trials, episode_length_s, device)
+    return evaluate_cells(built[name], *unit, trials, episode_length_s, device, robot=robot)
 
 
-def _evaluate_in_worker(unit: tuple, trials: int, episode_length_s: float, device: str) -> list[dict]:
-    return _evaluate_with(_WORKER_CONTROLLERS, unit, trials, episode_length_s, device)
+def _evaluate_in_worker(unit: tuple, trials: int, episode_length_s: float, device: str, robot: str = "base") -> list[dict]:
+    return _evaluate_with(_WORKER_CONTROLLERS, unit, trials, episode_length_s, device, robot)
 
 
 class _UnitLog:
@@ -288,11 +302,21 @@ def merge(sources: list[str], out: str) -> str:
 
 
 def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, trials: int | None = None, jobs: int = 1,
-        batch: str = "cell") -> str:
-    """``controllers``: names in :mod:`colf_mb.registry` (default ``CONTROLLERS``); ``trials``
-    overrides the protocol's trials per cell (recorded in the provenance); ``jobs``: processes
-    evaluating work units in parallel (1: in this process); ``batch``: ``BATCHES`` (module docstring)."""
+        batch: str = "cell", robot: str = "base") -> str:
+    """``controllers``: names in :mod:`colf_mb.registry` (default ``CONTROLLERS``, without the gradient
+    planner on legs); ``trials`` overrides the protocol's trials per cell (recorded in the provenance);
+    ``jobs``: processes evaluating work units in parallel (1: in this process); ``batch``: ``BATCHES``
+    (module docstring); ``robot``: ``base`` or ``legged`` (one environment per cell, ``batch="cell"``)."""
     from colf_mb.registry import CONTROLLERS as REGISTERED
+    from physics.config import check_choice
+    from physics.robots import ROBOT_MODELS
+
+    check_choice("robot model", robot, tuple(ROBOT_MODELS))
+    if robot == "legged" and batch != "cell":
+        raise ValueError(f"robot='legged' needs batch='cell' (its box parameters are built into the scene), got batch={batch!r}")
+    if robot == "legged" and "gradient_planner" in (controllers or ()):
+        raise ValueError("gradient_planner plans through physics.diff, whose differentiable rollout exists for robot='base' only; "
+                         "leave it out with robot='legged'")
 
     cfg = dict(QUICK if quick else FULL)
     if trials is not None:
@@ -301,7 +325,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
         cfg["trials"] = trials
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-    names = [c for c in (controllers or CONTROLLERS)]
+    names = [c for c in (controllers or CONTROLLERS) if controllers or robot == "base" or c != "gradient_planner"]
     missing = [c for c in names if c not in REGISTERED]
     if missing and controllers:  # the caller's names: a bad input
         raise ValueError(f"controllers must be registered controllers ({', '.join(sorted(REGISTERED))}), got "
@@ -310,8 +334,9 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
         raise RuntimeError(f"rigid_vs_free needs controllers that are not registered: {', '.join(missing)}")
     grid = cells(cfg, names)
     units = work_units(grid, batch)
-    folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, "jobs": jobs, "batch": batch, **cfg}, device)
-    args = (cfg["trials"], cfg["episode_length_s"], device)
+    folder = ResultsFolder.create(out, "rigid_vs_free", {"quick": quick, "controllers": names, "jobs": jobs, "batch": batch, "robot": robot, **cfg},
+                                  device)
+    args = (cfg["trials"], cfg["episode_length_s"], device, robot)
     log = _UnitLog(folder.path / "rows_done.jsonl", len(units))
     if jobs == 1:
         built: dict = {}

@@ -374,8 +374,12 @@ def test_robot_option_names_the_valid_models(command):
 
 
 def test_robot_option_is_refused_where_a_study_cannot_use_it():
-    result = cli.invoke(app, ["study", "rigid_vs_free", "--quick", "--robot", "legged"], env=WIDE)
-    _usage_error(result, "--robot applies to paper and real_scenarios")
+    result = cli.invoke(app, ["study", "misalignment", "--quick", "--robot", "legged"], env=WIDE)
+    _usage_error(result, "--robot applies to paper, real_scenarios and rigid_vs_free", "not misalignment")
+    result = cli.invoke(app, ["study", "rigid_vs_free", "--quick", "--robot", "legged", "--batch", "group"], env=WIDE)
+    _usage_error(result, "robot='legged' needs batch='cell'", "batch='group'")
+    result = cli.invoke(app, ["study", "rigid_vs_free", "--quick", "--robot", "legged", "--controllers", "gradient_planner"], env=WIDE)
+    _usage_error(result, "gradient_planner plans through physics.diff", "robot='base' only")
     result = cli.invoke(app, ["study", "paper", "--quick", "--legged-checkpoints", "runs/colf_legged"], env=WIDE)
     _usage_error(result, "--legged-checkpoints applies to transfer only, not paper")
     result = cli.invoke(app, ["study", "transfer", "--quick", "--legged-checkpoints", "no/such/run"], env=WIDE)

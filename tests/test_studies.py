@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import torch
 
 from helpers import assert_rows_close
 from studies.common import bootstrap_ci, markdown_table
@@ -416,3 +417,19 @@ def test_a_policy_made_on_legs_evaluates_with_the_same_json_keys_as_a_base_one(t
     a, b = json.loads(legged.output.strip().splitlines()[-1]), json.loads(base.output.strip().splitlines()[-1])
     assert a.keys() == b.keys() and a["method"] == b["method"] == "colf"
     assert all(math.isfinite(a[k]) for k in ("sr_065", "sr_075", "ogd_mean"))
+
+
+def test_quick_rigid_vs_free_runs_on_the_legged_robots(tmp_path):
+    """Issue 21: rigid_vs_free --robot legged, one environment per cell with the box's mass and friction
+    built into the scene; finite rows for both contact modes, the robot in the provenance."""
+    pytest.importorskip("mujoco")
+    from studies import rigid_vs_free
+
+    summary = rigid_vs_free.run(str(tmp_path), quick=True, controllers=["colf"], trials=2, robot="legged")
+    rows = list(csv.DictReader(open(tmp_path / "rigid_vs_free" / "rigid_vs_free.csv")))
+    assert [(r["controller"], r["contact"]) for r in rows] == [("colf", "attached"), ("colf", "free")]
+    assert all(0.0 <= float(r["sr_065"]) <= 1.0 and 0.0 < float(r["ogd_mean"]) < 5.0 for r in rows)
+    assert json.loads((tmp_path / "rigid_vs_free" / "provenance.json").read_text())["config"]["robot"] == "legged"
+    assert summary.startswith("rigid_vs_free: colf/attached")
+    env = rigid_vs_free.batched_env("free", "one_goal", [(0.3, 5.0)], 2, 1.0, "cpu", robot="legged")
+    assert torch.allclose(env.box_mass, torch.full((2,), 5.0), rtol=1e-4)  # the cell's mass, built in

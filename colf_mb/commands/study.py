@@ -16,8 +16,8 @@ def register(groups: dict) -> None:
         quick: bool = typer.Option(False, help="Small budgets and few trials (minutes on the CPU); what CI runs."),
         out: str = typer.Option("results", help="Parent folder of the study's results folder."),
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
-        robot: str = typer.Option("base", help="paper and real_scenarios: the robot model the policies run on, base or legged "
-                                  "(transfer runs both; rigid_vs_free: base only, it sets per-environment box parameters)."),
+        robot: str = typer.Option("base", help="paper, real_scenarios and rigid_vs_free: the robot model the controllers run on, base or "
+                                  "legged (transfer runs both; rigid_vs_free on legged: one environment per cell, no gradient planner)."),
         locomotion: str = typer.Option("trot", help="legged only: the legged robots' locomotion controller, trot or the path of a "
                                        "learned policy.npz (colf-mb train-locomotion)."),
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
@@ -88,8 +88,8 @@ def register(groups: dict) -> None:
         if jobs < 1:
             raise typer.BadParameter(f"--jobs must be at least 1, got {jobs}")
         if robot != "base":
-            if name not in ("paper", "real_scenarios"):
-                raise typer.BadParameter(f"--robot applies to paper and real_scenarios (transfer runs base and legged), not {name}")
+            if name not in ("paper", "real_scenarios", "rigid_vs_free"):
+                raise typer.BadParameter(f"--robot applies to paper, real_scenarios and rigid_vs_free (transfer runs base and legged), not {name}")
             from physics.config import check_choice
             from physics.robots import ROBOT_MODELS
 
