@@ -75,6 +75,13 @@ def initial_states(scenario: str, trials: int, device: str, seed: int = 0) -> tu
     return env.object_pose, env.robot_pose, env.goal_pos, env.goal_index
 
 
+def robot_box_friction(friction: float) -> float:
+    """Robot-box friction [-] of a cell with box-ground friction ``friction``: the default 0.5, raised to
+    ``friction / 2`` where that is larger (``set_box_params`` requires at least half the box-ground
+    friction, since Newton averages a contact pair's friction)."""
+    return max(0.5, friction / 2)
+
+
 def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: int, episode_length_s: float, device: str, seed: int = 0,
                 robot: str = "base"):
     """One environment of ``len(conditions) * trials`` envs: condition i = (friction, mass) in envs
@@ -99,7 +106,7 @@ def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: in
             raise ValueError(f"robot='legged' runs one (friction, mass) condition per environment (--batch cell), got {len(conditions)}")
         (friction, mass), = conditions
         env = TransportEnv(EnvConfig(num_envs=n, device=device, scenario=scenario, contact=contact, episode_length_s=episode_length_s, seed=seed,
-                                     robot="legged", box_mass=mass, box_friction=friction, robot_box_friction=max(0.5, friction / 2)))
+                                     robot="legged", box_mass=mass, box_friction=friction, robot_box_friction=robot_box_friction(friction)))
         obj, robots, goals, index = initial_states(scenario, trials, device, seed)
         env.reset_to(obj, robots, goals, goal_index=index)
         return env
@@ -109,7 +116,7 @@ def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: in
         return torch.tensor(values, dtype=torch.float32, device=device).repeat_interleave(trials)
 
     env.set_box_params(mass=per_env([m for _, m in conditions]), friction=per_env([f for f, _ in conditions]),
-                       robot_box_friction=per_env([max(0.5, f / 2) for f, _ in conditions]))
+                       robot_box_friction=per_env([robot_box_friction(f) for f, _ in conditions]))
     tiled = [s.repeat(len(conditions), *[1] * (s.dim() - 1)) for s in initial_states(scenario, trials, device, seed)]
     env.reset_to(*tiled[:3], goal_index=tiled[3])  # also zeroes episode steps, latches and contact flags
     return env
@@ -325,7 +332,7 @@ def run(out: str, quick: bool = False, device: str = "cpu", controllers=None, tr
         cfg["trials"] = trials
     if not (isinstance(jobs, int) and jobs >= 1):
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-    names = [c for c in (controllers or CONTROLLERS) if controllers or robot == "base" or c != "gradient_planner"]
+    names = list(controllers) if controllers else [c for c in CONTROLLERS if robot == "base" or c != "gradient_planner"]
     missing = [c for c in names if c not in REGISTERED]
     if missing and controllers:  # the caller's names: a bad input
         raise ValueError(f"controllers must be registered controllers ({', '.join(sorted(REGISTERED))}), got "
