@@ -111,6 +111,12 @@ class EnvConfig:
     """MuJoCo behind Newton's SolverMuJoCo for ``robot='legged'``: ``auto`` (MuJoCo's C library on
     the CPU, MuJoCo Warp on CUDA, each the faster there), ``c`` (CPU only) or ``warp`` (MuJoCo Warp
     on any device: on the CPU it runs the GPU path's code, about 20x slower)."""
+    mujoco_iterations: int = 0
+    """MuJoCo's constraint-solver iterations per physics step for ``robot='legged'`` (``opt.iterations``);
+    0: MuJoCo's default (100). MuJoCo Warp iterates until every world has converged or the cap, so
+    the slowest of thousands of worlds sets the cost of all."""
+    mujoco_ls_iterations: int = 0
+    """MuJoCo's line-search iterations per solver iteration (``opt.ls_iterations``); 0: MuJoCo's default (50)."""
     locomotion: str = "trot"
     """Locomotion controller of ``robot='legged'``: ``trot`` (the model-based trot,
     :func:`physics.legged.trot_controller`) or the path of a learned policy's ``policy.npz``
@@ -179,6 +185,10 @@ class EnvConfig:
             raise ValueError(f"substeps must be a positive integer, got {self.substeps!r}")
         if not isinstance(self.contacts_per_world, int) or self.contacts_per_world < 0:
             raise ValueError(f"contacts_per_world must be a non-negative integer (0: automatic), got {self.contacts_per_world!r}")
+        for name in ("mujoco_iterations", "mujoco_ls_iterations"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                raise ValueError(f"{name} must be a non-negative integer (0: MuJoCo's default), got {value!r}")
         if not isinstance(self.collision_interval, int) or not 1 <= self.collision_interval <= self.substeps:
             raise ValueError(f"collision_interval must be an integer from 1 to substeps={self.substeps}, got {self.collision_interval!r}")
         from physics.robots import ROBOT_MODELS
@@ -194,6 +204,9 @@ class EnvConfig:
         if self.locomotion != "trot" and self.robot != "legged":
             raise ValueError(f"locomotion={self.locomotion!r} needs robot='legged' (robot={self.robot!r} has no legs); "
                              "leave locomotion at 'trot'")
+        if (self.mujoco_iterations or self.mujoco_ls_iterations) and self.robot != "legged":
+            raise ValueError(f"mujoco_iterations / mujoco_ls_iterations set the MuJoCo solver of robot='legged'; robot={self.robot!r} "
+                             "runs on Newton's own solver (leave them at 0)")
         if self.mujoco == "c" and self.device.startswith("cuda"):
             raise ValueError(f"mujoco='c' runs on the CPU only, got device={self.device!r}; use mujoco='warp' or 'auto' on CUDA")
         for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):

@@ -224,7 +224,8 @@ class LeggedTransportEnv(TransportEnv):
             # per world: 8 feet and the box on the ground (up to 8), robot-box and robot-robot
             # touches; 4 constraint rows per contact (pyramidal cone, condim 3) and joint limits
             sizes = {"nconmax": MJW_CONTACTS_PER_WORLD, "njmax": 4 * MJW_CONTACTS_PER_WORLD + 64}
-        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, **sizes)
+        opts = {k: v for k, v in (("iterations", cfg.mujoco_iterations), ("ls_iterations", cfg.mujoco_ls_iterations)) if v}
+        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, **sizes, **opts)
         if use_c:
             self._set_collision_masks(layout)
         self.state_0, self.state_1 = model.state(), model.state()

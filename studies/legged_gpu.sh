@@ -4,16 +4,18 @@
 # after the wheel parts (.gpu1-.gpu5) are in /tmp/gpu-parts (../shared/gpu/README.md):
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
-#   bash studies/legged_gpu.sh train-legged OUT   # issue 21: METHODS x SEEDS trained on legs for WALL s (INIT_FROM=shipped: fine-tuned), evaluated, then study transfer
+#   bash studies/legged_gpu.sh train-legged OUT   # issue 21: METHODS x SEEDS trained on legs for WALL s (INIT_FROM=shipped: fine-tuned), evaluated (TRIALS,
+#                                                 # 0: packed only), then study transfer (STUDY_TRIALS, 0: skipped)
 #   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options;
 #                                               # TRAIN2_S: then a narrow-reward fine-tune), then the legged study with each
 # Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
 # (it stays on cuda:0; copy the folder first, --resume writes into it).
-# Results are also kept in /tmp/colf-gpu/legged/<phase> on the host. DEVICE=cpu runs a phase on the CPU (a check of the script).
+# Results are also kept in /tmp/colf-gpu/legged/<phase>[_TAG] on the host (TAG: a second run of a phase, e.g. scratch).
+# bench: SIZES, BENCH_ROBOTS (legged,base), BENCH_ARGS (more bench env options, e.g. --mujoco-iterations 10). DEVICE=cpu runs a phase on the CPU (a check of the script).
 set -uo pipefail
 phase=${1:?phase: tests, bench, locomotion or train-legged}
 OUT=${2:?output folder}
-keep=/tmp/colf-gpu/legged/$phase  # one folder per phase: OUT gets this phase's files only
+keep=/tmp/colf-gpu/legged/$phase${TAG:+_$TAG}  # one folder per phase (and TAG): OUT gets this phase's files only
 mkdir -p "$OUT" "$keep"
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 t0=$(date +%s)
@@ -41,7 +43,7 @@ bench)
   timeout ${WARM_S:-300} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged --num-envs 64 --steps 5 --json > "$keep/bench_warmup.json" 2>&1
   stamp "bench warm-up done"
   for n in ${SIZES:-1024 4096 16384}; do
-    timeout ${BENCH_S:-150} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged,base --num-envs $n --steps ${STEPS:-200} --json \
+    timeout ${BENCH_S:-150} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot ${BENCH_ROBOTS:-legged,base} --num-envs $n --steps ${STEPS:-200} ${BENCH_ARGS:-} --json \
       > "$keep/bench_env_$n.json" 2> "$keep/bench_env_$n.err" && cat "$keep/bench_env_$n.json" || tail -4 "$keep/bench_env_$n.err"
     stamp "bench $n done"
   done
@@ -79,7 +81,8 @@ train-legged)
     NUM_ENVS=${NUM_ENVS:-4096} bash studies/gpu_train.sh "$keep/legged_train" > "$keep/legged_train.txt" 2>&1; tail -8 "$keep/legged_train.txt"
   stamp "legged training done"
   first=$(ls -d "$keep"/legged_train/runs/*_seed0 2>/dev/null | paste -sd, -)
-  [ -n "$first" ] && timeout ${STUDY_S:-200} python3 -m colf_mb study transfer --device ${DEVICE:-cuda:0} --trials ${STUDY_TRIALS:-20} \
+  # STUDY_TRIALS=0: no transfer study here (the runs come back in trained_<method>.tgz and are evaluated elsewhere)
+  [ -n "$first" ] && [ "${STUDY_TRIALS:-20}" -gt 0 ] && timeout ${STUDY_S:-200} python3 -m colf_mb study transfer --device ${DEVICE:-cuda:0} --trials ${STUDY_TRIALS:-20} \
     --controllers "$(echo ${METHODS:-colf} | tr ' ' ',')" --legged-checkpoints "$first" --out "$keep/transfer" > "$keep/transfer.txt" 2>&1
   tail -1 "$keep/transfer.txt" 2>/dev/null
   stamp "transfer with the legged policies done"

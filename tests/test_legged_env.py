@@ -86,9 +86,13 @@ def test_trot_tracks_forward_sideways_and_turning_commands(env):
     assert env.robot_tilt.max() < 0.3
 
 
-def test_box_slides_to_a_stop_at_mu_g():
-    """Closed form under SolverMuJoCo: a box given 1 m/s on mu = 0.5 stops after v^2 / (2 mu g)."""
-    env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", episode_length_s=100.0))
+@pytest.mark.parametrize("iterations", [0, 10])
+def test_box_slides_to_a_stop_at_mu_g(iterations):
+    """Closed form under SolverMuJoCo: a box given 1 m/s on mu = 0.5 stops after v^2 / (2 mu g), with
+    MuJoCo's default solver and with its iterations capped at 10 (line search 10)."""
+    env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", episode_length_s=100.0,
+                                 mujoco_iterations=iterations, mujoco_ls_iterations=iterations))
+    assert (env.solver.mj_model.opt.iterations, env.solver.mj_model.opt.ls_iterations) == ((iterations, iterations) if iterations else (100, 50))
     env.reset_to(torch.zeros(1, 3), torch.tensor([[[-3.0, -2.0, 0.0], [-3.0, 2.0, 0.0]]]), torch.tensor([[[5.0, 5.0]]]))
     env.body_qd[0, 0, 0] = 1.0
     for _ in range(60):
@@ -116,6 +120,10 @@ def test_legged_refuses_what_it_does_not_support():
         TransportEnv(EnvConfig(num_envs=1, robot="legged"), requires_grad=True)
     with pytest.raises(ValueError, match="SolverMuJoCo"):
         TransportEnv(EnvConfig(num_envs=1, robot="legged", solver="xpbd"))
+    with pytest.raises(ValueError, match="mujoco_iterations must be a non-negative integer .* got -1"):
+        EnvConfig(robot="legged", mujoco_iterations=-1)
+    with pytest.raises(ValueError, match="robot='base' runs on Newton's own solver"):
+        EnvConfig(robot="base", mujoco_ls_iterations=5)
 
 
 def test_cpu_collision_masks_pair_only_what_can_touch(env):

@@ -25,6 +25,8 @@ def _register_env(groups: dict) -> None:
         bare: bool = typer.Option(False, help="Time only the Newton substeps (no observations, rewards, resets)."),
         collision_interval: int = typer.Option(0, help="Substeps per collision detection, 1 (every substep) to 4 (once per step); 0: EnvConfig's default."),
         contacts_per_world: int = typer.Option(0, help="Rigid-contact buffer slots per environment; 0: automatic (EnvConfig.contacts_per_world)."),
+        mujoco_iterations: int = typer.Option(0, help="robot legged: MuJoCo's solver iterations per physics step; 0: MuJoCo's default (100)."),
+        mujoco_ls_iterations: int = typer.Option(0, help="robot legged: MuJoCo's line-search iterations; 0: MuJoCo's default (50)."),
         cuda_graph: bool = typer.Option(True, help="On CUDA, replay the step (with --bare: the physics substeps) from a captured CUDA graph."),
         cpu_graph: bool = typer.Option(True, help="On the CPU, replay the physics substeps from a Warp CPU graph (EnvConfig.cpu_graph)."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
@@ -38,13 +40,16 @@ def _register_env(groups: dict) -> None:
         sizes = parse_int_list("--num-envs", num_envs)
         physics = {"contact": contact, "solver": solver, "contacts_per_world": contacts_per_world,
                    **({"collision_interval": collision_interval} if collision_interval else {})}
+        def mujoco_opts(robot_name: str) -> dict:  # MuJoCo's solver settings belong to the legged robots only
+            return {"mujoco_iterations": mujoco_iterations, "mujoco_ls_iterations": mujoco_ls_iterations} if robot_name == "legged" else {}
+
         if peer not in ("", "vmas"):
             raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
         if profile:
             if not device.startswith("cuda"):
                 raise typer.BadParameter(f"--profile needs a CUDA device (Warp's CUDA activity timing), got {device!r}")
             robots = [r.strip() for r in robot.split(",") if r.strip()]
-            profiles = [kernel_profile(n, steps, device, robot=r, **physics) | {"robot": r} for n in sizes for r in robots]
+            profiles = [kernel_profile(n, steps, device, robot=r, **physics, **mujoco_opts(r)) | {"robot": r} for n in sizes for r in robots]
             if as_json:
                 typer.echo(dumps(profiles[0] if len(profiles) == 1 else profiles))
                 return
@@ -57,10 +62,13 @@ def _register_env(groups: dict) -> None:
         results = []
         robots = [r.strip() for r in robot.split(",") if r.strip()]
         for n, robot_name in ((n, r) for n in sizes for r in robots):
-            r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, cpu_graph=cpu_graph, robot=robot_name, **physics)
+            r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, cpu_graph=cpu_graph, robot=robot_name, **physics,
+                          **mujoco_opts(robot_name))
             r["robot"] = robot_name
             if robot_name == "legged":
                 r["solver"] = "SolverMuJoCo (MuJoCo C on the CPU, MuJoCo Warp on CUDA)"
+                r["mujoco_iterations"] = mujoco_iterations or 100
+                r["mujoco_ls_iterations"] = mujoco_ls_iterations or 50
             results.append(r)
             if peer:
                 from physics.peers import bench_vmas_transport
