@@ -59,6 +59,12 @@ from physics.observations import yaw_from_quat
 Q_PER_ROBOT, DOF_PER_ROBOT = 7 + LEG_JOINTS, 6 + LEG_JOINTS
 
 
+def _rand(generator: torch.Generator, shape, device) -> torch.Tensor:
+    """Uniform [0, 1) draws of ``shape`` from a CPU ``generator``, moved to ``device``: a seeded task
+    draws the same numbers on CUDA as on the CPU."""
+    return torch.rand(shape, generator=generator).to(device)
+
+
 @dataclass(frozen=True)
 class LocomotionTaskConfig:
     """The locomotion task (module docstring). Reward weights are legged_gym's flat-ground values for
@@ -188,7 +194,9 @@ class LocomotionTask:
         self.device = cfg.device
         self.tdevice = torch.device(cfg.device)
         n = self.num_envs = cfg.num_envs
-        self.generator = torch.Generator(device=self.tdevice).manual_seed(cfg.seed)
+        self.generator = torch.Generator().manual_seed(cfg.seed)
+        """Commands, loads and resets are drawn on the CPU and moved to ``device``: the same seeded
+        task on CUDA and on the CPU draws the same numbers (CUDA's own generator would not)."""
         self._build(n)
         self.max_episode_steps = int(round(cfg.episode_length_s / cfg.dt))
         self.resample_steps = max(1, int(round(cfg.command_resample_s / cfg.dt)))
@@ -286,24 +294,24 @@ class LocomotionTask:
 
     # ------------------------------------------------------------------ resets and commands
     def _uniform(self, shape, lo, hi) -> torch.Tensor:
-        return lo + (hi - lo) * torch.rand(shape, generator=self.generator, device=self.tdevice)
+        return lo + (hi - lo) * _rand(self.generator, shape, self.tdevice)
 
     def _resample_commands(self, mask: torch.Tensor) -> None:
         k = int(mask.sum())
         if k == 0:
             return
         rng = torch.tensor(self.cfg.command_range, device=self.tdevice)
-        c = (2.0 * torch.rand(k, 3, generator=self.generator, device=self.tdevice) - 1.0) * rng
-        zero = torch.rand(k, generator=self.generator, device=self.tdevice) < self.cfg.zero_command_prob
+        c = (2.0 * _rand(self.generator, (k, 3), self.tdevice) - 1.0) * rng
+        zero = _rand(self.generator, k, self.tdevice) < self.cfg.zero_command_prob
         c[zero] = 0.0
         if self.cfg.turn_prob > 0.0:  # no draws at 0: legged_gym's random stream stays as it was
-            turn = torch.rand(k, generator=self.generator, device=self.tdevice) < self.cfg.turn_prob
+            turn = _rand(self.generator, k, self.tdevice) < self.cfg.turn_prob
             c[turn & ~zero, :2] = 0.0
         self.commands_t[mask] = c
         if self.cfg.load_prob == 0.0:  # no draws: the unloaded task's random stream stays as it was
             return
         lo, hi = self.cfg.load_range
-        loaded = torch.rand(k, generator=self.generator, device=self.tdevice) < self.cfg.load_prob
+        loaded = _rand(self.generator, k, self.tdevice) < self.cfg.load_prob
         self.load_t[mask] = torch.where(loaded, self._uniform(k, lo, hi), torch.zeros(k, device=self.tdevice))
 
     def load_force(self) -> torch.Tensor:
