@@ -66,7 +66,9 @@ def register_shipped_policies() -> list[str]:
     from rl.methods import METHODS
 
     for name in names:
-        method = METHODS.get(name)
-        description = f"learned policy {name} (shipped checkpoint, seed 0): {method.description}" if method else "learned policy (shipped checkpoint)"
+        legged = name.endswith("_legged")  # <method>_legged.pt: trained on robot="legged" (run it there: --robot legged)
+        method = METHODS.get(name.removesuffix("_legged"))
+        made = "trained on the legged robots, run with --robot legged" if legged else "seed 0"
+        description = f"learned policy {name} (shipped checkpoint, {made}): {method.description}" if method else "learned policy (shipped checkpoint)"
         register_controller(name, lambda device, path=SHIPPED_DIR / f"{name}.pt": LearnedPolicy(path, device), description)
     return names

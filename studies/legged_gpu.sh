@@ -8,6 +8,12 @@
 #                                                 # 0: packed only), then study transfer (STUDY_TRIALS, 0: skipped)
 #   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options;
 #                                               # TRAIN2_S: then a narrow-reward fine-tune), then the legged study with each
+# Uploads: the tracked tree is about 35 MiB and one upload carries 64 MiB in all, so the wheels (about 190 MB
+# with mujoco and mujoco-warp) go in parts of at most 28 MiB, one folder per command.
+# train-legged on 2026-12-22 (docs/results.md, "Policies trained on the legged robots, on a GPU"): the defaults
+# (4,096 envs x 24 steps, adaptive rate) learned little in 13.6 M env-steps; the next try is the CPU fine-tune's
+# recipe with more, smaller updates: NUM_ENVS=1024 TRAIN_FLAGS="--schedule fixed --learning-rate 1e-4 --num-steps-per-env 96".
+# A run that exists already continues only with --resume (colf-mb train refuses a fresh start in its folder).
 # Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
 # (it stays on cuda:0; copy the folder first, --resume writes into it).
 # Results are also kept in /tmp/colf-gpu/legged/<phase>[_TAG] on the host (TAG: a second run of a phase, e.g. scratch).

@@ -83,3 +83,36 @@ def test_onnx_export_gives_the_live_actions(tmp_path):
 def test_unknown_checkpoint_names_what_is_shipped(tmp_path):
     with pytest.raises(FileNotFoundError, match="no shipped policy"):
         LearnedPolicy(tmp_path / "missing.pt")
+
+
+@pytest.mark.parametrize("method", ["colf", "colf_no_ce", "mappo_aac"])
+def test_shipped_legged_policy_evaluates_on_legs_with_the_base_policys_keys(method):
+    """Issue 21: the shipped ``<method>_legged`` checkpoint (trained on robot='legged') is registered,
+    says it was trained on legs, and evaluates on the CPU on the legged robots with the same JSON keys
+    as the shipped ``base`` checkpoint on ``base``."""
+    pytest.importorskip("mujoco")
+    import json
+    import math
+
+    from typer.testing import CliRunner
+
+    from colf_mb.cli import app
+    from colf_mb.registry import DESCRIPTIONS
+    from rl import checkpoint as ckpt
+    from rl.policy import resolve_checkpoint
+
+    name = f"{method}_legged"
+    assert ckpt.load(resolve_checkpoint(name), device="cpu")["config"]["env"]["robot"] == "legged"
+    assert "trained on the legged robots" in DESCRIPTIONS[name]
+    runner = CliRunner()
+
+    def evaluate(*args):
+        res = runner.invoke(app, ["eval", *args, "--trials", "2", "--episode-length-s", "1.0", "--json"])
+        assert res.exit_code == 0, res.output
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+    base = evaluate("--checkpoint", method)
+    legged = evaluate("--checkpoint", name, "--robot", "legged")
+    assert set(legged) == set(base)
+    assert legged["trials"] == 2 and legged["controller"] == method
+    assert 0.0 <= legged["sr_065"] <= 1.0 and math.isfinite(legged["ogd_mean"]) and legged["ogd_mean"] > 0.0
