@@ -66,7 +66,16 @@ def bench_env(num_envs: int, steps: int, device: str = "cpu", warmup: int = 20, 
         # on the CPU a Warp CPU graph replays the physics substeps (the task layer runs eagerly)
         "cpu_graph": "physics" if env._period.enabled and not device.startswith("cuda") else "none",
         "date": datetime.now(timezone.utc).strftime("%Y-%m-%d"),
+        **_mujoco_options(env),
     }
+
+
+def _mujoco_options(env: TransportEnv) -> dict:
+    """MuJoCo's solver settings as the legged environment's model holds them (none for ``base``)."""
+    mj_model = getattr(env.solver, "mj_model", None)
+    if mj_model is None:
+        return {}
+    return {"mujoco_iterations": int(mj_model.opt.iterations), "mujoco_ls_iterations": int(mj_model.opt.ls_iterations)}
 
 
 def kernel_profile(num_envs: int, steps: int, device: str, warmup: int = 20, seed: int = 0, **cfg) -> dict:

@@ -102,6 +102,18 @@ def test_box_slides_to_a_stop_at_mu_g(iterations):
     assert abs(float(env.object_velocity[0, 0])) < 1e-3
 
 
+def test_bench_reports_the_mujoco_solver_settings_the_model_holds():
+    """``bench_env`` reads MuJoCo's iteration caps back from the legged model (MuJoCo's 100 / 50 when
+    left at 0), and reports none for ``base``, which has no MuJoCo solver."""
+    from physics.bench import bench_env
+
+    default = bench_env(1, 1, warmup=0, robot="legged")
+    capped = bench_env(1, 1, warmup=0, robot="legged", mujoco_iterations=10, mujoco_ls_iterations=5)
+    assert (default["mujoco_iterations"], default["mujoco_ls_iterations"]) == (100, 50)
+    assert (capped["mujoco_iterations"], capped["mujoco_ls_iterations"]) == (10, 5)
+    assert "mujoco_iterations" not in bench_env(1, 1, warmup=0)
+
+
 def test_attached_mode_latches_the_trunk_to_the_box():
     env = TransportEnv(EnvConfig(num_envs=1, robot="legged", scenario="train", contact="attached", episode_length_s=100.0))
     # robot 0's head 2.5 cm from the box's face: within the touch distance after Newton's gap

@@ -1,5 +1,8 @@
 """The deployed follower is blind to the goal; the checkpoint Controller and the export agree."""
 
+import json
+import math
+
 import pytest
 import torch
 
@@ -91,9 +94,6 @@ def test_shipped_legged_policy_evaluates_on_legs_with_the_base_policys_keys(meth
     says it was trained on legs, and evaluates on the CPU on the legged robots with the same JSON keys
     as the shipped ``base`` checkpoint on ``base``."""
     pytest.importorskip("mujoco")
-    import json
-    import math
-
     from typer.testing import CliRunner
 
     from colf_mb.cli import app

@@ -40,6 +40,8 @@ def _register_env(groups: dict) -> None:
         sizes = parse_int_list("--num-envs", num_envs)
         physics = {"contact": contact, "solver": solver, "contacts_per_world": contacts_per_world,
                    **({"collision_interval": collision_interval} if collision_interval else {})}
+        robots = [r.strip() for r in robot.split(",") if r.strip()]
+
         def mujoco_opts(robot_name: str) -> dict:  # MuJoCo's solver settings belong to the legged robots only
             return {"mujoco_iterations": mujoco_iterations, "mujoco_ls_iterations": mujoco_ls_iterations} if robot_name == "legged" else {}
 
@@ -48,7 +50,6 @@ def _register_env(groups: dict) -> None:
         if profile:
             if not device.startswith("cuda"):
                 raise typer.BadParameter(f"--profile needs a CUDA device (Warp's CUDA activity timing), got {device!r}")
-            robots = [r.strip() for r in robot.split(",") if r.strip()]
             profiles = [kernel_profile(n, steps, device, robot=r, **physics, **mujoco_opts(r)) | {"robot": r} for n in sizes for r in robots]
             if as_json:
                 typer.echo(dumps(profiles[0] if len(profiles) == 1 else profiles))
@@ -60,15 +61,12 @@ def _register_env(groups: dict) -> None:
                     typer.echo(f"  {k['ms_per_step']:8.4f} ms  {k['launches_per_step']:5.1f}x  {100 * k['share']:5.1f} %  {k['kernel']}")
             return
         results = []
-        robots = [r.strip() for r in robot.split(",") if r.strip()]
         for n, robot_name in ((n, r) for n in sizes for r in robots):
             r = bench_env(n, steps, device=device, bare=bare, cuda_graph=cuda_graph, cpu_graph=cpu_graph, robot=robot_name, **physics,
                           **mujoco_opts(robot_name))
             r["robot"] = robot_name
             if robot_name == "legged":
                 r["solver"] = "SolverMuJoCo (MuJoCo C on the CPU, MuJoCo Warp on CUDA)"
-                r["mujoco_iterations"] = mujoco_iterations or 100
-                r["mujoco_ls_iterations"] = mujoco_ls_iterations or 50
             results.append(r)
             if peer:
                 from physics.peers import bench_vmas_transport
