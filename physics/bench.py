@@ -75,7 +75,18 @@ def _mujoco_options(env: TransportEnv) -> dict:
     mj_model = getattr(env.solver, "mj_model", None)
     if mj_model is None:
         return {}
-    return {"mujoco_iterations": int(mj_model.opt.iterations), "mujoco_ls_iterations": int(mj_model.opt.ls_iterations)}
+    opt = mj_model.opt
+    return {"mujoco_iterations": int(opt.iterations), "mujoco_ls_iterations": int(opt.ls_iterations),
+            "mujoco_solver": {1: "cg", 2: "newton"}.get(int(opt.solver), f"mjtSolver {int(opt.solver)}"),
+            "mujoco_jacobian": {0: "dense", 1: "sparse", 2: "auto"}[int(opt.jacobian)],
+            # the model's size per environment: degrees of freedom and equality constraints of one world
+            "mujoco_nv_per_env": _per_env(mj_model.nv, env), "mujoco_neq_per_env": _per_env(mj_model.neq, env)}
+
+
+def _per_env(count: int, env: TransportEnv) -> float:
+    """``count`` of the MuJoCo model per environment: MuJoCo's C library holds all environments tiled
+    in one world; MuJoCo Warp's model is one world's, shared by all."""
+    return count / env.num_envs if env.solver.use_mujoco_cpu else float(count)
 
 
 def kernel_profile(num_envs: int, steps: int, device: str, warmup: int = 20, seed: int = 0, **cfg) -> dict:

@@ -19,6 +19,8 @@ SOLVERS = ("semi_implicit", "xpbd")
 """Newton solvers that the scene supports; ``semi_implicit`` is the default (see README, "Solver choice")."""
 
 MUJOCO_BACKENDS = ("auto", "c", "warp")
+MUJOCO_SOLVERS = ("newton", "cg")
+MUJOCO_JACOBIANS = ("auto", "dense", "sparse")
 """MuJoCo backends of ``robot='legged'`` (``EnvConfig.mujoco``)."""
 
 
@@ -117,6 +119,13 @@ class EnvConfig:
     the slowest of thousands of worlds sets the cost of all."""
     mujoco_ls_iterations: int = 0
     """MuJoCo's line-search iterations per solver iteration (``opt.ls_iterations``); 0: MuJoCo's default (50)."""
+    mujoco_solver: str = "newton"
+    """MuJoCo's constraint solver for ``robot='legged'`` (``opt.solver``): ``newton`` (MuJoCo's default:
+    Newton's method, a Cholesky factorisation of the constraint Hessian per iteration) or ``cg``
+    (conjugate gradient: cheaper iterations, more of them)."""
+    mujoco_jacobian: str = "auto"
+    """MuJoCo's constraint Jacobian layout for ``robot='legged'`` (``opt.jacobian``): ``auto``
+    (MuJoCo's default: dense below its size threshold, sparse above), ``dense`` or ``sparse``."""
     locomotion: str = "trot"
     """Locomotion controller of ``robot='legged'``: ``trot`` (the model-based trot,
     :func:`physics.legged.trot_controller`) or the path of a learned policy's ``policy.npz``
@@ -207,6 +216,11 @@ class EnvConfig:
         if (self.mujoco_iterations or self.mujoco_ls_iterations) and self.robot != "legged":
             raise ValueError(f"mujoco_iterations / mujoco_ls_iterations set the MuJoCo solver of robot='legged'; robot={self.robot!r} "
                              "runs on Newton's own solver (leave them at 0)")
+        check_choice("MuJoCo solver", self.mujoco_solver, MUJOCO_SOLVERS)
+        check_choice("MuJoCo Jacobian", self.mujoco_jacobian, MUJOCO_JACOBIANS)
+        if (self.mujoco_solver, self.mujoco_jacobian) != ("newton", "auto") and self.robot != "legged":
+            raise ValueError(f"mujoco_solver={self.mujoco_solver!r} / mujoco_jacobian={self.mujoco_jacobian!r} set the MuJoCo solver of "
+                             f"robot='legged'; robot={self.robot!r} runs on Newton's own solver (leave them at 'newton' / 'auto')")
         if self.mujoco == "c" and self.device.startswith("cuda"):
             raise ValueError(f"mujoco='c' runs on the CPU only, got device={self.device!r}; use mujoco='warp' or 'auto' on CUDA")
         for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):

@@ -196,7 +196,7 @@ class LeggedTransportEnv(TransportEnv):
             default = (ShapeSpec("cylinder", (LANDMARK_RADIUS, 0.5 * LANDMARK_HEIGHT), (0.0, 0.0, 0.5 * LANDMARK_HEIGHT), label="landmark"),)
             for spec in scenario.landmark_shapes[k] if scenario.landmark_shapes else default:
                 spec = ShapeSpec(spec.kind, spec.size, spec.pos, spec.yaw, spec.label, spec.collide and scenario.landmarks_collide, spec.visible)
-                add_shape_spec(world, mark, spec, cfg_shape(mu=cfg.box_friction), z_offset=-0.5 * LANDMARK_HEIGHT)
+                add_shape_spec(world, mark, spec, cfg_shape(mu=cfg.box_friction, density=0.0), z_offset=-0.5 * LANDMARK_HEIGHT)
         for spec in scenario.props:
             add_shape_spec(world, -1, spec, cfg_shape(mu=cfg.box_friction))
         scenery = world.shape_count - scenery_start
@@ -225,7 +225,15 @@ class LeggedTransportEnv(TransportEnv):
             # touches; 4 constraint rows per contact (pyramidal cone, condim 3) and joint limits
             sizes = {"nconmax": MJW_CONTACTS_PER_WORLD, "njmax": 4 * MJW_CONTACTS_PER_WORLD + 64}
         opts = {k: v for k, v in (("iterations", cfg.mujoco_iterations), ("ls_iterations", cfg.mujoco_ls_iterations)) if v}
-        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, **sizes, **opts)
+        opts |= {"solver": cfg.mujoco_solver, "jacobian": cfg.mujoco_jacobian}
+        if use_c and cfg.mujoco_jacobian == "dense" and n > 1:
+            raise ValueError(f"mujoco_jacobian='dense' with MuJoCo's C library needs num_envs=1, got {n}: it holds all environments "
+                             "in one world, and a dense Jacobian of that world's size is refused (MuJoCo Warp: nv at most 60); "
+                             "use 'auto' or 'sparse', or mujoco='warp'")
+        # kinematic_switchable_roots=False: no inactive weld per free root (box, trunks); the landmarks
+        # are massless kinematic roots, so MuJoCo drives them as mocap bodies (no degrees of freedom,
+        # no weld constraint): 42 degrees of freedom per world instead of 48, no equality constraints
+        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, kinematic_switchable_roots=False, **sizes, **opts)
         if use_c:
             self._set_collision_masks(layout)
         self.state_0, self.state_1 = model.state(), model.state()

@@ -263,7 +263,8 @@ class LocomotionTask:
         model.body_inv_mass.assign(np.where(mass > 0, 1.0 / np.maximum(mass, 1e-12), 0.0).astype(np.float32))
         model.body_inv_inertia.assign(np.linalg.inv(inertia).astype(np.float32))
         sizes = {"njmax_nnz": 2048 * n} if use_c else {"nconmax": 16, "njmax": 128}
-        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, **sizes)
+        # no inactive weld on the free trunk (kinematic_switchable_roots): nothing switches it to kinematic
+        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, kinematic_switchable_roots=False, **sizes)
         if use_c:
             m = self.solver.mj_model
             geom_shape = self.solver.mjc_geom_to_newton_shape.numpy()[0]

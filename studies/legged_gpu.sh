@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # GPU session for the legged robot model (EnvConfig(robot="legged"): SolverMuJoCo on MuJoCo Warp), one
 # phase per device command (each under its 10-minute limit). Run from the repository root on one GPU
-# after the wheel parts (.gpu1-.gpu5) are in /tmp/gpu-parts (../shared/gpu/README.md):
+# after the wheel parts (.gpu1-.gpu7) are in /tmp/gpu-parts (../shared/gpu/README.md):
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
 #   bash studies/legged_gpu.sh train-legged OUT   # issue 21: METHODS x SEEDS trained on legs for WALL s (INIT_FROM=shipped: fine-tuned), evaluated (TRIALS,
 #                                                 # 0: packed only), then study transfer (STUDY_TRIALS, 0: skipped)
 #   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options;
-#                                               # TRAIN2_S: then a narrow-reward fine-tune), then the legged study with each
+#                                               # TRAIN2_S: then a narrow-reward fine-tune), then the legged study with each;
+#                                               # LOCO_STAGES="1" / "2": one stage per command (stage 2 starts from the host's stage 1),
+#                                               # LOCO_STUDY: the stages to study ("": none)
 # Uploads: the tracked tree is about 35 MiB and one upload carries 64 MiB in all, so the wheels (about 190 MB
 # with mujoco and mujoco-warp) go in parts of at most 28 MiB, one folder per command.
 # train-legged on 2026-12-22 (docs/results.md, "Policies trained on the legged robots, on a GPU"): the defaults
@@ -17,7 +19,9 @@
 # Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
 # (it stays on cuda:0; copy the folder first, --resume writes into it).
 # Results are also kept in /tmp/colf-gpu/legged/<phase>[_TAG] on the host (TAG: a second run of a phase, e.g. scratch).
-# bench: SIZES, BENCH_ROBOTS (legged,base), BENCH_ARGS (more bench env options, e.g. --mujoco-iterations 10). DEVICE=cpu runs a phase on the CPU (a check of the script).
+# bench: SIZES, BENCH_ROBOTS (legged,base), BENCH_ARGS (more bench env options, e.g. --mujoco-iterations 10), OPTION_SETS (after the
+# sizes: legged alone at OPTION_ENVS (16,384) once per '|'-separated set of bench env options, e.g. "--mujoco-solver cg|--mujoco-jacobian dense"),
+# PROFILE_S=0 skips the kernel profile. DEVICE=cpu runs a phase on the CPU (a check of the script).
 set -uo pipefail
 phase=${1:?phase: tests, bench, locomotion or train-legged}
 OUT=${2:?output folder}
@@ -53,27 +57,39 @@ bench)
       > "$keep/bench_env_$n.json" 2> "$keep/bench_env_$n.err" && cat "$keep/bench_env_$n.json" || tail -4 "$keep/bench_env_$n.err"
     stamp "bench $n done"
   done
+  IFS='|' read -ra sets <<< "${OPTION_SETS:-}"
+  k=0
+  for opts in "${sets[@]}"; do
+    k=$((k + 1))
+    echo "option set $k: $opts" | tee -a "$keep/option_sets.txt"
+    timeout ${BENCH_S:-150} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged --num-envs ${OPTION_ENVS:-16384} --steps ${STEPS:-200} $opts --json \
+      > "$keep/bench_options_$k.json" 2> "$keep/bench_options_$k.err" && cat "$keep/bench_options_$k.json" || tail -4 "$keep/bench_options_$k.err"
+    stamp "option set $k done"
+  done
   # where the legged step's time goes (each Warp kernel, MuJoCo Warp's included; uncaptured)
-  timeout ${PROFILE_S:-120} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged --num-envs ${PROFILE_ENVS:-16384} --steps 20 --profile \
+  [ "${PROFILE_S:-120}" -gt 0 ] && timeout ${PROFILE_S:-120} python3 -m colf_mb bench env --device ${DEVICE:-cuda:0} --robot legged --num-envs ${PROFILE_ENVS:-16384} --steps 20 --profile \
     > "$keep/profile_legged.txt" 2>&1; head -16 "$keep/profile_legged.txt"
   stamp "legged profile done"
   ;;
 locomotion)
   # stage 1: TRAIN_S s from scratch; stage 2 (TRAIN2_S > 0): the CPU recipe that met the targets, a fine-tune of stage 1's
   # actor with the narrow tracking reward (--tracking-sigma SIGMA2, low lr, critic warm-up), LOCO_ARGS the same
+  stages=${LOCO_STAGES:-1 2}
+  [ "${TRAIN2_S:-0}" -gt 0 ] || stages=${stages/2/}
+  case " $stages " in *" 1 "*)
   timeout $(( ${TRAIN_S:-420} + 120 )) python3 -m colf_mb train-locomotion --device ${DEVICE:-cuda:0} --num-envs ${LOCO_ENVS:-8192} \
     --time-budget-s ${TRAIN_S:-420} --total-steps ${LOCO_STEPS:-2000000000} ${LOCO_ARGS:-} --no-progress --out "$keep/locomotion" > "$keep/locomotion_train.txt" 2>&1; tail -2 "$keep/locomotion_train.txt"
   stamp "locomotion training done"
-  stages="locomotion"
-  if [ "${TRAIN2_S:-0}" -gt 0 ]; then
+  ;; esac
+  case " $stages " in *" 2 "*)
     timeout $(( TRAIN2_S + 120 )) python3 -m colf_mb train-locomotion --device ${DEVICE:-cuda:0} --num-envs ${LOCO_ENVS:-8192} \
       --time-budget-s $TRAIN2_S --total-steps ${LOCO_STEPS:-2000000000} ${LOCO_ARGS:-} --init-policy "$keep/locomotion/policy.npz" \
       --tracking-sigma ${SIGMA2:-0.05} --init-std ${STD2:-0.45} --lr 1e-4 --critic-warmup 20 --no-progress --out "$keep/locomotion2" \
       > "$keep/locomotion2_train.txt" 2>&1; tail -2 "$keep/locomotion2_train.txt"
     stamp "locomotion stage 2 done"
-    stages="locomotion locomotion2"
-  fi
-  for st in $stages; do
+  ;; esac
+  for n in ${LOCO_STUDY-$stages}; do
+    st=locomotion${n/1/}
     timeout ${STUDY_S:-150} python3 -m colf_mb study legged --device ${DEVICE:-cuda:0} --trials ${STUDY_TRIALS:-100} --locomotion "$keep/$st/policy.npz" \
       --out "$keep/learned_$st" > "$keep/study_$st.txt" 2>&1; tail -2 "$keep/study_$st.txt"
     cat "$keep"/learned_$st/legged*/tracking.md "$keep"/learned_$st/legged*/pushing.md 2>/dev/null

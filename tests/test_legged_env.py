@@ -102,6 +102,30 @@ def test_box_slides_to_a_stop_at_mu_g(iterations):
     assert abs(float(env.object_velocity[0, 0])) < 1e-3
 
 
+def test_landmarks_are_mocap_bodies_that_stop_the_box():
+    """The landmarks are massless kinematic roots, which SolverMuJoCo drives as MuJoCo mocap bodies:
+    per world the model has the box's and the two robots' 6 + 2 x 18 = 42 degrees of freedom and no
+    equality constraint (a landmark with mass was a free body held by a weld, 6 more of each). A box
+    sent at 3 m/s into the one_goal landmark (r 0.3 m at x = 0.5) stops at its face, and the
+    landmark does not move."""
+    env = TransportEnv(EnvConfig(num_envs=2, robot="legged", scenario="one_goal", episode_length_s=100.0))
+    m = env.solver.mj_model
+    assert (m.nv, m.neq, m.nmocap) == (2 * 42, 0, 2)
+    env.reset_to(torch.tensor([[-0.6, 0.0, 0.0]] * 2), torch.tensor([[[-3.0, -2.0, 0.0], [-3.0, 2.0, 0.0]]] * 2),
+                 torch.tensor([[[0.5, 0.0]]] * 2))
+    landmark = env.body_q[:, -1].clone()
+    env.body_qd[0, 0, 0] = 3.0
+    xs = []
+    for _ in range(40):
+        env.step(torch.zeros(2, 2, 3))
+        xs.append(float(env.object_pose[0, 0]))
+    face = 0.5 - 0.3 - 0.5 * 0.59  # box centre with its face on the landmark's
+    assert max(xs) < face + 0.03  # an impact at about 2 m/s: a few centimetres of contact penetration
+    assert xs[-1] == pytest.approx(face, abs=0.02)
+    assert torch.equal(env.body_q[:, -1], landmark)
+    assert float(env.object_pose[1, 0]) == pytest.approx(-0.6, abs=1e-3)  # the other environment's box at rest
+
+
 def test_bench_reports_the_mujoco_solver_settings_the_model_holds():
     """``bench_env`` reads MuJoCo's iteration caps back from the legged model (MuJoCo's 100 / 50 when
     left at 0), and reports none for ``base``, which has no MuJoCo solver."""
@@ -111,6 +135,10 @@ def test_bench_reports_the_mujoco_solver_settings_the_model_holds():
     capped = bench_env(1, 1, warmup=0, robot="legged", mujoco_iterations=10, mujoco_ls_iterations=5)
     assert (default["mujoco_iterations"], default["mujoco_ls_iterations"]) == (100, 50)
     assert (capped["mujoco_iterations"], capped["mujoco_ls_iterations"]) == (10, 5)
+    assert (default["mujoco_solver"], default["mujoco_jacobian"]) == ("newton", "auto")
+    assert (default["mujoco_nv_per_env"], default["mujoco_neq_per_env"]) == (42.0, 0.0)
+    cg = bench_env(1, 1, warmup=0, robot="legged", mujoco_solver="cg", mujoco_jacobian="sparse")
+    assert (cg["mujoco_solver"], cg["mujoco_jacobian"]) == ("cg", "sparse")
     assert "mujoco_iterations" not in bench_env(1, 1, warmup=0)
 
 
@@ -136,6 +164,14 @@ def test_legged_refuses_what_it_does_not_support():
         EnvConfig(robot="legged", mujoco_iterations=-1)
     with pytest.raises(ValueError, match="robot='base' runs on Newton's own solver"):
         EnvConfig(robot="base", mujoco_ls_iterations=5)
+    with pytest.raises(ValueError, match="unknown MuJoCo solver 'pgs'; valid choices: newton, cg"):
+        EnvConfig(robot="legged", mujoco_solver="pgs")
+    with pytest.raises(ValueError, match="unknown MuJoCo Jacobian 'full'; valid choices: auto, dense, sparse"):
+        EnvConfig(robot="legged", mujoco_jacobian="full")
+    with pytest.raises(ValueError, match="mujoco_solver='cg' .* robot='base' runs on Newton's own solver"):
+        EnvConfig(robot="base", mujoco_solver="cg")
+    with pytest.raises(ValueError, match="mujoco_jacobian='dense' with MuJoCo's C library needs num_envs=1, got 2"):
+        TransportEnv(EnvConfig(num_envs=2, robot="legged", mujoco_jacobian="dense"))
 
 
 def test_cpu_collision_masks_pair_only_what_can_touch(env):

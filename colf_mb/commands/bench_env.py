@@ -27,6 +27,8 @@ def _register_env(groups: dict) -> None:
         contacts_per_world: int = typer.Option(0, help="Rigid-contact buffer slots per environment; 0: automatic (EnvConfig.contacts_per_world)."),
         mujoco_iterations: int = typer.Option(0, help="robot legged: MuJoCo's solver iterations per physics step; 0: MuJoCo's default (100)."),
         mujoco_ls_iterations: int = typer.Option(0, help="robot legged: MuJoCo's line-search iterations; 0: MuJoCo's default (50)."),
+        mujoco_solver: str = typer.Option("newton", help="robot legged: MuJoCo's constraint solver, newton (MuJoCo's default) or cg."),
+        mujoco_jacobian: str = typer.Option("auto", help="robot legged: MuJoCo's constraint Jacobian, auto (MuJoCo's default), dense or sparse."),
         cuda_graph: bool = typer.Option(True, help="On CUDA, replay the step (with --bare: the physics substeps) from a captured CUDA graph."),
         cpu_graph: bool = typer.Option(True, help="On the CPU, replay the physics substeps from a Warp CPU graph (EnvConfig.cpu_graph)."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
@@ -43,7 +45,8 @@ def _register_env(groups: dict) -> None:
         robots = [r.strip() for r in robot.split(",") if r.strip()]
 
         def mujoco_opts(robot_name: str) -> dict:  # MuJoCo's solver settings belong to the legged robots only
-            return {"mujoco_iterations": mujoco_iterations, "mujoco_ls_iterations": mujoco_ls_iterations} if robot_name == "legged" else {}
+            return {"mujoco_iterations": mujoco_iterations, "mujoco_ls_iterations": mujoco_ls_iterations,
+                    "mujoco_solver": mujoco_solver, "mujoco_jacobian": mujoco_jacobian} if robot_name == "legged" else {}
 
         if peer not in ("", "vmas"):
             raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
