@@ -128,7 +128,8 @@ class EnvConfig:
     (MuJoCo's default: dense below its size threshold, sparse above), ``dense`` or ``sparse``."""
     locomotion: str = "trot"
     """Locomotion controller of ``robot='legged'``: ``trot`` (the model-based trot,
-    :func:`physics.legged.trot_controller`) or the path of a learned policy's ``policy.npz``
+    :func:`physics.legged.trot_controller`), ``learned`` (the shipped learned policy,
+    :data:`physics.locomotion_policy.SHIPPED_POLICIES`) or the path of a learned policy's ``policy.npz``
     (``colf-mb train-locomotion``; run by :mod:`physics.locomotion_policy`). ``base`` takes ``trot`` only."""
     box_mass: float = 11.0
     """Box mass [kg]."""
@@ -209,7 +210,7 @@ class EnvConfig:
         check_choice("solver", self.solver, SOLVERS)
         check_choice("MuJoCo backend", self.mujoco, MUJOCO_BACKENDS)
         if not isinstance(self.locomotion, str) or not self.locomotion:
-            raise ValueError(f"locomotion must be 'trot' or the path of a policy.npz, got {self.locomotion!r}")
+            raise ValueError(f"locomotion must be 'trot', 'learned' or the path of a policy.npz, got {self.locomotion!r}")
         if self.locomotion != "trot" and self.robot != "legged":
             raise ValueError(f"locomotion={self.locomotion!r} needs robot='legged' (robot={self.robot!r} has no legs); "
                              "leave locomotion at 'trot'")

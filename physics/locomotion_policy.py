@@ -26,6 +26,17 @@ from physics.legged import LEG_JOINTS, leg_jacobian, momentum_observer
 
 OBS_DIM = 48
 """Observation size of the locomotion task (:mod:`physics.locomotion`) without the error memory."""
+
+SHIPPED_POLICIES = {"learned": Path(__file__).resolve().parent / "assets" / "locomotion_learned.npz"}
+"""Learned locomotion policies shipped with the package, by ``EnvConfig.locomotion`` name. ``learned``:
+trained from scratch on one NVIDIA H100 in 9.0 min (`studies/legged_gpu.sh locomotion`, 2026-12-22:
+6 min with legged_gym's tracking width, 3 min more with the narrow one; 118 M env-steps), the issue-20
+targets met on MuJoCo Warp and MuJoCo C (docs/physics.md, "Learned locomotion")."""
+
+
+def locomotion_policy_path(locomotion: str) -> Path:
+    """The policy file of ``EnvConfig.locomotion``: a shipped name (:data:`SHIPPED_POLICIES`) or a path."""
+    return SHIPPED_POLICIES.get(locomotion, Path(locomotion))
 MEMORY_DIM = 3
 """Values the velocity-error memory (:func:`error_memory`) appends to the observation when the task's
 ``error_memory_s`` is positive (``OBS_DIM + MEMORY_DIM`` in all)."""

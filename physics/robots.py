@@ -202,14 +202,15 @@ class BaseRobot(RobotModel):
 
 
 def _legged_robot(locomotion: str = "trot") -> RobotModel:
-    """The legged model with the trot, or with the learned policy at the path ``locomotion``."""
+    """The legged model with the trot, the shipped learned policy (``learned``), or the learned policy
+    at the path ``locomotion``."""
     from physics.legged import LeggedRobot  # loaded on first use (MuJoCo and the description)
 
     if locomotion == "trot":
         return LeggedRobot()
-    from physics.locomotion_policy import LocomotionPolicy
+    from physics.locomotion_policy import LocomotionPolicy, locomotion_policy_path
 
-    return LeggedRobot(policy=LocomotionPolicy(locomotion))
+    return LeggedRobot(policy=LocomotionPolicy(locomotion_policy_path(locomotion)))
 
 
 ROBOT_MODELS: dict[str, type[RobotModel]] = {"base": BaseRobot, "legged": _legged_robot}

@@ -138,7 +138,7 @@ def _figure(path, track_rows, push, target):
 
 def run(out: str, quick: bool = False, device: str = "cpu", trials: int | None = None, mujoco: str = "auto",
         locomotion: str = "trot") -> str:
-    """``locomotion``: ``trot`` or the path of a learned policy (``EnvConfig.locomotion``)."""
+    """``locomotion``: ``trot``, ``learned`` (the shipped policy) or the path of a learned policy (``EnvConfig.locomotion``)."""
     cfg = dict(QUICK if quick else FULL)
     if trials is not None:
         if trials < 1:

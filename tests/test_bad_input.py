@@ -329,7 +329,7 @@ def test_eval_refuses_a_locomotion_policy_without_legs_or_file(tmp_path):
                  "--locomotion 'p.npz' needs --robot legged", "leave it at trot")
     missing = str(tmp_path / "policy.npz")
     _usage_error(cli.invoke(app, ["eval", "--checkpoint", "colf", "--robot", "legged", "--locomotion", missing], env=WIDE),
-                 f"--locomotion: no policy file '{missing}'", "colf-mb train-locomotion run, or trot")
+                 f"--locomotion: no policy file '{missing}'", "colf-mb train-locomotion run, learned or trot")
 
 
 def test_export_mpc_refuses_a_non_empty_folder(tmp_path):

@@ -451,3 +451,21 @@ def test_tracking_sigma_sets_the_width_of_the_tracking_rewards():
         LocomotionTaskConfig(tracking_sigma=0.0)
     with pytest.raises(ValueError, match="tracking_sigma must be a finite number > 0, got -0.1"):
         LocomotionTrainConfig(tracking_sigma=-0.1).validate()
+
+
+def test_the_shipped_learned_policy_meets_the_tracking_and_pushing_targets_at_small_size():
+    """Issue 20's targets at small size on the CPU (MuJoCo's C library), with the shipped policy
+    (``EnvConfig(locomotion="learned")``, trained on MuJoCo Warp): 2 environments per command held 5 s,
+    mean velocity error under 15 % for every robot and no fall; robot 0 pushes the 11 kg box at
+    0.3 m/s for 3 s in 2 environments, more than 0.6 m each, no fall."""
+    from physics.locomotion_policy import SHIPPED_POLICIES
+    from studies import legged
+
+    assert SHIPPED_POLICIES["learned"].is_file()
+    rows = legged.tracking(2, 5.0, locomotion="learned", log=lambda _: None)
+    assert [r["command"] for r in rows] == ["forward 0.5 m/s", "sideways 0.3 m/s", "turning 0.8 rad/s"]
+    for r in rows:
+        assert r["worst_error"] < 0.15, r
+        assert r["falls"] == 0, r
+    push = legged.pushing(2, 3.0, locomotion="learned", log=lambda _: None)
+    assert (push["moved_m"] > 0.6).all() and not push["fell"].any(), push["moved_m"]

@@ -18,7 +18,7 @@ def register(groups: dict) -> None:
         device: str = typer.Option("cpu", help="cpu or cuda:0."),
         robot: str = typer.Option("base", help="paper, real_scenarios and rigid_vs_free: the robot model the controllers run on, base or "
                                   "legged (transfer runs both; rigid_vs_free on legged: one environment per cell, no gradient planner)."),
-        locomotion: str = typer.Option("trot", help="legged only: the legged robots' locomotion controller, trot or the path of a "
+        locomotion: str = typer.Option("trot", help="legged only: the legged robots' locomotion controller, trot, learned (the shipped policy) or the path of a "
                                        "learned policy.npz (colf-mb train-locomotion)."),
         gpu_results: str = typer.Option("", help="scaling only: folder written by studies/gpu_env_scaling.sh."),
         runs: str = typer.Option("runs/paper", help="paper only: folder of trained runs <method>_seed<k> (reused, never retrained)."),

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import inspect
 import warnings
-from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -141,7 +140,7 @@ def evaluate_command(
     contact: Annotated[str, typer.Option(help="Contact mode: free or attached.")] = "free",
     robot: Annotated[str, typer.Option(help="Robot model: base (one rigid body under a force law) or legged (Go1-class quadrupeds on Newton's SolverMuJoCo); "
                                        "controllers and policies made on base run unchanged on legged.")] = "base",
-    locomotion: Annotated[str, typer.Option(help="With --robot legged: trot (the model-based trot) or the path of a learned locomotion policy's policy.npz (colf-mb train-locomotion).")] = "trot",
+    locomotion: Annotated[str, typer.Option(help="With --robot legged: trot (the model-based trot), learned (the shipped learned policy) or the path of a learned locomotion policy's policy.npz (colf-mb train-locomotion).")] = "trot",
     seed: Annotated[int, typer.Option(help="Seed of the initial states.")] = 0,
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
     perception: Annotated[str, typer.Option(help="oracle (ground-truth positions), builtin or clipseg (onboard cameras and that grounder).")] = "oracle",
@@ -173,8 +172,10 @@ def evaluate_command(
     if locomotion != "trot":
         if robot != "legged":
             raise ValueError(f"--locomotion {locomotion!r} needs --robot legged (robot {robot!r} has no legs); leave it at trot")
-        if not Path(locomotion).is_file():
-            raise ValueError(f"--locomotion: no policy file {locomotion!r}; give the policy.npz of a colf-mb train-locomotion run, or trot")
+        from physics.locomotion_policy import locomotion_policy_path
+
+        if not locomotion_policy_path(locomotion).is_file():
+            raise ValueError(f"--locomotion: no policy file {locomotion!r}; give the policy.npz of a colf-mb train-locomotion run, learned or trot")
     check_choice("perception", perception, PERCEPTION_MODES)
     check_number("--perception-every", perception_every, 1, integer=True)
     from colf_mb.perception.camera import CAMERAS
