@@ -13,8 +13,10 @@
 # Uploads: the tracked tree is about 35 MiB and one upload carries 64 MiB in all, so the wheels (about 190 MB
 # with mujoco and mujoco-warp) go in parts of at most 28 MiB, one folder per command.
 # train-legged on 2026-12-22 (docs/results.md, "Policies trained on the legged robots, on a GPU"): the defaults
-# (4,096 envs x 24 steps, adaptive rate) learned little in 13.6 M env-steps; the next try is the CPU fine-tune's
-# recipe with more, smaller updates: NUM_ENVS=1024 TRAIN_FLAGS="--schedule fixed --learning-rate 1e-4 --num-steps-per-env 96".
+# (4,096 envs x 24 steps, adaptive rate) learned little in 13.6 M env-steps, and so did NUM_ENVS=1024
+# TRAIN_FLAGS="--schedule fixed --learning-rate 1e-4 --num-steps-per-env 96" (CoLF 0.03 at 7.6 M, 77 iterations);
+# the CPU fine-tune that reached 0.43 made about 1,600 iterations of 64 envs x 96 steps. Next: NUM_ENVS=64-256, many runs.
+# Locomotion that met issue 20's targets (9.0 min, 2026-12-22): TRAIN_S=360 TRAIN2_S=180 LOCO_ARGS="--turn-prob 0.2 --error-memory-s 1.0".
 # A run that exists already continues only with --resume (colf-mb train refuses a fresh start in its folder).
 # Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
 # (it stays on cuda:0; copy the folder first, --resume writes into it).
