@@ -19,9 +19,11 @@ SOLVERS = ("semi_implicit", "xpbd")
 """Newton solvers that the scene supports; ``semi_implicit`` is the default (see README, "Solver choice")."""
 
 MUJOCO_BACKENDS = ("auto", "c", "warp")
-MUJOCO_SOLVERS = ("newton", "cg")
-MUJOCO_JACOBIANS = ("auto", "dense", "sparse")
 """MuJoCo backends of ``robot='legged'`` (``EnvConfig.mujoco``)."""
+MUJOCO_SOLVERS = ("newton", "cg")
+"""MuJoCo constraint solvers of ``robot='legged'`` (``EnvConfig.mujoco_solver``)."""
+MUJOCO_JACOBIANS = ("auto", "dense", "sparse")
+"""MuJoCo constraint Jacobian layouts of ``robot='legged'`` (``EnvConfig.mujoco_jacobian``)."""
 
 
 AUTO_CONTACTS_PER_WORLD = 16

@@ -26,6 +26,16 @@ from physics.legged import LEG_JOINTS, leg_jacobian, momentum_observer
 
 OBS_DIM = 48
 """Observation size of the locomotion task (:mod:`physics.locomotion`) without the error memory."""
+MEMORY_DIM = 3
+"""Values the velocity-error memory (:func:`error_memory`) appends to the observation when the task's
+``error_memory_s`` is positive (``OBS_DIM + MEMORY_DIM`` in all)."""
+
+MEMORY_SCALE = wp.constant(wp.vec3(2.0, 2.0, 1.0))
+"""Observation scales of the memory's (vx [m s], vy [m s], wz [rad]) components."""
+ACTION_DIM = LEG_JOINTS
+LIN_VEL_SCALE, ANG_VEL_SCALE, DOF_VEL_SCALE = 2.0, 0.25, 0.05
+"""Observation scales (legged_gym's): base linear velocity, angular velocity, joint velocity."""
+
 
 SHIPPED_POLICIES = {"learned": Path(__file__).resolve().parent / "assets" / "locomotion_learned.npz"}
 """Learned locomotion policies shipped with the package, by ``EnvConfig.locomotion`` name. ``learned``:
@@ -37,14 +47,6 @@ targets met on MuJoCo Warp and MuJoCo C (docs/physics.md, "Learned locomotion").
 def locomotion_policy_path(locomotion: str) -> Path:
     """The policy file of ``EnvConfig.locomotion``: a shipped name (:data:`SHIPPED_POLICIES`) or a path."""
     return SHIPPED_POLICIES.get(locomotion, Path(locomotion))
-MEMORY_DIM = 3
-"""Values the velocity-error memory (:func:`error_memory`) appends to the observation when the task's
-``error_memory_s`` is positive (``OBS_DIM + MEMORY_DIM`` in all)."""
-MEMORY_SCALE = wp.constant(wp.vec3(2.0, 2.0, 1.0))
-"""Observation scales of the memory's (vx [m s], vy [m s], wz [rad]) components."""
-ACTION_DIM = LEG_JOINTS
-LIN_VEL_SCALE, ANG_VEL_SCALE, DOF_VEL_SCALE = 2.0, 0.25, 0.05
-"""Observation scales (legged_gym's): base linear velocity, angular velocity, joint velocity."""
 
 
 def observation_size(error_memory_s: float) -> int:
@@ -290,7 +292,7 @@ class LocomotionPolicy:
 
     def __init__(self, path: str | Path):
         path = Path(path)
-        meta, self.weights = read_policy(path, "locomotion policy", "'trot' or ")
+        meta, self.weights = read_policy(path, "locomotion policy", "'trot', 'learned' or ")
         self.path, self.meta = path, meta
         self.action_scale, self.kp, self.kd = float(meta["action_scale"]), float(meta["kp"]), float(meta["kd"])
         self.decimation = int(meta["decimation"])

@@ -191,7 +191,7 @@ def evaluate_command(
 
         perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception)
     result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
-                      episode_length_s=episode_length_s, robot=robot, **({"locomotion": locomotion} if locomotion != "trot" else {}))
+                      episode_length_s=episode_length_s, robot=robot, locomotion=locomotion)
     if locomotion != "trot":
         result["locomotion"] = locomotion
     if checkpoint:
