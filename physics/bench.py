@@ -78,7 +78,8 @@ def _mujoco_options(env: TransportEnv) -> dict:
     opt = mj_model.opt
     return {"mujoco_iterations": int(opt.iterations), "mujoco_ls_iterations": int(opt.ls_iterations),
             "mujoco_solver": {1: "cg", 2: "newton"}.get(int(opt.solver), f"mjtSolver {int(opt.solver)}"),
-            "mujoco_jacobian": {0: "dense", 1: "sparse", 2: "auto"}[int(opt.jacobian)],
+            "mujoco_jacobian": {0: "dense", 1: "sparse", 2: "auto"}[int(opt.jacobian)], "locomotion": env.cfg.locomotion,
+            "mujoco_integrator": {0: "euler", 1: "rk4", 2: "implicit", 3: "implicitfast"}.get(int(opt.integrator), f"mjtIntegrator {int(opt.integrator)}"),
             # the model's size per environment: degrees of freedom and equality constraints of one world
             "mujoco_nv_per_env": _per_env(mj_model.nv, env), "mujoco_neq_per_env": _per_env(mj_model.neq, env)}
 

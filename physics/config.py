@@ -24,6 +24,8 @@ MUJOCO_SOLVERS = ("newton", "cg")
 """MuJoCo constraint solvers of ``robot='legged'`` (``EnvConfig.mujoco_solver``)."""
 MUJOCO_JACOBIANS = ("auto", "dense", "sparse")
 """MuJoCo constraint Jacobian layouts of ``robot='legged'`` (``EnvConfig.mujoco_jacobian``)."""
+MUJOCO_INTEGRATORS = ("euler", "implicitfast")
+"""MuJoCo integrators of ``robot='legged'`` (``EnvConfig.mujoco_integrator``)."""
 
 
 AUTO_CONTACTS_PER_WORLD = 16
@@ -128,6 +130,14 @@ class EnvConfig:
     mujoco_jacobian: str = "auto"
     """MuJoCo's constraint Jacobian layout for ``robot='legged'`` (``opt.jacobian``): ``auto``
     (MuJoCo's default: dense below its size threshold, sparse above), ``dense`` or ``sparse``."""
+    mujoco_integrator: str = "euler"
+    """MuJoCo's integrator for ``robot='legged'`` (``opt.integrator``): ``euler`` (MuJoCo's
+    semi-implicit Euler, implicit in joint damping) or ``implicitfast`` (Newton's default: implicit
+    in the velocity derivatives of the passive and actuator forces). The legged model's only
+    velocity-dependent force is joint damping (no actuators, tendons, springs or fluid forces: the
+    torques are computed by the locomotion controller), so both integrate the same equations and
+    differ only in rounding; ``euler`` skips the derivative pass and is 2.2 % faster on MuJoCo Warp
+    (H200, 16,384 environments, 2026-12-23; docs/performance.md). ``implicitfast`` until 2026-12-23."""
     locomotion: str = "trot"
     """Locomotion controller of ``robot='legged'``: ``trot`` (the model-based trot,
     :func:`physics.legged.trot_controller`), ``learned`` (the shipped learned policy,
@@ -221,9 +231,11 @@ class EnvConfig:
                              "runs on Newton's own solver (leave them at 0)")
         check_choice("MuJoCo solver", self.mujoco_solver, MUJOCO_SOLVERS)
         check_choice("MuJoCo Jacobian", self.mujoco_jacobian, MUJOCO_JACOBIANS)
-        if (self.mujoco_solver, self.mujoco_jacobian) != ("newton", "auto") and self.robot != "legged":
-            raise ValueError(f"mujoco_solver={self.mujoco_solver!r} / mujoco_jacobian={self.mujoco_jacobian!r} set the MuJoCo solver of "
-                             f"robot='legged'; robot={self.robot!r} runs on Newton's own solver (leave them at 'newton' / 'auto')")
+        check_choice("MuJoCo integrator", self.mujoco_integrator, MUJOCO_INTEGRATORS)
+        if (self.mujoco_solver, self.mujoco_jacobian, self.mujoco_integrator) != ("newton", "auto", "euler") and self.robot != "legged":
+            raise ValueError(f"mujoco_solver={self.mujoco_solver!r} / mujoco_jacobian={self.mujoco_jacobian!r} / mujoco_integrator="
+                             f"{self.mujoco_integrator!r} set the MuJoCo solver of robot='legged'; robot={self.robot!r} runs on Newton's "
+                             "own solver (leave them at 'newton' / 'auto' / 'euler')")
         if self.mujoco == "c" and self.device.startswith("cuda"):
             raise ValueError(f"mujoco='c' runs on the CPU only, got device={self.device!r}; use mujoco='warp' or 'auto' on CUDA")
         for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):

@@ -474,6 +474,41 @@ def gather_task_bodies(
 
 
 @wp.kernel
+def root_bodies_from_joints(
+    joint_q: wp.array[float],
+    joint_qd: wp.array[float],
+    slot_body: wp.array[wp.int32],
+    slot_q_start: wp.array[wp.int32],
+    slot_dof_start: wp.array[wp.int32],
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+):
+    """Pose and velocity of the task-level bodies (free roots: box, trunks, landmarks) from their free
+    joints' coordinates: pose of the body origin; velocity (COM linear [m/s], angular [rad/s]), world
+    frame; Newton's forward kinematics gives the same for a root whose joint frames are the identity
+    (as :func:`scatter_task_bodies` writes them). The legs' bodies are left as they were."""
+    k = wp.tid()
+    qs = slot_q_start[k]
+    ds = slot_dof_start[k]
+    b = slot_body[k]
+    body_q[b] = wp.transform(wp.vec3(joint_q[qs], joint_q[qs + 1], joint_q[qs + 2]),
+                             wp.quat(joint_q[qs + 3], joint_q[qs + 4], joint_q[qs + 5], joint_q[qs + 6]))
+    body_qd[b] = wp.spatial_vector(joint_qd[ds], joint_qd[ds + 1], joint_qd[ds + 2],
+                                   joint_qd[ds + 3], joint_qd[ds + 4], joint_qd[ds + 5])
+
+
+@wp.kernel
+def articulation_mask_from_envs(
+    env_mask: wp.array[wp.bool],
+    articulation_env: wp.array[wp.int32],
+    articulation_mask: wp.array[wp.bool],
+):
+    """articulation_mask[a] = env_mask[environment of articulation a]."""
+    a = wp.tid()
+    articulation_mask[a] = env_mask[articulation_env[a]]
+
+
+@wp.kernel
 def scatter_task_bodies(
     task_q: wp.array[wp.transform],
     task_qd: wp.array[wp.spatial_vector],

@@ -33,6 +33,7 @@ import numpy as np
 import newton
 import torch
 import warp as wp
+from newton._src.solvers.mujoco import kernels as _mujoco_kernels  # the coordinate conversion of _SolverMuJoCo's pull
 
 from physics import kernels, legged
 from physics.env import TransportEnv, _wp
@@ -66,6 +67,40 @@ class _SolverMuJoCo(newton.solvers.SolverMuJoCo):
         (:meth:`LeggedTransportEnv._set_collision_masks`): no body excludes are made (the masks
         forbid every pair they would)."""
         super().__init__(model, **kwargs)
+
+    roots_only: tuple | None = None
+    """When set, ``(slot_body, slot_q_start, slot_dof_start)`` (int32 arrays): the pull after a step
+    writes joint_q / joint_qd in full but body_q / body_qd only for these free-root bodies
+    (:func:`physics.legged.root_bodies_from_joints`) instead of running Newton's forward kinematics
+    over every body. :meth:`LeggedTransportEnv._simulate` sets it for the substeps after which
+    nothing reads a leg body's pose (Newton's forward kinematics was about 7 % of the legged step's
+    kernel time on an H100 at 16,384 environments)."""
+
+    def _update_newton_state(self, model, state, mj_data, state_prev, observables=None):
+        if self.roots_only is None or observables is not None or getattr(state, "mujoco", None) is not None:
+            return super()._update_newton_state(model, state, mj_data, state_prev, observables)
+        # Newton 1.8's SolverMuJoCo._update_newton_state up to its eval_fk (the coordinate
+        # conversion); the observables and the actuator-force export it does after are not asked for
+        if self._data_is_mjwarp(mj_data):
+            qpos, qvel, nworld, single_world_template = mj_data.qpos, mj_data.qvel, mj_data.nworld, False
+        else:
+            single_world_template = self.mj_q_start.shape[0] < model.joint_count
+            qpos = wp.array([mj_data.qpos], dtype=wp.float32, device=model.device)
+            qvel = wp.array([mj_data.qvel], dtype=wp.float32, device=model.device)
+            nworld = 1
+        joints_per_world = model.joint_count // model.world_count if single_world_template else model.joint_count // nworld
+        mujoco_attrs = getattr(model, "mujoco", None)
+        dof_ref = getattr(mujoco_attrs, "dof_ref", None) if mujoco_attrs is not None else None
+        wp.launch(
+            _mujoco_kernels.convert_mj_coords_to_warp_kernel, dim=(nworld, joints_per_world),
+            inputs=[qpos, qvel, joints_per_world, model.joint_type, model.joint_q_start, model.joint_qd_start,
+                    model.joint_dof_dim, model.joint_child, model.joint_X_p, model.joint_X_c, model.body_com, dof_ref,
+                    model.body_flags, state_prev.joint_q, state_prev.joint_qd, self.mj_q_start, self.mj_qd_start],
+            outputs=[state.joint_q, state.joint_qd], device=model.device,
+        )
+        slot_body, slot_q, slot_dof = self.roots_only
+        wp.launch(legged.root_bodies_from_joints, dim=slot_body.shape[0], device=model.device,
+                  inputs=[state.joint_q, state.joint_qd, slot_body, slot_q, slot_dof], outputs=[state.body_q, state.body_qd])
 
     def _find_body_collision_filter_pairs(self, model, selected_bodies, colliding_shapes):
         if self.own_masks:
@@ -225,7 +260,7 @@ class LeggedTransportEnv(TransportEnv):
             # touches; 4 constraint rows per contact (pyramidal cone, condim 3) and joint limits
             sizes = {"nconmax": MJW_CONTACTS_PER_WORLD, "njmax": 4 * MJW_CONTACTS_PER_WORLD + 64}
         opts = {k: v for k, v in (("iterations", cfg.mujoco_iterations), ("ls_iterations", cfg.mujoco_ls_iterations)) if v}
-        opts |= {"solver": cfg.mujoco_solver, "jacobian": cfg.mujoco_jacobian}
+        opts |= {"solver": cfg.mujoco_solver, "jacobian": cfg.mujoco_jacobian, "integrator": cfg.mujoco_integrator}
         if use_c and cfg.mujoco_jacobian == "dense" and n > 1:
             raise ValueError(f"mujoco_jacobian='dense' with MuJoCo's C library needs num_envs=1, got {n}: it holds all environments "
                              "in one world, and a dense Jacobian of that world's size is refused (MuJoCo Warp: nv at most 60); "
@@ -279,6 +314,11 @@ class LeggedTransportEnv(TransportEnv):
         offset3 = np.concatenate([self._offsets, np.zeros((n, 1), np.float32)], 1)
         self._slot_offset = wp.array(np.repeat(offset3, slots.shape[1], 0), dtype=wp.vec3, device=device)
         self._slots_per_env = slots.shape[1]
+        self._roots = (self._slot_body, self._slot_q, self._slot_dof)
+        # the environment of each articulation (box, robots, landmarks), for the resets' forward kinematics
+        first_body = model.joint_child.numpy()[model.articulation_start.numpy()[:-1]]
+        self._articulation_env = ints(first_body // layout.bodies_per_world)
+        self._articulation_mask = wp.zeros(model.articulation_count, dtype=wp.bool, device=device)
         self._task_q = wp.zeros(slots.size, dtype=wp.transform, device=device)
         self._task_qd = wp.zeros(slots.size, dtype=wp.spatial_vector, device=device)
         self._all_envs = wp.ones(n, dtype=wp.bool, device=device)
@@ -348,15 +388,25 @@ class LeggedTransportEnv(TransportEnv):
     # torques and the attachment forces, then SolverMuJoCo, which detects its own contacts:
     solver_contacts = None
 
+    full_kinematics_every_substep = False
+    """True: Newton's forward kinematics of every body after every substep (the reference for the
+    test that the cheaper pull of ``_SolverMuJoCo.roots_only`` changes nothing)."""
+
     def _simulate(self) -> None:
         """One control step: write the task-level bodies into the state, ``substeps`` solver steps,
         the ground-touch check, and read the task-level bodies back."""
         self._scatter(self._no_envs)
         self._flags.zero_()
         s0, s1 = self.state_0, self.state_1
+        last = self.cfg.substeps - 1
         for k in range(self.cfg.substeps):
+            # the legs' body poses are read only by the contact flags' detection and at the end of
+            # the step (ground touch, the caller): forward kinematics of every body only before those
+            full = self.full_kinematics_every_substep or k == last or self.cfg.detects_at(k + 1)
+            self.solver.roots_only = None if full else self._roots
             self.substep(s0, s1, detect=self.cfg.detects_at(k))
             s0, s1 = s1, s0
+        self.solver.roots_only = None
         if s0 is not self.state_0:
             self.state_0.assign(s0)
         p = self.robot_model.params
@@ -371,7 +421,9 @@ class LeggedTransportEnv(TransportEnv):
         super()._write_state(mask, object_pose, robot_pose, goal_pos, goal_index)
         mask_wp = _wp(mask.contiguous())
         self._scatter(mask_wp)
-        newton.eval_fk(self.model, self.state_0.joint_q, self.state_0.joint_qd, self.state_0)
+        wp.launch(legged.articulation_mask_from_envs, dim=self._articulation_env.shape[0], device=self.device,
+                  inputs=[mask_wp, self._articulation_env], outputs=[self._articulation_mask])
+        newton.eval_fk(self.model, self.state_0.joint_q, self.state_0.joint_qd, self.state_0, mask=self._articulation_mask)
         self._downed.zero_()
 
     def set_box_params(self, mass=None, friction=None, robot_box_friction=None) -> None:

@@ -50,7 +50,7 @@ import torch
 import warp as wp
 
 from physics import legged
-from physics.config import MUJOCO_BACKENDS, check_choice
+from physics.config import MUJOCO_BACKENDS, EnvConfig, check_choice
 from physics.legged import BODIES_PER_ROBOT, LEG_JOINTS, LeggedRobot, LeggedRobotParams
 from physics.locomotion_policy import (ACTION_CLIP, ACTION_DIM, MEMORY_DIM, error_memory, joint_pd,
                                        locomotion_observation, observation_size, policy_targets)
@@ -263,8 +263,10 @@ class LocomotionTask:
         model.body_inv_mass.assign(np.where(mass > 0, 1.0 / np.maximum(mass, 1e-12), 0.0).astype(np.float32))
         model.body_inv_inertia.assign(np.linalg.inv(inertia).astype(np.float32))
         sizes = {"njmax_nnz": 2048 * n} if use_c else {"nconmax": 16, "njmax": 128}
-        # no inactive weld on the free trunk (kinematic_switchable_roots): nothing switches it to kinematic
-        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, kinematic_switchable_roots=False, **sizes)
+        # no inactive weld on the free trunk (kinematic_switchable_roots): nothing switches it to kinematic;
+        # the transport environment's default integrator (MuJoCo's Euler), where the policy is deployed
+        self.solver = _SolverMuJoCo(model, use_mujoco_cpu=use_c, own_masks=use_c, kinematic_switchable_roots=False,
+                                    integrator=EnvConfig.mujoco_integrator, **sizes)
         if use_c:
             m = self.solver.mj_model
             geom_shape = self.solver.mjc_geom_to_newton_shape.numpy()[0]

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from physics.legged import LEG_JOINTS, leg_jacobian, momentum_observer
+from physics.legged import LEG_JOINTS, leg_fk, leg_jacobian, momentum_observer
 
 OBS_DIM = 48
 """Observation size of the locomotion task (:mod:`physics.locomotion`) without the error memory."""
@@ -224,7 +224,8 @@ def advance_and_observe_load(
     l1: float,
     l2: float,
     l3: float,
-    calf_length: float,
+    hip_x: float,
+    hip_y: float,
     contact_height: float,
     mass: float,
     gain: float,
@@ -236,7 +237,9 @@ def advance_and_observe_load(
     momentum_out: wp.array[wp.vec3],
 ):
     """Advance the policy counter; the load observer of :func:`physics.legged.trot_controller` with
-    the feet in contact as stance legs: ground force -J^-T tau per contact leg (trunk frame)."""
+    the feet in contact as stance legs: ground force -J^-T tau per contact leg (trunk frame). A foot
+    is in contact when its sphere's centre (trunk pose, hip at (+-hip_x, +-hip_y, 0) [m], then
+    :func:`physics.legged.leg_fk`) is below ``contact_height`` [m]: only the trunk's body pose is read."""
     r = wp.tid()
     counter_out[r] = counter_in[r] + 1
     b = trunk_body[r]
@@ -244,14 +247,16 @@ def advance_and_observe_load(
     rot = wp.transform_get_rotation(X)
     ground = wp.vec3(0.0)
     for leg in range(4):
-        calf = body_q[b + 3 + 3 * leg]
-        foot = wp.transform_point(calf, wp.vec3(0.0, 0.0, -calf_length))
+        sx = 1.0
+        if leg >= 2:
+            sx = -1.0
+        side = 1.0
+        if leg == 0 or leg == 2:
+            side = -1.0
+        qs = leg_q_start[r] + 3 * leg
+        q = wp.vec3(joint_q[qs], joint_q[qs + 1], joint_q[qs + 2])
+        foot = wp.transform_point(X, wp.vec3(sx * hip_x, side * hip_y, 0.0) + leg_fk(q, side, l1, l2, l3))
         if foot[2] < contact_height:
-            side = 1.0
-            if leg == 0 or leg == 2:
-                side = -1.0
-            qs = leg_q_start[r] + 3 * leg
-            q = wp.vec3(joint_q[qs], joint_q[qs + 1], joint_q[qs + 2])
             J = leg_jacobian(q, side, l1, l2, l3)
             tau = wp.vec3(torques[r, 3 * leg], torques[r, 3 * leg + 1], torques[r, 3 * leg + 2])
             f = wp.quat_rotate(rot, -(wp.inverse(wp.transpose(J)) * tau))
@@ -353,7 +358,7 @@ class LocomotionPolicy:
                   outputs=[self.torques, robot._control.joint_f])
         wp.launch(advance_and_observe_load, dim=n, device=dev,
                   inputs=[state.body_q, state.body_qd, state.joint_q, self.torques, robot._trunk, robot._leg_q,
-                          p.thigh_offset, p.thigh_length, p.calf_length, p.calf_length, p.foot_radius + 0.01, p.mass,
+                          p.thigh_offset, p.thigh_length, p.calf_length, p.hip_x, p.hip_y, p.foot_radius + 0.01, p.mass,
                           p.load_observer_gain, dt, counter_in, momentum],
                   outputs=[counter_out, load, momentum])
         wp.copy(counter_in, counter_out)

@@ -410,3 +410,8 @@ def test_a_missing_locomotion_policy_is_a_usage_error(tmp_path):
     missing = str(tmp_path / "nowhere" / "policy.npz")
     result = cli.invoke(app, ["study", "legged", "--quick", "--out", str(tmp_path), "--locomotion", missing], env=WIDE)
     _usage_error(result, "does not exist", "trot")
+
+
+def test_bench_env_locomotion_needs_the_legged_robot():
+    _usage_error(cli.invoke(app, ["bench", "env", "--locomotion", "learned"], env=WIDE),
+                 "--locomotion 'learned' drives the legged robots; --robot 'base' has none (add legged)")

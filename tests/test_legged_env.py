@@ -5,6 +5,7 @@ Small and seeded (3 environments, a few seconds of simulated time); tolerances, 
 
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -12,6 +13,7 @@ pytest.importorskip("mujoco")
 
 from controllers.sensing import robot_base_velocity  # noqa: E402
 from physics import EnvConfig, TransportEnv  # noqa: E402
+from physics.config import MUJOCO_INTEGRATORS  # noqa: E402
 from physics.legged_env import LeggedTransportEnv  # noqa: E402
 from physics.rewards import TERMINATION_PENALTY  # noqa: E402
 
@@ -137,8 +139,11 @@ def test_bench_reports_the_mujoco_solver_settings_the_model_holds():
     assert (capped["mujoco_iterations"], capped["mujoco_ls_iterations"]) == (10, 5)
     assert (default["mujoco_solver"], default["mujoco_jacobian"]) == ("newton", "auto")
     assert (default["mujoco_nv_per_env"], default["mujoco_neq_per_env"]) == (42.0, 0.0)
-    cg = bench_env(1, 1, warmup=0, robot="legged", mujoco_solver="cg", mujoco_jacobian="sparse")
+    cg = bench_env(1, 1, warmup=0, robot="legged", mujoco_solver="cg", mujoco_jacobian="sparse", locomotion="learned",
+                   mujoco_integrator="implicitfast")
     assert (cg["mujoco_solver"], cg["mujoco_jacobian"]) == ("cg", "sparse")
+    assert (default["locomotion"], cg["locomotion"]) == ("trot", "learned")
+    assert (default["mujoco_integrator"], cg["mujoco_integrator"]) == ("euler", "implicitfast")
     assert "mujoco_iterations" not in bench_env(1, 1, warmup=0)
 
 
@@ -170,6 +175,10 @@ def test_legged_refuses_what_it_does_not_support():
         EnvConfig(robot="legged", mujoco_jacobian="full")
     with pytest.raises(ValueError, match="mujoco_solver='cg' .* robot='base' runs on Newton's own solver"):
         EnvConfig(robot="base", mujoco_solver="cg")
+    with pytest.raises(ValueError, match="unknown MuJoCo integrator 'rk4'; valid choices: euler, implicitfast"):
+        EnvConfig(robot="legged", mujoco_integrator="rk4")
+    with pytest.raises(ValueError, match="mujoco_integrator='implicitfast' set the MuJoCo solver of robot='legged'; robot='base'"):
+        EnvConfig(robot="base", mujoco_integrator="implicitfast")
     with pytest.raises(ValueError, match="mujoco_jacobian='dense' with MuJoCo's C library needs num_envs=1, got 2"):
         TransportEnv(EnvConfig(num_envs=2, robot="legged", mujoco_jacobian="dense"))
 
@@ -321,3 +330,61 @@ def test_onboard_cameras_see_their_own_environment(env):
         assert bool((depth[world != k] > TILE_SPACING - 10.0).all()), (k, depth[world != k].min())
         assert int((world != k).sum()) < 10
         assert int((shapes[0] == int(box[k])).sum()) > 50
+
+
+@pytest.mark.parametrize("mujoco", ["c", "warp"])
+def test_pulling_only_the_root_bodies_between_substeps_changes_nothing(monkeypatch, mujoco):
+    """The step runs Newton's forward kinematics of every body only after its last substep (and
+    before a substep that detects contact flags); after the others the solver's pull writes the
+    free roots' bodies from their joints (``_SolverMuJoCo.roots_only``). Against forward kinematics
+    after every substep: the same trajectory of every body (legs included) and the same
+    observations, with the learned locomotion policy (its load observer reads the feet by
+    ``leg_fk`` from the trunk) in attached contact, and the cheaper pull was taken 3 times a step;
+    on MuJoCo's C library and on MuJoCo Warp (here on the CPU: the pull reads each library's data)."""
+    from physics import legged_env
+
+    pulls = {"roots": 0, "full": 0}
+    pull = legged_env._SolverMuJoCo._update_newton_state
+
+    def counted(self, *args, **kwargs):
+        pulls["roots" if self.roots_only is not None else "full"] += 1
+        return pull(self, *args, **kwargs)
+
+    monkeypatch.setattr(legged_env._SolverMuJoCo, "_update_newton_state", counted)
+    runs = []
+    for full in (True, False):
+        env = TransportEnv(EnvConfig(num_envs=2, robot="legged", scenario="train", contact="attached", locomotion="learned",
+                                     episode_length_s=100.0, seed=0, mujoco=mujoco))
+        env.full_kinematics_every_substep = full
+        env.reset_to(torch.zeros(2, 3), torch.tensor([[[-0.62, 0.0, 0.0], [-2.5, 1.5, 0.0]]] * 2), torch.tensor([[[5.0, 5.0]]] * 2))
+        command = torch.zeros(2, 2, 3)
+        command[:, 0, 0], command[:, 1, 1], command[:, 1, 2] = 0.3, 0.2, 0.5
+        pulls.update(roots=0, full=0)
+        obs = [env.step(command)[0]["leader"] for _ in range(25)]
+        runs.append((env.state_0.body_q.numpy(), env.state_0.body_qd.numpy(), torch.stack(obs), dict(pulls)))
+    (q_ref, qd_ref, obs_ref, pulls_ref), (q, qd, obs, pulls_roots) = runs
+    assert pulls_ref == {"roots": 0, "full": 100} and pulls_roots == {"roots": 75, "full": 25}
+    assert abs(q - q_ref).max() < 1e-5 and abs(qd - qd_ref).max() < 1e-4
+    assert torch.allclose(obs, obs_ref, atol=1e-5)
+    assert float(torch.as_tensor(q[0, :3]).norm()) > 0.0  # the box was pushed off the origin
+
+
+def test_euler_and_implicitfast_integrate_the_same_legged_model():
+    """The legged model's only velocity-dependent force is joint damping, which MuJoCo's Euler
+    integrates implicitly as implicitfast does (``EnvConfig.mujoco_integrator``): the same walking
+    to rounding over 0.2 s (from there on the contacts amplify rounding as chaos does)."""
+    runs = []
+    for integrator in MUJOCO_INTEGRATORS:
+        env = TransportEnv(EnvConfig(num_envs=2, robot="legged", scenario="train", episode_length_s=100.0, seed=0,
+                                     mujoco_integrator=integrator))
+        assert int(env.solver.mj_model.opt.integrator) == {"euler": 0, "implicitfast": 3}[integrator]
+        env.reset_to(torch.zeros(2, 3), torch.tensor([[[-0.62, 0.0, 0.0], [-2.5, 1.5, 0.0]]] * 2), torch.tensor([[[5.0, 5.0]]] * 2))
+        command = torch.zeros(2, 2, 3)
+        command[:, 0, 0], command[:, 1, 2] = 0.3, 0.5
+        start = env.state_0.body_q.numpy()[:, :3].copy()
+        for _ in range(10):
+            env.step(command)
+        runs.append(env.state_0.body_q.numpy())
+    moved = float(np.linalg.norm(runs[0][:, :3] - start, axis=1).max())
+    assert moved > 0.01, moved  # the robots walked
+    assert abs(runs[0] - runs[1]).max() < 1e-2 * moved

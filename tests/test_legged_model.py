@@ -7,6 +7,7 @@ pin = pytest.importorskip("pinocchio")
 import newton  # noqa: E402
 import warp as wp  # noqa: E402
 
+from physics import legged  # noqa: E402
 from physics.legged import GO1_MJCF, LeggedRobotParams  # noqa: E402
 
 
@@ -67,3 +68,45 @@ def test_description_limits_match_the_published_numbers():
     assert np.allclose(upper, [[p.abduction_range[1], p.hip_range[1], p.knee_range[1]]] * 4, atol=1e-6)
     masses = np.asarray(builder.body_mass)
     assert masses[0] == pytest.approx(5.204) and masses.sum() == pytest.approx(p.mass, rel=1e-4)
+
+
+@wp.kernel
+def _feet_by_leg_fk(body_q: wp.array[wp.transform], joint_q: wp.array[float], trunk: int, q_start: int,
+                    hip_x: float, hip_y: float, l1: float, l2: float, l3: float, feet: wp.array[wp.vec3]):
+    leg = wp.tid()
+    sx = 1.0
+    if leg >= 2:
+        sx = -1.0
+    side = 1.0
+    if leg == 0 or leg == 2:
+        side = -1.0
+    qs = q_start + 3 * leg
+    q = wp.vec3(joint_q[qs], joint_q[qs + 1], joint_q[qs + 2])
+    feet[leg] = wp.transform_point(body_q[trunk], wp.vec3(sx * hip_x, side * hip_y, 0.0) + legged.leg_fk(q, side, l1, l2, l3))
+
+
+def test_leg_fk_puts_the_feet_where_newtons_forward_kinematics_puts_the_calves_ends():
+    """physics.legged.leg_fk (the trot's and the learned policy's load observer's foot positions)
+    against Newton's forward kinematics of the description: foot-sphere centre = calf frame's
+    (0, 0, -calf_length), for 5 random trunk poses and joint angles; within 1e-5 m."""
+    p = LeggedRobotParams()
+    builder = newton.ModelBuilder()
+    builder.add_mjcf(str(GO1_MJCF))
+    model = builder.finalize("cpu")
+    assert [model.body_label[3 + 3 * leg].split("/")[-1] for leg in range(4)] == ["FR_calf", "FL_calf", "RR_calf", "RL_calf"]
+    for q in _configs(5, seed=3):
+        state = model.state()
+        joint_q = wp.array(q.astype(np.float32), dtype=float, device="cpu")
+        newton.eval_fk(model, joint_q, model.joint_qd, state)
+        feet = wp.zeros(4, dtype=wp.vec3, device="cpu")
+        wp.launch(_feet_by_leg_fk, dim=4, device="cpu", inputs=[state.body_q, joint_q, 0, 7, p.hip_x, p.hip_y, p.thigh_offset,
+                                                                 p.thigh_length, p.calf_length], outputs=[feet])
+        body_q = state.body_q.numpy()
+        for leg in range(4):
+            calf = body_q[3 + 3 * leg]
+            x, y, z, w = calf[3:]
+            rot = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+            foot = calf[:3] + rot @ np.array([0.0, 0.0, -p.calf_length])
+            assert np.abs(feet.numpy()[leg] - foot).max() < 1e-5, (leg, feet.numpy()[leg], foot)

@@ -29,6 +29,8 @@ def _register_env(groups: dict) -> None:
         mujoco_ls_iterations: int = typer.Option(0, help="robot legged: MuJoCo's line-search iterations; 0: MuJoCo's default (50)."),
         mujoco_solver: str = typer.Option("newton", help="robot legged: MuJoCo's constraint solver, newton (MuJoCo's default) or cg."),
         mujoco_jacobian: str = typer.Option("auto", help="robot legged: MuJoCo's constraint Jacobian, auto (MuJoCo's default), dense or sparse."),
+        mujoco_integrator: str = typer.Option("euler", help="robot legged: MuJoCo's integrator, euler (the default: semi-implicit, implicit in joint damping) or implicitfast (Newton's default)."),
+        locomotion: str = typer.Option("trot", help="robot legged: the locomotion controller inside the step, trot, learned (the shipped policy) or the path of a policy.npz."),
         cuda_graph: bool = typer.Option(True, help="On CUDA, replay the step (with --bare: the physics substeps) from a captured CUDA graph."),
         cpu_graph: bool = typer.Option(True, help="On the CPU, replay the physics substeps from a Warp CPU graph (EnvConfig.cpu_graph)."),
         peer: str = typer.Option("", help="Also time a peer simulator at each size: 'vmas' (its transport scenario)."),
@@ -46,7 +48,11 @@ def _register_env(groups: dict) -> None:
 
         def mujoco_opts(robot_name: str) -> dict:  # MuJoCo's solver settings belong to the legged robots only
             return {"mujoco_iterations": mujoco_iterations, "mujoco_ls_iterations": mujoco_ls_iterations,
-                    "mujoco_solver": mujoco_solver, "mujoco_jacobian": mujoco_jacobian} if robot_name == "legged" else {}
+                    "mujoco_solver": mujoco_solver, "mujoco_jacobian": mujoco_jacobian, "mujoco_integrator": mujoco_integrator,
+                    "locomotion": locomotion} if robot_name == "legged" else {}
+
+        if locomotion != "trot" and "legged" not in robots:
+            raise typer.BadParameter(f"--locomotion {locomotion!r} drives the legged robots; --robot {robot!r} has none (add legged)")
 
         if peer not in ("", "vmas"):
             raise typer.BadParameter(f"unknown peer {peer!r}; valid choices: vmas")
