@@ -150,6 +150,28 @@ class LeggedRobotParams(RobotFootprint):
 
 # ---------------------------------------------------------------------------------- leg kinematics
 @wp.func
+def leg_front(leg: int) -> float:
+    """+1 for a front leg, -1 for a rear one (legs in the order FR, FL, RR, RL)."""
+    if leg >= 2:
+        return -1.0
+    return 1.0
+
+
+@wp.func
+def leg_side(leg: int) -> float:
+    """+1 for a left leg, -1 for a right one (legs in the order FR, FL, RR, RL)."""
+    if leg == 0 or leg == 2:
+        return -1.0
+    return 1.0
+
+
+@wp.func
+def hip_position(leg: int, hip_x: float, hip_y: float) -> wp.vec3:
+    """The hip joint of ``leg`` in the trunk frame [m]: (+-hip_x, +-hip_y, 0)."""
+    return wp.vec3(leg_front(leg) * hip_x, leg_side(leg) * hip_y, 0.0)
+
+
+@wp.func
 def leg_fk(q: wp.vec3, side: float, l1: float, l2: float, l3: float) -> wp.vec3:
     """Foot-sphere centre [m] relative to the abduction joint, trunk frame, for joint angles q
     (abduction about x, hip and knee about y); ``side`` +1 for a left leg, -1 for a right one."""
@@ -331,13 +353,9 @@ def trot_controller(
     ground = wp.vec3(0.0)  # horizontal ground force on the robot [N], heading frame, from the stance legs' torques
 
     for leg in range(4):
-        sx = 1.0
-        if leg >= 2:
-            sx = -1.0
-        side = 1.0
-        if leg == 0 or leg == 2:
-            side = -1.0
-        hip = wp.vec3(sx * p.hip_x, side * p.hip_y, 0.0)
+        sx = leg_front(leg)
+        side = leg_side(leg)
+        hip = hip_position(leg, p.hip_x, p.hip_y)
         nom = wp.vec2(hip[0], hip[1] + side * p.l1)
         v_leg = wp.vec2(drive[0] - drive[2] * nom[1], drive[1] + drive[2] * nom[0])
         v_act = wp.vec2(v_h[0] - w_world[2] * nom[1], v_h[1] + w_world[2] * nom[0])

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from physics.legged import LEG_JOINTS, leg_fk, leg_jacobian, momentum_observer
+from physics.legged import LEG_JOINTS, hip_position, leg_fk, leg_jacobian, leg_side, momentum_observer
 
 OBS_DIM = 48
 """Observation size of the locomotion task (:mod:`physics.locomotion`) without the error memory."""
@@ -247,15 +247,10 @@ def advance_and_observe_load(
     rot = wp.transform_get_rotation(X)
     ground = wp.vec3(0.0)
     for leg in range(4):
-        sx = 1.0
-        if leg >= 2:
-            sx = -1.0
-        side = 1.0
-        if leg == 0 or leg == 2:
-            side = -1.0
+        side = leg_side(leg)
         qs = leg_q_start[r] + 3 * leg
         q = wp.vec3(joint_q[qs], joint_q[qs + 1], joint_q[qs + 2])
-        foot = wp.transform_point(X, wp.vec3(sx * hip_x, side * hip_y, 0.0) + leg_fk(q, side, l1, l2, l3))
+        foot = wp.transform_point(X, hip_position(leg, hip_x, hip_y) + leg_fk(q, side, l1, l2, l3))
         if foot[2] < contact_height:
             J = leg_jacobian(q, side, l1, l2, l3)
             tau = wp.vec3(torques[r, 3 * leg], torques[r, 3 * leg + 1], torques[r, 3 * leg + 2])

@@ -74,15 +74,10 @@ def test_description_limits_match_the_published_numbers():
 def _feet_by_leg_fk(body_q: wp.array[wp.transform], joint_q: wp.array[float], trunk: int, q_start: int,
                     hip_x: float, hip_y: float, l1: float, l2: float, l3: float, feet: wp.array[wp.vec3]):
     leg = wp.tid()
-    sx = 1.0
-    if leg >= 2:
-        sx = -1.0
-    side = 1.0
-    if leg == 0 or leg == 2:
-        side = -1.0
     qs = q_start + 3 * leg
     q = wp.vec3(joint_q[qs], joint_q[qs + 1], joint_q[qs + 2])
-    feet[leg] = wp.transform_point(body_q[trunk], wp.vec3(sx * hip_x, side * hip_y, 0.0) + legged.leg_fk(q, side, l1, l2, l3))
+    foot = legged.hip_position(leg, hip_x, hip_y) + legged.leg_fk(q, legged.leg_side(leg), l1, l2, l3)
+    feet[leg] = wp.transform_point(body_q[trunk], foot)
 
 
 def test_leg_fk_puts_the_feet_where_newtons_forward_kinematics_puts_the_calves_ends():
