@@ -131,6 +131,9 @@ class TrainConfig:
     """Checkpoint, run folder or shipped policy name whose network weights (and observation
     statistics) start this new run: fine-tuning, e.g. a policy trained on robot=base continued on
     robot=legged. Same method and network required; optimiser, iteration and env-steps start fresh."""
+    init_from_std: float = 0.0
+    """With init_from: set every actor's exploration standard deviation to this value [m/s or
+    rad/s] instead of the checkpoint's (its follower's leader-prediction std is kept); 0: keep the checkpoint's."""
     overwrite: bool = False
     """Start a fresh run in a --run-name folder that already holds a run, deleting that run's config.json, checkpoints, scalars.jsonl and TensorBoard events first; without it such a folder is refused (continue it with --resume instead)."""
 
@@ -176,6 +179,10 @@ class TrainConfig:
             check_number(name, getattr(self, name), 0.0, low_open=True)
         check_number("clip_param", self.clip_param, 0.0, 1.0, low_open=True)
         check_number("entropy_coef", self.entropy_coef, 0.0, hint="use 0 for no entropy bonus")
+        check_number("init_from_std", self.init_from_std, 0.0, hint="use 0 to keep the checkpoint's std")
+        if self.init_from_std > 0 and not self.init_from:
+            raise ValueError(f"init_from_std={self.init_from_std} sets the std of an init_from start; give init_from "
+                             "(--init-from) or set the std of a fresh run with init_std (--init-std)")
         check_number("value_norm_beta", self.value_norm_beta, 0.0, 1.0, high_open=True,
                      hint="it is the per-iteration decay of the value statistics (default 0.99)")
         check_number("ce_coef", self.ce_coef, hint="use a negative value (-1) for the method's default")

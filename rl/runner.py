@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import time
 from datetime import datetime
 from pathlib import Path
@@ -219,6 +220,10 @@ class Runner:
             raise ValueError(f"init_from checkpoint {path} has observation sizes {payload.get('input_dims')}, this run "
                              f"{self.input_dims}; fine-tune on an environment with the same observation groups")
         ckpt.load_weights(self.model, payload["model"], payload)
+        if self.cfg.init_from_std > 0:
+            with torch.no_grad():
+                for actor in self.model.actors:
+                    actor.log_std.fill_(math.log(self.cfg.init_from_std))
 
     def save(self, final: bool = False) -> Path:
         """Write ``model_<iteration>.pt`` (and ``final.pt``) from rank 0; every rank must call it."""

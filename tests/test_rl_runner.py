@@ -1,5 +1,7 @@
 """Runner plumbing on a small torch stand-in env: time-out bootstrap, resume, NaN stops."""
 
+import math
+
 import pytest
 import torch
 from rl_fakes import PointTransportEnv
@@ -134,6 +136,17 @@ def test_init_from_starts_a_new_run_from_a_checkpoints_weights(tmp_path):
     assert tuned.iteration == 0 and tuned.env_steps == 0 and not tuned.algorithm.optimizer.state
     fresh = Runner(_cfg(tmp_path, iterations=1, run_name="fresh", seed=4), env=PointTransportEnv(NUM_ENVS))
     assert not all(torch.equal(fresh.model.state_dict()[k].cpu(), v.cpu()) for k, v in saved.items())
+    # init_from_std: the actors' exploration std set, every other weight the checkpoint's
+    widened = Runner(_cfg(tmp_path, iterations=1, run_name="std", init_from=str(source), init_from_std=0.3), env=PointTransportEnv(NUM_ENVS))
+    for name, value in widened.model.state_dict().items():
+        if name.endswith(".log_std") and name.split(".")[0] in ("leader", "follower"):
+            assert torch.allclose(value.cpu(), torch.full_like(value.cpu(), math.log(0.3))) and not torch.equal(value.cpu(), saved[name].cpu())
+        else:
+            assert torch.equal(value.cpu(), saved[name].cpu()), name
+    with pytest.raises(ValueError, match=r"init_from_std=0.3 sets the std of an init_from start; give init_from \(--init-from\)"):
+        _cfg(tmp_path, iterations=1, run_name="nostd", init_from_std=0.3).validate()
+    with pytest.raises(ValueError, match="init_from_std must be a finite number >= 0, got -1.0; use 0 to keep the checkpoint.s std"):
+        _cfg(tmp_path, iterations=1, run_name="neg", init_from=str(source), init_from_std=-1.0).validate()
     with pytest.raises(ValueError, match="init_from must be a checkpoint of the run's method 'mappo', got a 'colf'"):
         Runner(_cfg(tmp_path, iterations=1, run_name="other", method="mappo", init_from=str(source)), env=PointTransportEnv(NUM_ENVS))
     with pytest.raises(ValueError, match=r"has hidden layers \[32, 32\], this run \[16, 16\]; fine-tuning keeps the network: give --hidden-dims 32,32"):
