@@ -232,10 +232,11 @@ class EnvConfig:
         check_choice("MuJoCo solver", self.mujoco_solver, MUJOCO_SOLVERS)
         check_choice("MuJoCo Jacobian", self.mujoco_jacobian, MUJOCO_JACOBIANS)
         check_choice("MuJoCo integrator", self.mujoco_integrator, MUJOCO_INTEGRATORS)
-        if (self.mujoco_solver, self.mujoco_jacobian, self.mujoco_integrator) != ("newton", "auto", "euler") and self.robot != "legged":
-            raise ValueError(f"mujoco_solver={self.mujoco_solver!r} / mujoco_jacobian={self.mujoco_jacobian!r} / mujoco_integrator="
-                             f"{self.mujoco_integrator!r} set the MuJoCo solver of robot='legged'; robot={self.robot!r} runs on Newton's "
-                             "own solver (leave them at 'newton' / 'auto' / 'euler')")
+        legged_only = {f.name: f.default for f in fields(self) if f.name in ("mujoco_solver", "mujoco_jacobian", "mujoco_integrator")}
+        if self.robot != "legged" and any(getattr(self, name) != default for name, default in legged_only.items()):
+            raise ValueError(" / ".join(f"{name}={getattr(self, name)!r}" for name in legged_only) + " set the MuJoCo solver of "
+                             f"robot='legged'; robot={self.robot!r} runs on Newton's own solver (leave them at "
+                             + " / ".join(repr(default) for default in legged_only.values()) + ")")
         if self.mujoco == "c" and self.device.startswith("cuda"):
             raise ValueError(f"mujoco='c' runs on the CPU only, got device={self.device!r}; use mujoco='warp' or 'auto' on CUDA")
         for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):
