@@ -4,7 +4,8 @@
 # after the wheel parts (.gpu1-.gpu7) are in /tmp/gpu-parts (../shared/gpu/README.md):
 #   bash studies/legged_gpu.sh tests OUT   # install, tests/test_gpu.py (legged graph + CPU/GPU), legged study at 100 envs
 #   bash studies/legged_gpu.sh bench OUT   # colf-mb bench env --robot legged,base at 1,024 / 4,096 / 16,384
-#   bash studies/legged_gpu.sh train-legged OUT   # issue 21: METHODS x SEEDS trained on legs for WALL s (INIT_FROM=shipped: fine-tuned), evaluated (TRIALS,
+#   bash studies/legged_gpu.sh train-legged OUT   # issue 21: METHODS x SEEDS trained on legs for WALL s (INIT_FROM=shipped: fine-tuned; SELECT_WORKERS:
+#                                                 # checkpoints chosen on a selection set meanwhile, studies/select_checkpoints.py), evaluated (TRIALS,
 #                                                 # 0: packed only), then study transfer (STUDY_TRIALS, 0: skipped)
 #   bash studies/legged_gpu.sh locomotion OUT   # colf-mb train-locomotion on the GPU for TRAIN_S s (LOCO_ENVS robots, LOCO_ARGS: more options;
 #                                               # TRAIN2_S: then a narrow-reward fine-tune), then the legged study with each;
@@ -15,7 +16,9 @@
 # train-legged on 2026-12-22 (docs/results.md, "Policies trained on the legged robots, on a GPU"): the defaults
 # (4,096 envs x 24 steps, adaptive rate) learned little in 13.6 M env-steps, and so did NUM_ENVS=1024
 # TRAIN_FLAGS="--schedule fixed --learning-rate 1e-4 --num-steps-per-env 96" (CoLF 0.03 at 7.6 M, 77 iterations);
-# the CPU fine-tune that reached 0.43 made about 1,600 iterations of 64 envs x 96 steps. Next: NUM_ENVS=64-256, many runs.
+# the CPU fine-tune that reached 0.43 made about 1,600 iterations of 64 envs x 96 steps. 2026-12-23 (docs/results.md): NUM_ENVS=256
+# TRAIN_FLAGS="--num-steps-per-env 24 --schedule fixed --learning-rate 1e-4 --save-interval 50" SELECT_WORKERS=8, four runs side by
+# side, 1,310 iterations in 1,080 s (8,200 env-steps/s each): CoLF 0.06-0.16, MAPPO (AAC) 0.60 (SR<0.75, seed 100).
 # Locomotion that met issue 20's targets (9.0 min, 2026-12-22): TRAIN_S=360 TRAIN2_S=180 LOCO_ARGS="--turn-prob 0.2 --error-memory-s 1.0".
 # A run that exists already continues only with --resume (colf-mb train refuses a fresh start in its folder).
 # Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
@@ -101,9 +104,17 @@ locomotion)
 train-legged)
   # issue 21: METHODS x SEEDS transport policies trained on the legged robots for WALL s each, in parallel (INIT_FROM=shipped:
   # fine-tuned from the shipped base checkpoints), evaluated on legs (pack_runs), then the transfer study with them
+  # SELECT_WORKERS > 0: beside the training, the host's CPU evaluates every SELECT_EVERY-th checkpoint on the selection set
+  # (SELECT_TRIALS trials from seed 200, one goal, free) and packs the best three per run (selection/picked/)
+  if [ "${SELECT_WORKERS:-0}" -gt 0 ]; then
+    mkdir -p "$keep/legged_train/runs"
+    OMP_NUM_THREADS=1 python3 -m studies.select_checkpoints "$keep/legged_train/runs" --every ${SELECT_EVERY:-50} --trials ${SELECT_TRIALS:-50} \
+      --workers $SELECT_WORKERS --watch --idle-s 900 --pack --out "$keep/selection" > "$keep/selection.txt" 2>&1 &
+  fi
   TRAIN_FLAGS="--robot legged ${TRAIN_FLAGS:-}" METHODS="${METHODS:-colf}" SEEDS="${SEEDS:-0 1 2}" WALL=${WALL:-300} TRIALS=${TRIALS:-100} \
     NUM_ENVS=${NUM_ENVS:-4096} bash studies/gpu_train.sh "$keep/legged_train" > "$keep/legged_train.txt" 2>&1; tail -8 "$keep/legged_train.txt"
   stamp "legged training done"
+  wait; [ -f "$keep/selection/selection.md" ] && cat "$keep/selection/selection.md"
   first=$(ls -d "$keep"/legged_train/runs/*_seed0 2>/dev/null | paste -sd, -)
   # STUDY_TRIALS=0: no transfer study here (the runs come back in trained_<method>.tgz and are evaluated elsewhere)
   [ -n "$first" ] && [ "${STUDY_TRIALS:-20}" -gt 0 ] && timeout ${STUDY_S:-200} python3 -m colf_mb study transfer --device ${DEVICE:-cuda:0} --trials ${STUDY_TRIALS:-20} \

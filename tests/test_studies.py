@@ -4,6 +4,7 @@ import csv
 import io
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -433,3 +434,37 @@ def test_quick_rigid_vs_free_runs_on_the_legged_robots(tmp_path):
     assert summary.startswith("rigid_vs_free: colf/attached")
     env = rigid_vs_free.batched_env("free", "one_goal", [(0.3, 5.0)], 2, 1.0, "cpu", robot="legged")
     assert torch.allclose(env.box_mass, torch.full((2,), 5.0), rtol=1e-4)  # the cell's mass, built in
+
+
+def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and_packs_the_picks(tmp_path):
+    """studies/select_checkpoints.py: every checkpoint of a run evaluated on the selection trial set
+    (in a worker process; the same numbers as evaluating it here), ranked by SR<0.75 then falls, the
+    picks packed without optimiser state; bad arguments refused with the values."""
+    import torch
+    from typer.testing import CliRunner
+
+    from colf_mb.cli import app
+    from colf_mb.evaluation import evaluate
+    from rl.policy import LearnedPolicy
+    from studies.select_checkpoints import ranking, select
+
+    runs = tmp_path / "runs"
+    result = CliRunner().invoke(app, ["train", "--method", "colf", "--num-envs", "4", "--num-steps-per-env", "4", "--total-steps", "48",
+                                      "--hidden-dims", "16,16", "--save-interval", "1", "--no-progress", "--out", str(runs), "--run-name", "tiny"])
+    assert result.exit_code == 0, result.output
+    sel = select(runs, every=1, trials=3, seed=7, episode_length_s=0.5, top=2, pack=True, out=tmp_path / "sel")
+    evals = sel["runs"]["tiny"]["evaluations"]
+    assert [r["iteration"] for r in evals] == [1, 2, 3]
+    assert sel["runs"]["tiny"]["best"] == ranking(evals)[:2]
+    here = evaluate(LearnedPolicy(evals[1]["checkpoint"]), scenario="one_goal", trials=3, seed=7, episode_length_s=0.5)
+    assert {k: evals[1][k] for k in ("sr_075", "ogd_mean", "fallen")} == {k: here[k] for k in ("sr_075", "ogd_mean", "fallen")}
+    for r in sel["runs"]["tiny"]["best"]:
+        packed = torch.load(tmp_path / "sel" / "picked" / "tiny" / Path(r["checkpoint"]).name, map_location="cpu", weights_only=False)
+        assert "optimizer" not in packed and packed["iteration"] == r["iteration"]
+    assert (tmp_path / "sel" / "selection.md").read_text().count("| tiny |") == 2
+    rows = [dict(iteration=i, sr_075=s, fallen=f) for i, s, f in [(50, 0.2, 0.1), (100, 0.4, 0.3), (150, 0.4, 0.1), (200, 0.2, 0.1)]]
+    assert [r["iteration"] for r in ranking(rows)] == [150, 100, 200, 50]
+    with pytest.raises(ValueError, match="at least 1, got 0, 3, 1, 3"):
+        select(runs, every=0, trials=3)
+    with pytest.raises(FileNotFoundError, match="multiple of 1000"):
+        select(runs, every=1000, trials=3, out=tmp_path / "none")

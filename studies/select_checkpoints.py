@@ -1,0 +1,150 @@
+"""Choose each run's checkpoint on a selection trial set, so that the figures reported for it come from
+other trial sets.
+
+For each run folder in RUNS (``colf-mb train`` output): evaluate every ``--every``-th checkpoint
+(``model_<iteration>.pt``, iteration a multiple of it) with ground-truth positions on the robot model
+the run trained on, ``--trials`` episodes of ``--scenario`` / ``--contact`` from evaluation seed
+``--seed``, in ``--workers`` processes; rank them by SR<0.75, then fewer falls, then the later
+iteration; write ``selection.json`` (every evaluation and each run's ranking) and ``selection.md``
+(the best ``--top`` per run). ``--pack`` adds weights-only copies of those (``<run>/model_<it>.pt``:
+no optimiser or RNG state) for evaluation elsewhere. ``--watch`` keeps going while the runs train:
+it evaluates checkpoints as they appear and stops when every run has written ``checkpoints/final.pt``
+(or nothing new appeared for ``--idle-s`` seconds).
+
+Seed 200 is the selection set here because the legged runs report on seeds 100-102
+(docs/results.md, "`transfer`: base to legged"). Example, beside four GPU runs on one host::
+
+    python3 studies/select_checkpoints.py /tmp/colf-gpu/runs --every 50 --trials 50 --seed 200 --workers 8 --watch --pack
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import time
+from concurrent.futures import Future, ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+_NAME = re.compile(r"model_(\d+)\.pt$")
+
+
+def checkpoints(run: Path, every: int) -> dict[int, Path]:
+    """A run's ``model_<iteration>.pt`` files whose iteration is a positive multiple of ``every``."""
+    found = {}
+    for p in (run / "checkpoints").glob("model_*.pt"):
+        m = _NAME.search(p.name)
+        if m and int(m.group(1)) > 0 and int(m.group(1)) % every == 0:
+            found[int(m.group(1))] = p
+    return found
+
+
+def ranking(rows: list[dict]) -> list[dict]:
+    """Best first: higher SR<0.75, then fewer falls, then the later iteration."""
+    return sorted(rows, key=lambda r: (-r["sr_075"], r["fallen"], -r["iteration"]))
+
+
+def _init_worker() -> None:
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _evaluate(checkpoint: str, robot: str, scenario: str, contact: str, trials: int, seed: int, device: str,
+              episode_length_s: float) -> dict:
+    from colf_mb.evaluation import evaluate
+    from rl.policy import LearnedPolicy
+
+    out = evaluate(LearnedPolicy(checkpoint, device=device), scenario=scenario, trials=trials, contact=contact, seed=seed,
+                   device=device, robot=robot, episode_length_s=episode_length_s)
+    return {k: out[k] for k in ("sr_065", "sr_075", "ogd_mean", "ogd_std", "fallen", "robots_collided", "terminated")}
+
+
+def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", contact: str = "free", trials: int = 50,
+           seed: int = 200, workers: int = 1, device: str = "cpu", episode_length_s: float = 20.0, top: int = 3,
+           watch: bool = False, idle_s: float = 600.0, pack: bool = False, out: str | Path | None = None) -> dict:
+    """Evaluate and rank the runs' checkpoints (see the module docstring); returns ``selection.json``'s content."""
+    from studies.pack_runs import run_robot, weights_only
+
+    if every < 1 or trials < 1 or workers < 1 or top < 1:
+        raise ValueError(f"every, trials, workers and top must be at least 1, got {every}, {trials}, {workers}, {top}")
+    runs_dir = Path(runs_dir)
+    if not runs_dir.is_dir():
+        raise FileNotFoundError(f"runs folder not found: {runs_dir}")
+    out = Path(out) if out is not None else runs_dir
+    out.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, list[dict]] = {}
+    pending: dict[Future, tuple[str, int, Path]] = {}
+    queued: set[tuple[str, int]] = set()
+    last_new = time.monotonic()
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_init_worker) as pool:
+        while True:
+            runs = sorted(p for p in runs_dir.iterdir() if (p / "checkpoints").is_dir())
+            for run in runs:
+                robot = run_robot(run)
+                for it, path in sorted(checkpoints(run, every).items()):
+                    if (run.name, it) in queued:
+                        continue
+                    queued.add((run.name, it))
+                    last_new = time.monotonic()
+                    pending[pool.submit(_evaluate, str(path), robot, scenario, contact, trials, seed, device,
+                                        episode_length_s)] = (run.name, it, path)
+            for fut in [f for f in pending if f.done()]:
+                name, it, path = pending.pop(fut)
+                rows.setdefault(name, []).append({"iteration": it, "checkpoint": str(path), **fut.result()})
+                r = rows[name][-1]
+                print(f"{name} {it}: SR<0.75 {r['sr_075']:.2f}, falls {r['fallen']:.2f}", flush=True)
+            finished = all((run / "checkpoints" / "final.pt").exists() for run in runs) and bool(runs)
+            if not watch or finished or time.monotonic() - last_new > idle_s:
+                if not pending:
+                    break
+            time.sleep(0.5 if not watch else 5.0)
+    if not rows:
+        raise FileNotFoundError(f"no checkpoint with an iteration that is a multiple of {every} under {runs_dir}/*/checkpoints")
+    result = {"protocol": {"scenario": scenario, "contact": contact, "trials": trials, "seed": seed, "every": every,
+                           "device": device, "episode_length_s": episode_length_s},
+              "runs": {name: {"evaluations": sorted(r, key=lambda x: x["iteration"]), "best": ranking(r)[:top]}
+                       for name, r in sorted(rows.items())}}
+    (out / "selection.json").write_text(json.dumps(result, indent=2))
+    lines = [f"Selection set: {scenario}, {contact} contact, {trials} trials from seed {seed}, every {every}th checkpoint.", "",
+             "| run | rank | iteration | SR<0.65 | SR<0.75 | OGD [m] | falls | robot collisions |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, entry in result["runs"].items():
+        for k, r in enumerate(entry["best"], 1):
+            lines.append(f"| {name} | {k} | {r['iteration']} | {r['sr_065']:.2f} | {r['sr_075']:.2f} | {r['ogd_mean']:.2f} | "
+                         f"{r['fallen']:.2f} | {r['robots_collided']:.2f} |")
+    (out / "selection.md").write_text("\n".join(lines) + "\n")
+    if pack:
+        for name, entry in result["runs"].items():
+            (out / "picked" / name).mkdir(parents=True, exist_ok=True)
+            for r in entry["best"]:
+                weights_only(Path(r["checkpoint"]), out / "picked" / name / Path(r["checkpoint"]).name)
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", help="folder of colf-mb train run folders")
+    parser.add_argument("--every", type=int, default=50, help="evaluate checkpoints whose iteration is a multiple of this")
+    parser.add_argument("--scenario", default="one_goal")
+    parser.add_argument("--contact", default="free")
+    parser.add_argument("--trials", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=200, help="evaluation seed of the selection set")
+    parser.add_argument("--workers", type=int, default=1, help="evaluation processes (one torch thread each)")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--episode-length-s", type=float, default=20.0)
+    parser.add_argument("--top", type=int, default=3, help="checkpoints kept per run")
+    parser.add_argument("--watch", action="store_true", help="evaluate checkpoints as the runs write them")
+    parser.add_argument("--idle-s", type=float, default=600.0, help="with --watch: stop after this long without a new checkpoint")
+    parser.add_argument("--pack", action="store_true", help="write weights-only copies of the picks under OUT/picked/")
+    parser.add_argument("--out", default=None, help="output folder (default: RUNS)")
+    args = parser.parse_args()
+    select(args.runs, every=args.every, scenario=args.scenario, contact=args.contact, trials=args.trials, seed=args.seed,
+           workers=args.workers, device=args.device, episode_length_s=args.episode_length_s, top=args.top,
+           watch=args.watch, idle_s=args.idle_s, pack=args.pack, out=args.out)
+    print((Path(args.out or args.runs) / "selection.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
