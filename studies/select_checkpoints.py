@@ -81,6 +81,8 @@ def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", co
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_init_worker) as pool:
         while True:
             runs = sorted(p for p in runs_dir.iterdir() if (p / "checkpoints").is_dir())
+            # before the glob: a run's checkpoints are all on disk once its final.pt is
+            finished = bool(runs) and all((run / "checkpoints" / "final.pt").exists() for run in runs)
             for run in runs:
                 robot = run_robot(run)
                 for it, path in sorted(checkpoints(run, every).items()):
@@ -95,7 +97,6 @@ def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", co
                 rows.setdefault(name, []).append({"iteration": it, "checkpoint": str(path), **fut.result()})
                 r = rows[name][-1]
                 print(f"{name} {it}: SR<0.75 {r['sr_075']:.2f}, falls {r['fallen']:.2f}", flush=True)
-            finished = all((run / "checkpoints" / "final.pt").exists() for run in runs) and bool(runs)
             if not watch or finished or time.monotonic() - last_new > idle_s:
                 if not pending:
                     break

@@ -462,6 +462,10 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
         packed = torch.load(tmp_path / "sel" / "picked" / "tiny" / Path(r["checkpoint"]).name, map_location="cpu", weights_only=False)
         assert "optimizer" not in packed and packed["iteration"] == r["iteration"]
     assert (tmp_path / "sel" / "selection.md").read_text().count("| tiny |") == 2
+    # --watch on a finished run (its final.pt written) evaluates what is there and stops
+    watched = select(runs, every=3, trials=3, seed=7, episode_length_s=0.5, watch=True, idle_s=60.0, out=tmp_path / "watch")
+    assert [r["iteration"] for r in watched["runs"]["tiny"]["evaluations"]] == [3]
+    assert watched["runs"]["tiny"]["evaluations"][0]["sr_075"] == evals[2]["sr_075"]
     rows = [dict(iteration=i, sr_075=s, fallen=f) for i, s, f in [(50, 0.2, 0.1), (100, 0.4, 0.3), (150, 0.4, 0.1), (200, 0.2, 0.1)]]
     assert [r["iteration"] for r in ranking(rows)] == [150, 100, 200, 50]
     with pytest.raises(ValueError, match="at least 1, got 0, 3, 1, 3"):
