@@ -84,10 +84,14 @@ def remove_stale_temporaries(folder: str | Path) -> list[Path]:
     return removed
 
 
+def numbered_checkpoints(folder: str | Path) -> list[tuple[int, Path]]:
+    """(iteration, path) of a folder's model_<iteration>.pt files, oldest first (no final.pt)."""
+    return sorted((int(m.group(1)), p) for p in Path(folder).glob("model_*.pt") if (m := _NAME.search(p.name)))
+
+
 def _checkpoints(folder: Path) -> list[Path]:
     """A folder's model_<iteration>.pt files, newest first."""
-    found = sorted((int(m.group(1)), p) for p in folder.glob("model_*.pt") if (m := _NAME.search(p.name)))
-    return [p for _, p in reversed(found)]
+    return [p for _, p in reversed(numbered_checkpoints(folder))]
 
 
 def latest_checkpoint(path: str | Path) -> Path:

@@ -21,23 +21,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
 
-_NAME = re.compile(r"model_(\d+)\.pt$")
+from rl.checkpoint import numbered_checkpoints
 
 
-def checkpoints(run: Path, every: int) -> dict[int, Path]:
-    """A run's ``model_<iteration>.pt`` files whose iteration is a positive multiple of ``every``."""
-    found = {}
-    for p in (run / "checkpoints").glob("model_*.pt"):
-        m = _NAME.search(p.name)
-        if m and int(m.group(1)) > 0 and int(m.group(1)) % every == 0:
-            found[int(m.group(1))] = p
-    return found
+def checkpoints(run: Path, every: int) -> list[tuple[int, Path]]:
+    """A run's (iteration, ``model_<iteration>.pt``) whose iteration is a positive multiple of ``every``, oldest first."""
+    return [(it, p) for it, p in numbered_checkpoints(run / "checkpoints") if it > 0 and it % every == 0]
 
 
 def ranking(rows: list[dict]) -> list[dict]:
@@ -85,7 +79,7 @@ def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", co
             finished = bool(runs) and all((run / "checkpoints" / "final.pt").exists() for run in runs)
             for run in runs:
                 robot = run_robot(run)
-                for it, path in sorted(checkpoints(run, every).items()):
+                for it, path in checkpoints(run, every):
                     if (run.name, it) in queued:
                         continue
                     queued.add((run.name, it))

@@ -456,7 +456,12 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     evals = sel["runs"]["tiny"]["evaluations"]
     assert [r["iteration"] for r in evals] == [1, 2, 3]
     assert sel["runs"]["tiny"]["best"] == ranking(evals)[:2]
-    here = evaluate(LearnedPolicy(evals[1]["checkpoint"]), scenario="one_goal", trials=3, seed=7, episode_length_s=0.5)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as in the selection's workers: the same machine, batch and thread count
+    try:
+        here = evaluate(LearnedPolicy(evals[1]["checkpoint"]), scenario="one_goal", trials=3, seed=7, episode_length_s=0.5)
+    finally:
+        torch.set_num_threads(threads)
     assert {k: evals[1][k] for k in ("sr_075", "ogd_mean", "fallen")} == {k: here[k] for k in ("sr_075", "ogd_mean", "fallen")}
     for r in sel["runs"]["tiny"]["best"]:
         packed = torch.load(tmp_path / "sel" / "picked" / "tiny" / Path(r["checkpoint"]).name, map_location="cpu", weights_only=False)
