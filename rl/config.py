@@ -18,6 +18,9 @@ from dataclasses import dataclass
 from physics.config import EnvConfig, check_choice, check_device, check_number
 
 
+INIT_FROM_OBS_STATS = ("auto", "keep", "refit")
+"""Choices of ``TrainConfig.init_from_obs_stats``."""
+
 RUN_OWNED_ENV_FIELDS = ("device", "seed", "check_nan")
 """``EnvConfig`` fields that a training run sets itself: ``device`` and ``seed`` from the run's own,
 ``check_nan`` from ``env_check_nan``. They are not options of ``colf-mb train`` and not saved with
@@ -134,6 +137,14 @@ class TrainConfig:
     init_from_std: float = 0.0
     """With init_from: set every actor's exploration standard deviation to this value [m/s or
     rad/s] instead of the checkpoint's (its follower's leader-prediction std is kept); 0: keep the checkpoint's."""
+    init_from_obs_stats: str = "auto"
+    """With init_from: the observation normalisers' running statistics. keep: the checkpoint's, folded on
+    as in one run; refit: the checkpoint's for the first rollout only, then this run's data alone (their
+    count restarts at 0, so the first update sets them to that rollout's mean and variance); auto: refit
+    when the checkpoint was trained on another robot model (EnvConfig.robot), keep otherwise. Features
+    that are constant on one model keep a variance near 0 (on base the trunk never tilts: gravity in the
+    base frame and vertical velocity), and the legged trunk's tilt then enters the networks at 20 sigma
+    and more (docs/results.md, transfer)."""
     overwrite: bool = False
     """Start a fresh run in a --run-name folder that already holds a run, deleting that run's config.json, checkpoints, scalars.jsonl and TensorBoard events first; without it such a folder is refused (continue it with --resume instead)."""
 
@@ -180,6 +191,7 @@ class TrainConfig:
         check_number("clip_param", self.clip_param, 0.0, 1.0, low_open=True)
         check_number("entropy_coef", self.entropy_coef, 0.0, hint="use 0 for no entropy bonus")
         check_number("init_from_std", self.init_from_std, 0.0, hint="use 0 to keep the checkpoint's std")
+        check_choice("init_from_obs_stats", self.init_from_obs_stats, list(INIT_FROM_OBS_STATS))
         if self.init_from_std > 0 and not self.init_from:
             raise ValueError(f"init_from_std={self.init_from_std} sets the std of an init_from start; give init_from "
                              "(--init-from) or set the std of a fresh run with init_std (--init-std)")

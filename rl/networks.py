@@ -185,6 +185,13 @@ class ActorCritic(nn.Module):
         return self.value_normalizer.denormalize(self.critic(critic_obs))
 
     @torch.no_grad()
+    def restart_normalizer_counts(self) -> None:
+        """Set every observation normaliser's sample count to 0, keeping its mean and variance: they
+        normalise until the next :meth:`update_normalizers`, which replaces them with that batch's."""
+        for normalizer in (self.leader.normalizer, self.follower.normalizer, self.critic.normalizer):
+            normalizer.count.zero_()
+
+    @torch.no_grad()
     def update_normalizers(self, leader_obs: torch.Tensor, follower_obs: torch.Tensor,
                            critic_obs: torch.Tensor, moments=None) -> None:
         """Fold a rollout's inputs into the running observation statistics (``moments``: see

@@ -220,10 +220,19 @@ class Runner:
             raise ValueError(f"init_from checkpoint {path} has observation sizes {payload.get('input_dims')}, this run "
                              f"{self.input_dims}; fine-tune on an environment with the same observation groups")
         ckpt.load_weights(self.model, payload["model"], payload)
+        if self._refit_obs_stats(payload):
+            self.model.restart_normalizer_counts()
         if self.cfg.init_from_std > 0:
             with torch.no_grad():
                 for actor in self.model.actors:
                     actor.log_std.fill_(math.log(self.cfg.init_from_std))
+
+    def _refit_obs_stats(self, payload: dict) -> bool:
+        """Whether an ``init_from`` start refits the observation statistics (``TrainConfig.init_from_obs_stats``)."""
+        choice = self.cfg.init_from_obs_stats
+        if choice != "auto":
+            return choice == "refit"
+        return ckpt.config_from_checkpoint(payload).env.robot != self.cfg.env.robot
 
     def save(self, final: bool = False) -> Path:
         """Write ``model_<iteration>.pt`` (and ``final.pt``) from rank 0; every rank must call it."""

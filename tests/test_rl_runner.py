@@ -124,6 +124,39 @@ def test_bad_config_is_refused_with_choices():
         TrainConfig(update_precision="half").validate()
 
 
+def test_init_from_obs_stats_refit_replaces_the_checkpoints_statistics_after_the_first_rollout(tmp_path):
+    """init_from_obs_stats (issue 21): refit keeps the checkpoint's observation statistics for the first
+    rollout and then holds that rollout's alone; keep folds on; auto refits only onto another robot model."""
+    first = Runner(_cfg(tmp_path, iterations=3), env=PointTransportEnv(NUM_ENVS))
+    first.learn()
+    source = str(tmp_path / "run" / "checkpoints" / "final.pt")
+    saved = ckpt.load(source)["model"]
+    roles = ("leader", "follower", "critic")
+    assert all(float(saved[f"{role}.normalizer.count"]) == 3 * NUM_ENVS * STEPS for role in roles)
+
+    def tuned(name, **kw):
+        return Runner(_cfg(tmp_path, iterations=1, run_name=name, init_from=source, seed=5, **kw), env=PointTransportEnv(NUM_ENVS))
+
+    refit = tuned("refit", init_from_obs_stats="refit")
+    for role in roles:  # the checkpoint's mean and variance normalise the first rollout; the count restarts
+        norm = getattr(refit.model, role).normalizer
+        assert float(norm.count) == 0.0
+        assert torch.equal(norm.mean, saved[f"{role}.normalizer.mean"]) and torch.equal(norm.var, saved[f"{role}.normalizer.var"])
+    refit.learn()
+    for role in roles:  # after the first update: exactly that rollout's moments
+        norm, data = getattr(refit.model, role).normalizer, refit.storage.obs[role].flatten(0, 1)
+        assert float(norm.count) == NUM_ENVS * STEPS
+        torch.testing.assert_close(norm.mean, data.mean(0), rtol=1e-5, atol=1e-6)
+        torch.testing.assert_close(norm.var, data.var(0, unbiased=False), rtol=1e-4, atol=1e-6)
+    keep = tuned("keep", init_from_obs_stats="keep")
+    assert all(float(getattr(keep.model, role).normalizer.count) == 3 * NUM_ENVS * STEPS for role in roles)
+    # auto: the checkpoint was trained on robot=base; onto base it keeps, onto legged it refits
+    assert float(tuned("auto_base").model.leader.normalizer.count) == 3 * NUM_ENVS * STEPS
+    assert float(tuned("auto_legged", robot="legged").model.leader.normalizer.count) == 0.0
+    with pytest.raises(ValueError, match="unknown init_from_obs_stats 'reset'; valid choices: auto, keep, refit"):
+        _cfg(tmp_path, iterations=1, run_name="bad", init_from=source, init_from_obs_stats="reset").validate()
+
+
 def test_init_from_starts_a_new_run_from_a_checkpoints_weights(tmp_path):
     """Fine-tuning (issue 21): the new run's networks start as the checkpoint's, its counters and
     optimiser fresh; a checkpoint of another method is refused."""
