@@ -8,7 +8,7 @@ the run trained on, ``--trials`` episodes of ``--scenario`` / ``--contact`` from
 iteration; write ``selection.json`` (every evaluation and each run's ranking) and ``selection.md``
 (the best ``--top`` per run). ``--pack`` adds weights-only copies of those (``<run>/model_<it>.pt``:
 no optimiser or RNG state) for evaluation elsewhere. ``--watch`` keeps going while the runs train:
-it evaluates checkpoints as they appear and stops when every run has written ``checkpoints/final.pt``
+it evaluates checkpoints as they appear and stops when every run has written ``checkpoints/final.pt`` after its last numbered checkpoint
 (or nothing new appeared for ``--idle-s`` seconds).
 
 Seed 200 is the selection set here because the legged runs report on seeds 100-102
@@ -55,6 +55,17 @@ def _evaluate(checkpoint: str, robot: str, scenario: str, contact: str, trials: 
     return {k: out[k] for k in ("sr_065", "sr_075", "ogd_mean", "ogd_std", "fallen", "robots_collided", "terminated")}
 
 
+def finished(run: Path) -> bool:
+    """Whether a run has stopped: its ``final.pt`` exists and is no older than its newest numbered
+    checkpoint (a resumed run keeps the first segment's ``final.pt`` until it ends again, and writes
+    newer ``model_*.pt`` meanwhile)."""
+    final = run / "checkpoints" / "final.pt"
+    if not final.exists():
+        return False
+    numbered = numbered_checkpoints(run / "checkpoints")
+    return not numbered or final.stat().st_mtime >= numbered[-1][1].stat().st_mtime
+
+
 def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", contact: str = "free", trials: int = 50,
            seed: int = 200, workers: int = 1, device: str = "cpu", episode_length_s: float = 20.0, top: int = 3,
            watch: bool = False, idle_s: float = 600.0, pack: bool = False, out: str | Path | None = None) -> dict:
@@ -76,7 +87,7 @@ def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", co
         while True:
             runs = sorted(p for p in runs_dir.iterdir() if (p / "checkpoints").is_dir())
             # before the glob: a run's checkpoints are all on disk once its final.pt is
-            finished = bool(runs) and all((run / "checkpoints" / "final.pt").exists() for run in runs)
+            all_finished = bool(runs) and all(finished(run) for run in runs)
             for run in runs:
                 robot = run_robot(run)
                 for it, path in checkpoints(run, every):
@@ -91,7 +102,7 @@ def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", co
                 rows.setdefault(name, []).append({"iteration": it, "checkpoint": str(path), **fut.result()})
                 r = rows[name][-1]
                 print(f"{name} {it}: SR<0.75 {r['sr_075']:.2f}, falls {r['fallen']:.2f}", flush=True)
-            if not watch or finished or time.monotonic() - last_new > idle_s:
+            if not watch or all_finished or time.monotonic() - last_new > idle_s:
                 if not pending:
                     break
             time.sleep(0.5 if not watch else 5.0)

@@ -4,6 +4,8 @@ import csv
 import io
 import json
 import math
+import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -446,7 +448,7 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     from colf_mb.cli import app
     from colf_mb.evaluation import evaluate
     from rl.policy import LearnedPolicy
-    from studies.select_checkpoints import ranking, select
+    from studies.select_checkpoints import finished, ranking, select
 
     runs = tmp_path / "runs"
     result = CliRunner().invoke(app, ["train", "--method", "colf", "--num-envs", "4", "--num-steps-per-env", "4", "--total-steps", "48",
@@ -471,6 +473,15 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     watched = select(runs, every=3, trials=3, seed=7, episode_length_s=0.5, watch=True, idle_s=60.0, out=tmp_path / "watch")
     assert [r["iteration"] for r in watched["runs"]["tiny"]["evaluations"]] == [3]
     assert watched["runs"]["tiny"]["evaluations"][0]["sr_075"] == evals[2]["sr_075"]
+    # a resumed run keeps its first segment's final.pt while it writes newer checkpoints: not finished until it ends again
+    tiny = runs / "tiny" / "checkpoints"
+    assert finished(runs / "tiny")
+    shutil.copy(tiny / "model_000003.pt", tiny / "model_000004.pt")
+    final_time = (tiny / "final.pt").stat().st_mtime
+    os.utime(tiny / "model_000004.pt", (final_time + 10, final_time + 10))
+    assert not finished(runs / "tiny")
+    os.utime(tiny / "final.pt", (final_time + 20, final_time + 20))
+    assert finished(runs / "tiny")
     rows = [dict(iteration=i, sr_075=s, fallen=f) for i, s, f in [(50, 0.2, 0.1), (100, 0.4, 0.3), (150, 0.4, 0.1), (200, 0.2, 0.1)]]
     assert [r["iteration"] for r in ranking(rows)] == [150, 100, 200, 50]
     with pytest.raises(ValueError, match="at least 1, got 0, 3, 1, 3"):
