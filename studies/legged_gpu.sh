@@ -19,6 +19,8 @@
 # the CPU fine-tune that reached 0.43 made about 1,600 iterations of 64 envs x 96 steps. 2026-12-23 (docs/results.md): NUM_ENVS=256
 # TRAIN_FLAGS="--num-steps-per-env 24 --schedule fixed --learning-rate 1e-4 --save-interval 50" SELECT_WORKERS=8, four runs side by
 # side, 1,310 iterations in 1,080 s (8,200 env-steps/s each): CoLF 0.06-0.16, MAPPO (AAC) 0.60 (SR<0.75, seed 100).
+# Since 2026-12-23 night --init-from refits the observation statistics when the checkpoint was trained on base (--init-from-obs-stats
+# auto; docs/results.md, "Observation statistics refit on legs"); runs before it kept base's.
 # Locomotion that met issue 20's targets (9.0 min, 2026-12-22): TRAIN_S=360 TRAIN2_S=180 LOCO_ARGS="--turn-prob 0.2 --error-memory-s 1.0".
 # A run that exists already continues only with --resume (colf-mb train refuses a fresh start in its folder).
 # Continue a run on the same host: python3 -m colf_mb train-locomotion --resume /tmp/colf-gpu/legged/locomotion/locomotion/checkpoint.pt --time-budget-s S
