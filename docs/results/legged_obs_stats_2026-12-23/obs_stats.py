@@ -27,7 +27,6 @@ r = Runner(cfg)
 r.collect(r.env.reset())
 m, s = r.model, r.storage
 lo, fo, co = (s.obs[k].flatten(0, 1) for k in ("leader", "follower", "critic"))
-a = s.actions.flatten(0, 1)
 fmt = lambda t: "[" + ", ".join(f"{x:.2f}" for x in t.tolist()) + "]"
 
 
@@ -50,7 +49,6 @@ print("leader features: o_obj (2), o_goal (2), base-frame velocity vx, vy, vz (3
       "other robot x, y (2), yaw (1); follower: the same without o_goal")
 report("the checkpoint's observation statistics")
 if robot != "base":
-    for norm, x in ((m.leader.normalizer, lo), (m.follower.normalizer, fo), (m.critic.normalizer, co)):
-        norm.count.zero_()
-        norm.update(x)
+    m.restart_normalizer_counts()  # what --init-from-obs-stats refit does, then the runner's update after the rollout
+    m.update_normalizers(lo, fo, co)
     report("statistics refit on this rollout")
