@@ -8,8 +8,8 @@ the run trained on, ``--trials`` episodes of ``--scenario`` / ``--contact`` from
 iteration; write ``selection.json`` (every evaluation and each run's ranking) and ``selection.md``
 (the best ``--top`` per run). ``--pack`` adds weights-only copies of those (``<run>/model_<it>.pt``:
 no optimiser or RNG state) for evaluation elsewhere. ``--watch`` keeps going while the runs train:
-it evaluates checkpoints as they appear and stops when every run has written ``checkpoints/final.pt`` after its last numbered checkpoint
-(or nothing new appeared for ``--idle-s`` seconds).
+it waits for RUNS to appear, evaluates checkpoints as they appear and stops when every run has written
+``checkpoints/final.pt`` after its last numbered checkpoint (or nothing new appeared for ``--idle-s`` seconds).
 
 Seed 200 is the selection set here because the legged runs report on seeds 100-102
 (docs/results.md, "`transfer`: base to legged"). Example, beside four GPU runs on one host::
@@ -75,8 +75,13 @@ def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", co
     if every < 1 or trials < 1 or workers < 1 or top < 1:
         raise ValueError(f"every, trials, workers and top must be at least 1, got {every}, {trials}, {workers}, {top}")
     runs_dir = Path(runs_dir)
+    if watch:  # started beside trainings that have not made their output folder yet
+        waited = time.monotonic()
+        while not runs_dir.is_dir() and time.monotonic() - waited < idle_s:
+            time.sleep(2.0)
     if not runs_dir.is_dir():
-        raise FileNotFoundError(f"runs folder not found: {runs_dir}")
+        waited = f" (waited {idle_s:g} s for it: --idle-s)" if watch else ""
+        raise FileNotFoundError(f"runs folder not found: {runs_dir}{waited}")
     out = Path(out) if out is not None else runs_dir
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[dict]] = {}

@@ -473,6 +473,18 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     watched = select(runs, every=3, trials=3, seed=7, episode_length_s=0.5, watch=True, idle_s=60.0, out=tmp_path / "watch")
     assert [r["iteration"] for r in watched["runs"]["tiny"]["evaluations"]] == [3]
     assert watched["runs"]["tiny"]["evaluations"][0]["sr_075"] == evals[2]["sr_075"]
+    # --watch started before the trainings made their output folder waits for it (up to --idle-s), then goes on
+    import threading
+    later = tmp_path / "later"
+    timer = threading.Timer(3.0, lambda: os.rename(shutil.copytree(runs, tmp_path / "staging"), later))  # appears whole
+    timer.start()
+    try:
+        waited = select(later, every=3, trials=3, seed=7, episode_length_s=0.5, watch=True, idle_s=60.0, out=tmp_path / "w2")
+    finally:
+        timer.join()
+    assert waited["runs"]["tiny"]["evaluations"][0]["sr_075"] == evals[2]["sr_075"]
+    with pytest.raises(FileNotFoundError, match=r"runs folder not found: .*never \(waited 1 s for it: --idle-s\)"):
+        select(tmp_path / "never", every=3, trials=3, watch=True, idle_s=1.0)
     # a resumed run keeps its first segment's final.pt while it writes newer checkpoints: not finished until it ends again
     tiny = runs / "tiny" / "checkpoints"
     assert finished(runs / "tiny")
