@@ -76,8 +76,8 @@ def select(runs_dir: str | Path, every: int = 50, scenario: str = "one_goal", co
         raise ValueError(f"every, trials, workers and top must be at least 1, got {every}, {trials}, {workers}, {top}")
     runs_dir = Path(runs_dir)
     if watch:  # started beside trainings that have not made their output folder yet
-        waited = time.monotonic()
-        while not runs_dir.is_dir() and time.monotonic() - waited < idle_s:
+        since = time.monotonic()
+        while not runs_dir.is_dir() and time.monotonic() - since < idle_s:
             time.sleep(2.0)
     if not runs_dir.is_dir():
         waited = f" (waited {idle_s:g} s for it: --idle-s)" if watch else ""

@@ -15,6 +15,6 @@ print("T", T, "keys", {k: r[k] for k in ("sr_075", "fallen", "robots_collided", 
 fin = ro.final_distance
 for i in range(trials):
     di = d[:, i].numpy()
-    # time when first reached 0.75, step of last change
+    # reach@: the first step at which the box was within 0.75 m (-1: never)
     reach = np.argmax(di < 0.75) if (di < 0.75).any() else -1
     print(i, f"d0 {di[0]:.2f} d25% {di[T//4]:.2f} d50% {di[T//2]:.2f} d75% {di[3*T//4]:.2f} end {di[-1]:.2f} min {di.min():.2f} fin {fin[i]:.2f} fall {int(ro.fallen[i])} coll {int(ro.robots_collided[i])} term {int(ro.terminated[i])} reach@{reach}")

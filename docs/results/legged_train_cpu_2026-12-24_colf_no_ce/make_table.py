@@ -1,7 +1,7 @@
 """The report table of the 2026-12-24 CPU fine-tunes of CoLF w/o CE on legs (seeds 0-2, the recipe of the same day's
 H200 batch in ../legged_train_gpu_2026-12-24_h200/): each run's checkpoint chosen on the selection set
 (selection_seed0.json, selection_seeds12.json: every 100th checkpoint, one goal, free contact, 50 trials, seed 200;
-the best SR<0.75, then fewer falls), evaluated on three other trial sets (evals100/, 100 trials each, seeds 100-102).
+its ranking's first: the best SR<0.75, then fewer falls, then the later iteration), evaluated on three other trial sets (evals100/, 100 trials each, seeds 100-102).
 Run from this folder: python3 make_table.py."""
 import json
 import statistics as st
@@ -16,7 +16,7 @@ print("| run | pick: iteration (env-steps) | selection SR<0.75 (seed 200, 50) | 
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 srs = []
 for run in sorted(selection):
-    best = max(selection[run]["evaluations"], key=lambda e: (e["sr_075"], -e["fallen"], e["iteration"]))
+    best = selection[run]["best"][0]  # studies.select_checkpoints.ranking's first
     it = best["iteration"]
     rows = [json.loads((here / "evals100" / f"{run}_it{it}_s{s}.json").read_text()) for s in (100, 101, 102)]
     mean = {k: st.mean(r[k] for r in rows) for k in keys}
