@@ -1,7 +1,7 @@
 """Evaluate trained runs with ground-truth positions and pack them for shipping.
 
 For each run folder in RUNS: evaluate its latest checkpoint on ``one_goal`` and ``two_goal``, on the
-robot model it trained on (``--trials`` episodes each; 0 skips the evaluation, to run it elsewhere) and write ``eval.json``;
+robot model and locomotion it trained under (``--trials`` episodes each; 0 skips the evaluation, to run it elsewhere) and write ``eval.json``;
 then write ``trained_<method>.tgz`` with, per run, a weights-only checkpoint (``<run>.pt``: no
 optimiser or RNG state), ``config.json``, ``scalars.jsonl`` (learning curves) and the evaluation.
 """
@@ -24,9 +24,12 @@ def weights_only(checkpoint: Path, dest: Path) -> None:
     torch.save(payload, dest)
 
 
-def run_robot(run: Path) -> str:
-    """The robot model a run trained on (``config.json``'s ``env.robot``; runs from before it existed: base)."""
-    return json.loads((run / "config.json").read_text()).get("env", {}).get("robot", "base")
+def run_env(run: Path) -> dict:
+    """The robot model and locomotion controller a run trained under (``config.json``'s ``env.robot``
+    and ``env.locomotion``; runs from before either existed: base, trot), as ``EnvConfig`` keywords,
+    so that a run is evaluated under what it trained on."""
+    env = json.loads((run / "config.json").read_text()).get("env", {})
+    return {"robot": env.get("robot", "base"), "locomotion": env.get("locomotion", "trot")}
 
 
 def main() -> None:
@@ -50,10 +53,10 @@ def main() -> None:
             print(run.name, "env_steps", results[run.name]["env_steps"], flush=True)
             continue
         policy = LearnedPolicy(run, device=args.device)
-        robot = run_robot(run)  # a policy trained on legs is evaluated on legs
-        results[run.name]["robot"] = robot
+        env = run_env(run)  # a policy trained on legs is evaluated on legs, under its locomotion
+        results[run.name].update(env)
         for scenario in ("one_goal", "two_goal"):
-            results[run.name][scenario] = dict(evaluate(policy, scenario=scenario, trials=args.trials, device=args.device, robot=robot))
+            results[run.name][scenario] = dict(evaluate(policy, scenario=scenario, trials=args.trials, device=args.device, **env))
         print(run.name, json.dumps({s: {k: results[run.name][s][k] for k in ("sr_065", "sr_075", "ogd_mean")} for s in ("one_goal", "two_goal")}), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -390,7 +390,7 @@ def test_quick_transfer_study_puts_policies_made_on_legs_beside_the_base_ones(tm
     """Issue 21's legged-on-legged column: a policy trained with --robot legged runs on legs only, in
     the same cells as the base-made one; a base-trained checkpoint is refused as a legged one."""
     from studies import transfer
-    from studies.pack_runs import run_robot
+    from studies.pack_runs import run_env
 
     monkeypatch.setitem(transfer.QUICK, "contacts", ["attached"])
     summary = transfer.run(str(tmp_path), quick=True, controllers=["colf"], legged_checkpoints=[str(tiny_legged_run)])
@@ -401,9 +401,41 @@ def test_quick_transfer_study_puts_policies_made_on_legs_beside_the_base_ones(tm
     assert "colf made on legs" in summary
     config = json.loads((tmp_path / "transfer" / "provenance.json").read_text())["config"]
     assert "colf_legged" in config["legged_checkpoints"]["colf"]
-    assert run_robot(tiny_legged_run) == "legged"  # studies/pack_runs.py evaluates it on legs
+    assert run_env(tiny_legged_run) == {"robot": "legged", "locomotion": "trot"}  # studies/pack_runs.py evaluates it on legs
     with pytest.raises(ValueError, match="trained on robot 'base'; give checkpoints of colf-mb train --robot legged"):
         transfer.run(str(tmp_path / "bad"), quick=True, controllers=["colf"], legged_checkpoints=["colf"])
+
+
+def test_select_checkpoints_evaluates_a_run_under_the_locomotion_it_trained_under(tmp_path, tiny_legged_run):
+    """A run trained with --locomotion learned is scored under that locomotion, not the trot: the
+    selector's numbers are evaluate()'s with the run's robot and locomotion, and a run whose policy
+    file is gone is refused with its path instead of being scored under the trot."""
+    from colf_mb.evaluation import evaluate
+    from rl.policy import LearnedPolicy
+    from studies.pack_runs import run_env
+    from studies.select_checkpoints import select
+
+    def run_under(name: str, locomotion: str) -> Path:
+        run = tmp_path / name / "runs" / "colf"
+        shutil.copytree(tiny_legged_run, run)
+        config = json.loads((run / "config.json").read_text())
+        config["env"]["locomotion"] = locomotion
+        (run / "config.json").write_text(json.dumps(config))
+        return run
+
+    run = run_under("learned", "learned")
+    assert run_env(run) == {"robot": "legged", "locomotion": "learned"}
+    picked = select(run.parent, every=1, trials=2, seed=3, episode_length_s=1.0, out=tmp_path / "sel")["runs"]["colf"]["evaluations"][0]
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as in the selection's workers
+    try:
+        here = evaluate(LearnedPolicy(picked["checkpoint"]), trials=2, seed=3, episode_length_s=1.0, robot="legged", locomotion="learned")
+    finally:
+        torch.set_num_threads(threads)
+    assert {k: picked[k] for k in ("sr_075", "ogd_mean", "fallen")} == {k: here[k] for k in ("sr_075", "ogd_mean", "fallen")}
+    gone = run_under("gone", str(tmp_path / "deleted" / "policy.npz"))
+    with pytest.raises(ValueError, match=r"locomotion policy '.*deleted/policy.npz' does not exist"):
+        select(gone.parent, every=1, trials=2, seed=3, episode_length_s=1.0, out=tmp_path / "sel2")
 
 
 def test_a_policy_made_on_legs_evaluates_with_the_same_json_keys_as_a_base_one(tiny_legged_run):
@@ -454,7 +486,8 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     result = CliRunner().invoke(app, ["train", "--method", "colf", "--num-envs", "4", "--num-steps-per-env", "4", "--total-steps", "48",
                                       "--hidden-dims", "16,16", "--save-interval", "1", "--no-progress", "--out", str(runs), "--run-name", "tiny"])
     assert result.exit_code == 0, result.output
-    sel = select(runs, every=1, trials=3, seed=7, episode_length_s=0.5, top=2, pack=True, out=tmp_path / "sel")
+    sel = select(runs, every=1, trials=3, seed=7, episode_length_s=0.5, top=2, pack=True, out=tmp_path / "sel",
+                 report_seeds=(8, 9), report_trials=2)
     evals = sel["runs"]["tiny"]["evaluations"]
     assert [r["iteration"] for r in evals] == [1, 2, 3]
     assert sel["runs"]["tiny"]["best"] == ranking(evals)[:2]
@@ -465,10 +498,24 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     finally:
         torch.set_num_threads(threads)
     assert {k: evals[1][k] for k in ("sr_075", "ogd_mean", "fallen")} == {k: here[k] for k in ("sr_075", "ogd_mean", "fallen")}
+    # the pick reported on other trial sets: per seed as evaluate() gives it, and their mean
+    report = sel["runs"]["tiny"]["report"]
+    assert report["iteration"] == sel["runs"]["tiny"]["best"][0]["iteration"] and [r["seed"] for r in report["per_seed"]] == [8, 9]
+    torch.set_num_threads(1)
+    try:
+        seed9 = evaluate(LearnedPolicy(report["checkpoint"]), scenario="one_goal", trials=2, seed=9, episode_length_s=0.5)
+    finally:
+        torch.set_num_threads(threads)
+    assert report["per_seed"][1]["ogd_mean"] == seed9["ogd_mean"]
+    assert report["ogd_mean"] == pytest.approx((report["per_seed"][0]["ogd_mean"] + seed9["ogd_mean"]) / 2)
+    assert "Report sets" in (tmp_path / "sel" / "selection.md").read_text()
+    assert json.loads((tmp_path / "sel" / "selection.json").read_text())["runs"]["tiny"]["report"]["per_seed"][1]["seed"] == 9
+    with pytest.raises(ValueError, match=r"not the selection seed 7.*got seeds \[7, 8\], 2 trials"):
+        select(runs, every=1, trials=3, seed=7, report_seeds=(7, 8), report_trials=2)
     for r in sel["runs"]["tiny"]["best"]:
         packed = torch.load(tmp_path / "sel" / "picked" / "tiny" / Path(r["checkpoint"]).name, map_location="cpu", weights_only=False)
         assert "optimizer" not in packed and packed["iteration"] == r["iteration"]
-    assert (tmp_path / "sel" / "selection.md").read_text().count("| tiny |") == 2
+    assert (tmp_path / "sel" / "selection.md").read_text().count("| tiny |") == 3  # the top 2, then the report row
     # --watch on a finished run (its final.pt written) evaluates what is there and stops
     watched = select(runs, every=3, trials=3, seed=7, episode_length_s=0.5, watch=True, idle_s=60.0, out=tmp_path / "watch")
     assert [r["iteration"] for r in watched["runs"]["tiny"]["evaluations"]] == [3]
