@@ -2,19 +2,23 @@
 
 A run folder holds ``config.json``, ``scalars.jsonl`` (one JSON line per logged iteration),
 TensorBoard ``events.out.tfevents.*`` files and ``checkpoints/`` (``model_<iteration>.pt``,
-``final.pt`` and, while one is being written, its ``.<name>.tmp-<pid>`` temporary).
+``final.pt`` and, while one is being written, its ``.<name>.tmp-<pid>`` temporary), and, while a
+process trains it, ``training.json`` (that process's host and pid: :func:`mark_training`).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import socket
 import warnings
 from pathlib import Path
 
 from rl.checkpoint import remove_stale_temporaries
 
 SCALARS = "scalars.jsonl"
+TRAINING = "training.json"
+"""The marker a training process keeps in its run folder while it runs (see :func:`is_training`)."""
 
 
 def run_files(run_dir: str | Path) -> list[Path]:
@@ -83,3 +87,44 @@ def tidy(run_dir: str | Path, env_steps: int) -> None:
     remove_stale_temporaries(Path(run_dir) / "checkpoints")
     remove_stale_temporaries(run_dir)
     truncate_scalars(run_dir, env_steps)
+
+
+def mark_training(run_dir: str | Path) -> None:
+    """Write ``training.json`` (this host and process id) into ``run_dir``: the run is being trained."""
+    path = Path(run_dir) / TRAINING
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(json.dumps({"host": socket.gethostname(), "pid": os.getpid()}) + "\n")
+    os.replace(tmp, path)
+
+
+def clear_training(run_dir: str | Path) -> None:
+    """Remove this process's ``training.json`` (the run's training stopped); another process's is kept."""
+    path = Path(run_dir) / TRAINING
+    try:
+        mark = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return
+    if mark.get("host") == socket.gethostname() and mark.get("pid") == os.getpid():
+        path.unlink(missing_ok=True)
+
+
+def is_training(run_dir: str | Path) -> bool:
+    """Whether a process is training the run in ``run_dir`` now: its ``training.json`` exists and,
+    when it names this host, that process is alive (a killed training leaves a stale marker; one
+    from another host is believed)."""
+    path = Path(run_dir) / TRAINING
+    try:
+        mark = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return False
+    if mark.get("host") != socket.gethostname():
+        return True
+    try:
+        os.kill(int(mark["pid"]), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, another user's
+        return True
+    except (KeyError, TypeError, ValueError):
+        return False
+    return True

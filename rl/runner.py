@@ -380,6 +380,7 @@ class Runner:
         cfg, main = self.cfg, self.group.is_main
         if main:
             self._open_logs()
+            run_folder.mark_training(self.run_dir)  # watchers (studies/select_checkpoints.py) wait while it is there
         obs = self.env.reset()
         if cfg.randomize_episode_start:
             self._randomize_episode_start()
@@ -417,6 +418,8 @@ class Runner:
             bar.close()
             if self.writer is not None:
                 self.writer.close()
+            if main:
+                run_folder.clear_training(self.run_dir)
         return logged
 
     def _log(self, losses: dict[str, float], explained_variance: torch.Tensor, wall_s: float, steps: int,

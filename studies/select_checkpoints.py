@@ -8,8 +8,9 @@ and under the locomotion the run trained on, ``--trials`` episodes of ``--scenar
 iteration; write ``selection.json`` (every evaluation and each run's ranking) and ``selection.md``
 (the best ``--top`` per run). ``--pack`` adds weights-only copies of those (``<run>/model_<it>.pt``:
 no optimiser or RNG state) for evaluation elsewhere. ``--watch`` keeps going while the runs train:
-it waits for RUNS to appear, evaluates checkpoints as they appear and stops when every run has written
-``checkpoints/final.pt`` after its last numbered checkpoint (or nothing new appeared for ``--idle-s`` seconds).
+it waits for RUNS to appear, evaluates checkpoints as they appear and stops when no run is being trained
+(``training.json``, kept by the training process) and every run has written ``checkpoints/final.pt`` after
+its last numbered checkpoint (or nothing new appeared for ``--idle-s`` seconds).
 ``--report-seeds`` then evaluates each run's pick on other trial sets (``--report-trials`` each) and adds
 those figures, per seed and averaged, to both files. Every evaluation runs under the robot model and
 locomotion controller the run trained under (its ``config.json``).
@@ -63,11 +64,14 @@ def _evaluate(checkpoint: str, env: dict, scenario: str, contact: str, trials: i
 
 
 def finished(run: Path) -> bool:
-    """Whether a run has stopped: its ``final.pt`` exists and is no older than its newest numbered
-    checkpoint (a resumed run keeps the first segment's ``final.pt`` until it ends again, and writes
-    newer ``model_*.pt`` meanwhile)."""
+    """Whether a run has stopped: no process is training it (:func:`rl.run_folder.is_training`),
+    its ``final.pt`` exists and is no older than its newest numbered checkpoint (a resumed run keeps
+    the first segment's ``final.pt`` until it ends again; runs from before the marker existed are
+    judged by those times alone)."""
+    from rl.run_folder import is_training
+
     final = run / "checkpoints" / "final.pt"
-    if not final.exists():
+    if is_training(run) or not final.exists():
         return False
     numbered = numbered_checkpoints(run / "checkpoints")
     return not numbered or final.stat().st_mtime >= numbered[-1][1].stat().st_mtime

@@ -541,6 +541,20 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     assert not finished(runs / "tiny")
     os.utime(tiny / "final.pt", (final_time + 20, final_time + 20))
     assert finished(runs / "tiny")
+    # while a process trains it (resumed, before its first new checkpoint) it is not finished, whatever the file times
+    from rl import run_folder
+    assert not (runs / "tiny" / run_folder.TRAINING).exists()  # the training removed its marker when it ended
+    run_folder.mark_training(runs / "tiny")
+    assert run_folder.is_training(runs / "tiny") and not finished(runs / "tiny")
+    run_folder.clear_training(runs / "tiny")
+    assert finished(runs / "tiny")
+    import subprocess
+    import sys
+    gone = subprocess.Popen([sys.executable, "-c", "import sys; from rl import run_folder; run_folder.mark_training(sys.argv[1])", str(runs / "tiny")])
+    assert gone.wait() == 0
+    assert (runs / "tiny" / run_folder.TRAINING).exists() and not run_folder.is_training(runs / "tiny")  # a dead trainer's marker
+    assert finished(runs / "tiny")
+    (runs / "tiny" / run_folder.TRAINING).unlink()
     rows = [dict(iteration=i, sr_075=s, fallen=f) for i, s, f in [(50, 0.2, 0.1), (100, 0.4, 0.3), (150, 0.4, 0.1), (200, 0.2, 0.1)]]
     assert [r["iteration"] for r in ranking(rows)] == [150, 100, 200, 50]
     with pytest.raises(ValueError, match="at least 1, got 0, 3, 1, 3"):
