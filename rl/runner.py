@@ -380,7 +380,6 @@ class Runner:
         cfg, main = self.cfg, self.group.is_main
         if main:
             self._open_logs()
-            run_folder.mark_training(self.run_dir)  # watchers (studies/select_checkpoints.py) wait while it is there
         obs = self.env.reset()
         if cfg.randomize_episode_start:
             self._randomize_episode_start()
@@ -391,6 +390,8 @@ class Runner:
         logged: dict[str, float] = {}
         last_time, last_steps = time.perf_counter(), self.env_steps
         deadline = time.perf_counter() + cfg.max_wall_s if cfg.max_wall_s > 0 else float("inf")
+        if main:  # cleared in the finally below; watchers (studies/select_checkpoints.py) wait while it is there
+            run_folder.mark_training(self.run_dir)
         try:
             while self.iteration < target_iterations and not self._out_of_time(deadline):
                 start = time.perf_counter()

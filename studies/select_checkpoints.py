@@ -32,6 +32,7 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from rl.checkpoint import numbered_checkpoints
+from rl.run_folder import is_training
 
 REPORTED = ("sr_065", "sr_075", "ogd_mean", "ogd_std", "fallen", "robots_collided", "terminated")
 """The evaluation's metrics kept per checkpoint (those of :func:`colf_mb.evaluation.evaluate`)."""
@@ -68,8 +69,6 @@ def finished(run: Path) -> bool:
     its ``final.pt`` exists and is no older than its newest numbered checkpoint (a resumed run keeps
     the first segment's ``final.pt`` until it ends again; runs from before the marker existed are
     judged by those times alone)."""
-    from rl.run_folder import is_training
-
     final = run / "checkpoints" / "final.pt"
     if is_training(run) or not final.exists():
         return False

@@ -6,6 +6,8 @@ import json
 import math
 import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -548,8 +550,6 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     assert run_folder.is_training(runs / "tiny") and not finished(runs / "tiny")
     run_folder.clear_training(runs / "tiny")
     assert finished(runs / "tiny")
-    import subprocess
-    import sys
     gone = subprocess.Popen([sys.executable, "-c", "import sys; from rl import run_folder; run_folder.mark_training(sys.argv[1])", str(runs / "tiny")])
     assert gone.wait() == 0
     assert (runs / "tiny" / run_folder.TRAINING).exists() and not run_folder.is_training(runs / "tiny")  # a dead trainer's marker
