@@ -143,6 +143,10 @@ class EnvConfig:
     :func:`physics.legged.trot_controller`), ``learned`` (the shipped learned policy,
     :data:`physics.locomotion_policy.SHIPPED_POLICIES`) or the path of a learned policy's ``policy.npz``
     (``colf-mb train-locomotion``; run by :mod:`physics.locomotion_policy`). ``base`` takes ``trot`` only."""
+    leader_rob_weight: float = 2.5
+    """Weight w_0 of the leader's robot-object reward r_rob (:mod:`physics.rewards`); the paper's 2.5."""
+    follower_rob_weight: float = 3.0
+    """Weight w_1 of the follower's robot-object reward r_rob (:mod:`physics.rewards`); the paper's 3.0."""
     box_mass: float = 11.0
     """Box mass [kg]."""
     box_friction: float = 0.5
@@ -241,6 +245,8 @@ class EnvConfig:
             raise ValueError(f"mujoco='c' runs on the CPU only, got device={self.device!r}; use mujoco='warp' or 'auto' on CUDA")
         for name in ("box_mass", "episode_length_s", "control_hz", "fall_tilt_rad"):
             _positive(name, getattr(self, name))
+        for name in ("leader_rob_weight", "follower_rob_weight"):
+            check_number(name, getattr(self, name), 0.0, hint="the paper's weights are 2.5 (leader) and 3.0 (follower)")
         for name in ("box_friction", "robot_box_friction"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):

@@ -34,7 +34,7 @@ import numpy as np
 import torch
 import warp as wp
 
-from physics import kernels, observations, rewards
+from physics import kernels, observations
 from physics.observations import GROUP_SHAPES
 from physics.config import EnvConfig
 from physics.graphs import PeriodGraph, Streams, capture_step
@@ -146,7 +146,7 @@ class TransportEnv:
         params = self.robot_model.params
         self.action_limit = torch.tensor([params.max_speed, params.max_speed, params.max_yaw_rate], device=self.device)
         self._action_limit_wp = wp.vec3(params.max_speed, params.max_speed, params.max_yaw_rate)
-        self._robot_weights_wp = wp.vec2(*rewards.ROBOT_WEIGHTS)
+        self._robot_weights_wp = wp.vec2(cfg.leader_rob_weight, cfg.follower_rob_weight)
         self.obs_dims = dict(observations.OBS_DIMS)
 
         role, shape_env = self._build_physics(requires_grad)

@@ -1,6 +1,7 @@
 """Reward terms of the CoLF paper, each a small Warp function returning its own value.
 
-r_rob_i = w_i exp(-|p_i - p_obj|) (cos(theta_i) + 0.2), w = (2.5, 3.0) for (leader, follower),
+r_rob_i = w_i exp(-|p_i - p_obj|) (cos(theta_i) + 0.2), w = (2.5, 3.0) for (leader, follower) by default
+(``EnvConfig.leader_rob_weight`` / ``follower_rob_weight`` set them),
 theta_i the angle between robot i's heading and the vector from robot i to the object;
 r_obj = 6 exp(-|p_obj - p_goal|); r_term = -2 for both robots of an environment in which a robot
 fell or the robots collided. Distances are planar [m]. The step evaluates them for every
@@ -12,6 +13,7 @@ from __future__ import annotations
 import warp as wp
 
 ROBOT_WEIGHTS = (2.5, 3.0)
+"""The paper's w_i (leader, follower), the defaults of ``EnvConfig.leader_rob_weight`` / ``follower_rob_weight``."""
 OBJECT_WEIGHT = 6.0
 TERMINATION_PENALTY = -2.0
 HEADING_OFFSET = 0.2

@@ -41,8 +41,15 @@ def test_follower_group_carries_no_goal_information():
     assert not torch.allclose(a["leader"], b["leader"])
 
 
-def test_rewards_equal_the_formulas():
-    env = make_env()
+@pytest.mark.parametrize("weights", [None, (3.0, 1.5)])
+def test_rewards_equal_the_formulas(weights):
+    from physics.rewards import ROBOT_WEIGHTS
+
+    if weights is None:  # the defaults are the paper's (2.5, 3.0)
+        env, (w0, w1) = make_env(), ROBOT_WEIGHTS
+        assert ROBOT_WEIGHTS == (2.5, 3.0)
+    else:
+        env, (w0, w1) = make_env(leader_rob_weight=weights[0], follower_rob_weight=weights[1]), weights
     robots = [[-1.0, 0.0, 0.0], [0.0, 2.0, math.pi]]
     place(env, [0.0, 0.0, 0.0], robots, goal=[[3.0, 4.0]])
     _, reward, terminated, _, info = env.step(torch.zeros(1, 2, 3))
@@ -51,7 +58,7 @@ def test_rewards_equal_the_formulas():
     d0, d1 = 1.0, 2.0
     cos0 = 1.0  # leader faces the object
     cos1 = math.cos(math.pi / 2)  # follower faces -x, object straight below it (-y)
-    r_rob = torch.tensor([2.5 * math.exp(-d0) * (cos0 + 0.2), 3.0 * math.exp(-d1) * (cos1 + 0.2)])
+    r_rob = torch.tensor([w0 * math.exp(-d0) * (cos0 + 0.2), w1 * math.exp(-d1) * (cos1 + 0.2)])
     r_obj = 6.0 * math.exp(-5.0)
     terms = info["terms"]
     assert torch.allclose(terms["r_rob"][0], r_rob, atol=1e-3)
@@ -181,6 +188,8 @@ def test_actions_are_clipped_to_the_command_limits():
         ({"box_friction": float("nan")}, "box_friction"),
         ({"collision_interval": 0}, "collision_interval must be an integer from 1 to substeps=4"),
         ({"collision_interval": 5}, "collision_interval must be an integer from 1 to substeps=4"),
+        ({"leader_rob_weight": -1.0}, r"leader_rob_weight must be a finite number >= 0, got -1.0; the paper's weights"),
+        ({"follower_rob_weight": float("inf")}, r"follower_rob_weight must be a finite number >= 0, got inf"),
     ],
 )
 def test_bad_config_gets_a_clear_error(kw, match):
