@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import socket
+import time
 import warnings
 from pathlib import Path
 
@@ -19,6 +20,9 @@ from rl.checkpoint import remove_stale_temporaries
 SCALARS = "scalars.jsonl"
 TRAINING = "training.json"
 """The marker a training process keeps in its run folder while it runs (see :func:`is_training`)."""
+FOREIGN_MARKER_STALE_S = 900.0
+"""[s] another host's ``training.json`` not refreshed for this long is taken for a dead trainer's (the
+trainer refreshes it every iteration, :func:`refresh_training`; an iteration takes seconds)."""
 
 
 def run_files(run_dir: str | Path) -> list[Path]:
@@ -97,6 +101,15 @@ def mark_training(run_dir: str | Path) -> None:
     os.replace(tmp, path)
 
 
+def refresh_training(run_dir: str | Path) -> None:
+    """Set the modification time of ``run_dir``'s ``training.json`` to now (the trainer is alive); a
+    missing marker is left missing."""
+    try:
+        os.utime(Path(run_dir) / TRAINING)
+    except FileNotFoundError:
+        pass
+
+
 def clear_training(run_dir: str | Path) -> None:
     """Remove this process's ``training.json`` (the run's training stopped); another process's is kept."""
     path = Path(run_dir) / TRAINING
@@ -108,17 +121,18 @@ def clear_training(run_dir: str | Path) -> None:
         path.unlink(missing_ok=True)
 
 
-def is_training(run_dir: str | Path) -> bool:
+def is_training(run_dir: str | Path, foreign_stale_s: float = FOREIGN_MARKER_STALE_S) -> bool:
     """Whether a process is training the run in ``run_dir`` now: its ``training.json`` exists and,
-    when it names this host, that process is alive (a killed training leaves a stale marker; one
-    from another host is believed)."""
+    when it names this host, that process is alive (a killed training leaves a stale marker); one
+    from another host counts while it was refreshed within ``foreign_stale_s`` [s]."""
     path = Path(run_dir) / TRAINING
     try:
         mark = json.loads(path.read_text())
+        modified = path.stat().st_mtime
     except (OSError, ValueError):
         return False
     if mark.get("host") != socket.gethostname():
-        return True
+        return time.time() - modified < foreign_stale_s
     try:
         os.kill(int(mark["pid"]), 0)
     except ProcessLookupError:

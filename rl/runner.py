@@ -404,6 +404,8 @@ class Runner:
                 self.iteration += 1
                 self.env_steps += self.steps_per_iteration
                 bar.update(self.steps_per_iteration)
+                if main:
+                    run_folder.refresh_training(self.run_dir)
                 if self.iteration % cfg.log_interval == 0 or self.iteration == target_iterations:
                     now = time.perf_counter()
                     logged = self._log(losses, explained_variance, (now - last_time), self.env_steps - last_steps,

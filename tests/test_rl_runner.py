@@ -78,6 +78,17 @@ def test_resume_continues_step_counter_optimiser_and_run_folder(tmp_path):
     assert (run_dir / "checkpoints" / "model_000003.pt").is_file()
 
 
+def test_training_marker_is_there_and_refreshed_every_iteration_while_training(tmp_path, monkeypatch):
+    from rl import run_folder
+
+    runner = Runner(_cfg(tmp_path, iterations=3), env=PointTransportEnv(NUM_ENVS))
+    seen = []
+    monkeypatch.setattr(run_folder, "refresh_training", lambda run_dir: seen.append(run_folder.is_training(run_dir)))
+    runner.learn()
+    assert seen == [True, True, True]  # one refresh per iteration, each while the marker names this live process
+    assert not (runner.run_dir / run_folder.TRAINING).exists()  # removed when the training ended
+
+
 def test_nan_observation_stops_training_naming_the_group(tmp_path):
     env = PointTransportEnv(NUM_ENVS, nan_group="follower", nan_at_step=6)
     runner = Runner(_cfg(tmp_path, iterations=3), env=env)

@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -555,6 +556,18 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
     assert (runs / "tiny" / run_folder.TRAINING).exists() and not run_folder.is_training(runs / "tiny")  # a dead trainer's marker
     assert finished(runs / "tiny")
     (runs / "tiny" / run_folder.TRAINING).unlink()
+    # another host's marker is believed while it is refreshed (the trainer touches it every iteration), not when stale
+    marker = runs / "tiny" / run_folder.TRAINING
+    marker.write_text(json.dumps({"host": "another-host", "pid": 1}) + "\n")
+    assert run_folder.is_training(runs / "tiny") and not finished(runs / "tiny")
+    old = time.time() - run_folder.FOREIGN_MARKER_STALE_S - 60.0
+    os.utime(marker, (old, old))
+    assert not run_folder.is_training(runs / "tiny") and finished(runs / "tiny")
+    run_folder.refresh_training(runs / "tiny")
+    assert run_folder.is_training(runs / "tiny")
+    marker.unlink()
+    run_folder.refresh_training(runs / "tiny")  # a missing marker stays missing
+    assert not marker.exists()
     rows = [dict(iteration=i, sr_075=s, fallen=f) for i, s, f in [(50, 0.2, 0.1), (100, 0.4, 0.3), (150, 0.4, 0.1), (200, 0.2, 0.1)]]
     assert [r["iteration"] for r in ranking(rows)] == [150, 100, 200, 50]
     with pytest.raises(ValueError, match="at least 1, got 0, 3, 1, 3"):
