@@ -10,6 +10,11 @@ Built-in scenarios (CoLF paper, Sec. V):
   object in a uniform direction; each robot 1.0-2.5 m from the object, the follower's bearing
   within +-90 deg of the opposite of the leader's (so they never start on top of each other), yaws
   uniform. Point goal (no collision).
+- ``train_landmark``: ``train`` with the goal a physical landmark cylinder (radius 0.3 m, height
+  0.8 m), as in the evaluation scenarios; a goal drawn within ``LANDMARK_CLEARANCE`` of a robot is
+  redrawn in direction (up to ``LANDMARK_REDRAWS`` times, then put on the bisector of the robots'
+  bearings from the object, at least 45 deg from both). On legs, robots trained on point goals walk
+  into the landmark and fall (docs/results.md, "Where the legged robots fall").
 - ``one_goal``: leader in (-3, -2) x (-2.5, -1) m with yaw -1.5 rad, follower in (-3, -2) x
   (1, 2.5) m with yaw 1.5 rad, landmark at (0.5, 0). The paper does not give the object's start;
   here it is uniform in (-1.5, -1.0) x (-0.3, 0.3) m with yaw in (-0.3, 0.3) rad: between the robots
@@ -29,7 +34,7 @@ from typing import Callable
 import torch
 
 from physics.observations import device_constant
-from physics.scene import ShapeSpec
+from physics.scene import LANDMARK_RADIUS, ShapeSpec
 
 ARENA_HALF_SIZE = 100.0
 """[m] Half size of the square arena centred on the origin: every position (object, robots, goals)
@@ -108,6 +113,38 @@ def _sample_train(n, gen, device):
     return torch.cat([obj_xy, obj_yaw], -1), torch.cat([robot_xy, robot_yaw], -1), goal[:, None, :]
 
 
+LANDMARK_CLEARANCE = LANDMARK_RADIUS + 0.5
+"""[m] Least start distance of a robot's centre from the landmark's in ``train_landmark``: the 0.3 m radius
+plus 0.5 m, beyond the robots' footprint half-diagonal (0.34 m, :class:`physics.footprint.RobotFootprint`), so no robot
+starts in the cylinder."""
+LANDMARK_REDRAWS = 8
+"""Redraws of a ``train_landmark`` goal direction that came within ``LANDMARK_CLEARANCE`` of a robot."""
+
+
+def _sample_train_landmark(n, gen, device):
+    """``train`` with the goal kept ``LANDMARK_CLEARANCE`` away from both robots (fixed work: no host sync,
+    so it can run inside the step's CUDA graph)."""
+    obj, robots, goal = _sample_train(n, gen, device)
+    obj_xy, goal = obj[:, :2], goal[:, 0]
+    goal_dist = (goal - obj_xy).norm(dim=-1)
+
+    def too_close(g):
+        return ((robots[..., :2] - g[:, None, :]).norm(dim=-1) < LANDMARK_CLEARANCE).any(-1)
+
+    for _ in range(LANDMARK_REDRAWS):
+        d = uniform(-math.pi, math.pi, (n,), gen, device)
+        redraw = obj_xy + goal_dist[:, None] * torch.stack([d.cos(), d.sin()], -1)
+        goal = torch.where(too_close(goal)[:, None], redraw, goal)
+    # what is left: the bisector of the robots' bearings from the object, which differ by 90-270 deg,
+    # so it is 45-135 deg from each, and the goal (>= 1.5 m out) at least 1.06 m from either robot.
+    b = torch.atan2(robots[..., 1] - obj_xy[:, None, 1], robots[..., 0] - obj_xy[:, None, 0])
+    gap = torch.remainder(b[:, 1] - b[:, 0], 2 * math.pi)
+    mid = b[:, 0] + 0.5 * gap
+    fallback = obj_xy + goal_dist[:, None] * torch.stack([mid.cos(), mid.sin()], -1)
+    goal = torch.where(too_close(goal)[:, None], fallback, goal)
+    return obj, robots, goal[:, None, :]
+
+
 def _sample_paper_start(n, gen, device):
     """Robots' and object's start of the paper's one- and two-goal scenarios."""
     leader = torch.stack(
@@ -152,3 +189,5 @@ register_scenario(
         "one-goal start with the landmark at (0, 2.5): the box must travel about 65 deg off the robots' approach (a turn)",
     )
 )
+register_scenario(Scenario("train_landmark", 1, True, _sample_train_landmark,
+                           "train's randomised starts with the goal a physical landmark cylinder, clear of both robots"))

@@ -295,7 +295,7 @@ def test_kernel_profile_needs_cuda():
         kernel_profile(4, 1, "cpu")
 
 
-@pytest.mark.parametrize("scenario, blocked", [("one_goal", True), ("train", False)])
+@pytest.mark.parametrize("scenario, blocked", [("one_goal", True), ("train", False), ("train_landmark", True)])
 def test_a_standing_landmark_stops_the_box_and_a_point_goal_does_not(scenario, blocked):
     """The box slides at 3 m/s toward the landmark at (1, 0): free, it would slide
     v^2 / (2 mu g) = 0.92 m past its start; a standing landmark (one_goal) stops it where the two
@@ -312,7 +312,38 @@ def test_a_standing_landmark_stops_the_box_and_a_point_goal_does_not(scenario, b
         assert x == pytest.approx(9.0 / (2 * 0.5 * 9.81), rel=0.1)
 
 
-@pytest.mark.parametrize("scenario", ["train", "one_goal", "two_goal"])
+def test_train_landmark_keeps_train_starts_and_puts_the_landmark_clear_of_both_robots():
+    """train_landmark draws train's starts from the same generator (object, robots identical), keeps
+    each goal 1.5-3.0 m from the object, moves only the goals within LANDMARK_CLEARANCE of a robot
+    (about 14 % of train's), and leaves none that close, the bisector fallback included."""
+    from physics.scenarios import LANDMARK_CLEARANCE, LANDMARK_REDRAWS, _sample_train_landmark, get_scenario
+
+    n = 20000
+    obj, robots, goal = get_scenario("train_landmark").sample(n, torch.Generator().manual_seed(3), "cpu")
+    obj_t, robots_t, goal_t = get_scenario("train").sample(n, torch.Generator().manual_seed(3), "cpu")
+    assert torch.equal(obj, obj_t) and torch.equal(robots, robots_t)
+    dist = (goal[:, 0] - obj[:, :2]).norm(dim=-1)
+    assert float(dist.min()) >= 1.5 - 1e-5 and float(dist.max()) <= 3.0 + 1e-5
+    clear = (robots[..., :2] - goal).norm(dim=-1).min(-1).values
+    assert float(clear.min()) >= LANDMARK_CLEARANCE
+    close_t = ((robots_t[..., :2] - goal_t).norm(dim=-1) < LANDMARK_CLEARANCE).any(-1)
+    moved = (goal - goal_t).norm(dim=-1)[:, 0] > 1e-6
+    assert torch.equal(moved, close_t) and 0.05 < float(close_t.float().mean()) < 0.3
+    # the fallback alone (no redraws left) also clears both robots
+    import physics.scenarios as sc
+
+    old = sc.LANDMARK_REDRAWS
+    sc.LANDMARK_REDRAWS = 0
+    try:
+        obj0, robots0, goal0 = _sample_train_landmark(n, torch.Generator().manual_seed(3), "cpu")
+    finally:
+        sc.LANDMARK_REDRAWS = old
+    assert LANDMARK_REDRAWS == old
+    assert float((robots0[..., :2] - goal0).norm(dim=-1).min()) >= LANDMARK_CLEARANCE
+    assert float((goal0[:, 0] - obj0[:, :2]).norm(dim=-1).min()) >= 1.5 - 1e-5
+
+
+@pytest.mark.parametrize("scenario", ["train", "train_landmark", "one_goal", "two_goal"])
 def test_contact_pairs_each_have_a_movable_shape(scenario):
     """Pairs of immovable shapes (ground, kinematic landmarks) are left out of collision detection,
     and a point-goal scenario's parked landmarks collide with nothing; standing landmarks keep
