@@ -6,9 +6,11 @@ import json
 import sys
 from pathlib import Path
 
-here = Path(__file__).parent
+# optional: python3 make_table.py FOLDER NAME [NAME ...] (files FOLDER/NAME_s<seed>.json)
+here = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent
+names = sys.argv[2:] or ("colf_legged", "colf_no_ce_legged", "mappo_aac_legged")
 rows = []
-for name in ("colf_legged", "colf_no_ce_legged", "mappo_aac_legged"):
+for name in names:
     files = sorted(here.glob(f"{name}_s*.json"))
     if not files:
         continue
