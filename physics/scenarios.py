@@ -98,12 +98,17 @@ def uniform(lo: float, hi: float, shape: tuple[int, ...], gen: torch.Generator, 
     return lo + (hi - lo) * torch.rand(shape, generator=gen, device=device)
 
 
+def _goal_at(obj_xy, goal_dist, direction):
+    """Goal [n, 2] [m] ``goal_dist`` [n] [m] from ``obj_xy`` [n, 2] in ``direction`` [n] [rad]."""
+    return obj_xy + goal_dist[:, None] * torch.stack([direction.cos(), direction.sin()], -1)
+
+
 def _sample_train(n, gen, device):
     obj_xy = uniform(-1.0, 1.0, (n, 2), gen, device)
     obj_yaw = uniform(-math.pi, math.pi, (n, 1), gen, device)
     goal_dir = uniform(-math.pi, math.pi, (n,), gen, device)
     goal_dist = uniform(1.5, 3.0, (n,), gen, device)
-    goal = obj_xy + goal_dist[:, None] * torch.stack([goal_dir.cos(), goal_dir.sin()], -1)
+    goal = _goal_at(obj_xy, goal_dist, goal_dir)
     bearing0 = uniform(-math.pi, math.pi, (n,), gen, device)
     bearing1 = bearing0 + math.pi + uniform(-0.5 * math.pi, 0.5 * math.pi, (n,), gen, device)
     bearings = torch.stack([bearing0, bearing1], -1)
@@ -132,15 +137,13 @@ def _sample_train_landmark(n, gen, device):
         return ((robots[..., :2] - g[:, None, :]).norm(dim=-1) < LANDMARK_CLEARANCE).any(-1)
 
     for _ in range(LANDMARK_REDRAWS):
-        d = uniform(-math.pi, math.pi, (n,), gen, device)
-        redraw = obj_xy + goal_dist[:, None] * torch.stack([d.cos(), d.sin()], -1)
+        redraw = _goal_at(obj_xy, goal_dist, uniform(-math.pi, math.pi, (n,), gen, device))
         goal = torch.where(too_close(goal)[:, None], redraw, goal)
     # what is left: the bisector of the robots' bearings from the object, which differ by 90-270 deg,
     # so it is 45-135 deg from each, and the goal (>= 1.5 m out) at least 1.06 m from either robot.
     b = torch.atan2(robots[..., 1] - obj_xy[:, None, 1], robots[..., 0] - obj_xy[:, None, 0])
     gap = torch.remainder(b[:, 1] - b[:, 0], 2 * math.pi)
-    mid = b[:, 0] + 0.5 * gap
-    fallback = obj_xy + goal_dist[:, None] * torch.stack([mid.cos(), mid.sin()], -1)
+    fallback = _goal_at(obj_xy, goal_dist, b[:, 0] + 0.5 * gap)
     goal = torch.where(too_close(goal)[:, None], fallback, goal)
     return obj, robots, goal[:, None, :]
 

@@ -312,11 +312,12 @@ def test_a_standing_landmark_stops_the_box_and_a_point_goal_does_not(scenario, b
         assert x == pytest.approx(9.0 / (2 * 0.5 * 9.81), rel=0.1)
 
 
-def test_train_landmark_keeps_train_starts_and_puts_the_landmark_clear_of_both_robots():
+def test_train_landmark_keeps_train_starts_and_puts_the_landmark_clear_of_both_robots(monkeypatch):
     """train_landmark draws train's starts from the same generator (object, robots identical), keeps
     each goal 1.5-3.0 m from the object, moves only the goals within LANDMARK_CLEARANCE of a robot
     (about 14 % of train's), and leaves none that close, the bisector fallback included."""
-    from physics.scenarios import LANDMARK_CLEARANCE, LANDMARK_REDRAWS, _sample_train_landmark, get_scenario
+    import physics.scenarios as sc
+    from physics.scenarios import LANDMARK_CLEARANCE, _sample_train_landmark, get_scenario
 
     n = 20000
     obj, robots, goal = get_scenario("train_landmark").sample(n, torch.Generator().manual_seed(3), "cpu")
@@ -330,15 +331,8 @@ def test_train_landmark_keeps_train_starts_and_puts_the_landmark_clear_of_both_r
     moved = (goal - goal_t).norm(dim=-1)[:, 0] > 1e-6
     assert torch.equal(moved, close_t) and 0.05 < float(close_t.float().mean()) < 0.3
     # the fallback alone (no redraws left) also clears both robots
-    import physics.scenarios as sc
-
-    old = sc.LANDMARK_REDRAWS
-    sc.LANDMARK_REDRAWS = 0
-    try:
-        obj0, robots0, goal0 = _sample_train_landmark(n, torch.Generator().manual_seed(3), "cpu")
-    finally:
-        sc.LANDMARK_REDRAWS = old
-    assert LANDMARK_REDRAWS == old
+    monkeypatch.setattr(sc, "LANDMARK_REDRAWS", 0)
+    obj0, robots0, goal0 = _sample_train_landmark(n, torch.Generator().manual_seed(3), "cpu")
     assert float((robots0[..., :2] - goal0).norm(dim=-1).min()) >= LANDMARK_CLEARANCE
     assert float((goal0[:, 0] - obj0[:, :2]).norm(dim=-1).min()) >= 1.5 - 1e-5
 
