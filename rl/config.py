@@ -18,6 +18,9 @@ from dataclasses import dataclass
 from physics.config import EnvConfig, check_choice, check_device, check_number
 
 
+ACTION_MAPS = ("clip", "envelope")
+"""Choices of ``TrainConfig.action_map``."""
+
 INIT_FROM_OBS_STATS = ("auto", "keep", "refit")
 """Choices of ``TrainConfig.init_from_obs_stats``."""
 
@@ -66,6 +69,12 @@ class TrainConfig:
     """Run folder name inside --out; empty: <method>_seed<seed>_<time>."""
     torch_threads: int = 0
     """torch.set_num_threads for CPU training; 0 leaves torch's default."""
+    action_map: str = "clip"
+    """How the policies' actions become the robots' commands (vx, vy [m/s], wz [rad/s]). clip: the action is
+    the command, clipped to the action limit (1 m/s, 1 m/s, 1 rad/s). envelope (robot=legged with the trot):
+    each action is clipped to [-1, 1] and scaled by the trot's command envelope (0.8 m/s, 0.3 m/s, 0.8 rad/s),
+    so exploration noise in one axis (sideways: 0.3 m/s) no longer shrinks the others when the trot scales
+    a command onto its envelope. Saved with the checkpoint; evaluation and export apply the same map."""
     distributed: bool = False
     """Data-parallel training under torchrun (torch.distributed): each of the WORLD_SIZE processes runs num_envs environments and a copy of the networks, on cuda:<LOCAL_RANK> with --device cuda or on the CPU (gloo) with --device cpu; gradients, normaliser statistics and the adaptive learning rate's KL are averaged over ranks, total_steps counts all ranks' env-steps, rank 0 alone writes the run folder and the console (see rl/distributed.py)."""
 
@@ -192,6 +201,11 @@ class TrainConfig:
         check_number("entropy_coef", self.entropy_coef, 0.0, hint="use 0 for no entropy bonus")
         check_number("init_from_std", self.init_from_std, 0.0, hint="use 0 to keep the checkpoint's std")
         check_choice("init_from_obs_stats", self.init_from_obs_stats, list(INIT_FROM_OBS_STATS))
+        check_choice("action_map", self.action_map, list(ACTION_MAPS))
+        if self.action_map == "envelope" and (self.env.robot, self.env.locomotion) != ("legged", "trot"):
+            raise ValueError(f"action_map='envelope' scales actions by the trot's command envelope: it needs robot='legged' "
+                             f"with locomotion='trot', got robot={self.env.robot!r}, locomotion={self.env.locomotion!r}; "
+                             "use action_map='clip'")
         if self.init_from_std > 0 and not self.init_from:
             raise ValueError(f"init_from_std={self.init_from_std} sets the std of an init_from start; give init_from "
                              "(--init-from) or set the std of a fresh run with init_std (--init-std)")

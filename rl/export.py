@@ -1,8 +1,9 @@
 """Deployment export of each actor: TorchScript always, ONNX where the ``onnx`` package is installed.
 
-An exported actor maps one robot's observation [B, D] to its clipped mean command [B, 3]
-(vx, vy [m/s], wz [rad/s]); its input normaliser is frozen inside. The CoLF follower's auxiliary
-leader-action head is dropped: deployment never uses it.
+An exported actor maps one robot's observation [B, D] to its mean command [B, 3] (vx, vy [m/s],
+wz [rad/s]; clipped, or clipped and scaled as its checkpoint was trained: ``rl.policy.to_commands``);
+its input normaliser is frozen inside. The CoLF follower's auxiliary leader-action head is dropped:
+deployment never uses it.
 """
 
 from __future__ import annotations
@@ -21,22 +22,26 @@ from rl.policy import LearnedPolicy
 
 
 class DeterministicActor(nn.Module):
-    """obs [B, D] -> clamp(mean action, -limit, limit) [B, 3]."""
+    """obs [B, D] -> command [B, 3]: clamp(mean action, -bound, bound) * scale, where bound is the action limit and
+    scale 1 (``action_map='clip'``), or bound 1 and scale the checkpoint's command scale (``'envelope'``)."""
 
-    def __init__(self, actor: GaussianActor, action_limit: torch.Tensor):
+    def __init__(self, actor: GaussianActor, action_limit: torch.Tensor, command_scale: torch.Tensor | None = None):
         super().__init__()
         self.normalizer = copy.deepcopy(actor.normalizer).cpu()
         self.net = copy.deepcopy(actor.net).cpu()
         self.action_dim = actor.action_dim
-        self.register_buffer("action_limit", action_limit.detach().clone().cpu())
+        bound = action_limit if command_scale is None else torch.ones_like(action_limit)
+        scale = torch.ones_like(action_limit) if command_scale is None else command_scale
+        self.register_buffer("bound", bound.detach().clone().float().cpu())
+        self.register_buffer("scale", scale.detach().clone().float().cpu())
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         mean = self.net(self.normalizer(obs))[:, : self.action_dim]
-        return torch.maximum(torch.minimum(mean, self.action_limit), -self.action_limit)
+        return torch.maximum(torch.minimum(mean, self.bound), -self.bound) * self.scale
 
 
 def deterministic_actors(policy: LearnedPolicy) -> dict[str, DeterministicActor]:
-    return {robot: DeterministicActor(actor, policy.action_limit).eval()
+    return {robot: DeterministicActor(actor, policy.action_limit, policy.command_scale).eval()
             for robot, actor in zip(("leader", "follower"), policy.model.actors)}
 
 
@@ -77,7 +82,8 @@ def export_policy(checkpoint: str | Path, out_dir: str | Path, onnx: bool | None
             written[f"{robot}_onnx"] = str(onnx_path)
         meta["actors"][robot] = {"observation": policy.sources[robot], "obs_dim": obs_dim,
                                  "action": "vx, vy [m/s], wz [rad/s] in the robot's base frame",
-                                 "action_limit": policy.action_limit.tolist()}
+                                 "action_limit": policy.action_limit.tolist(),
+                                 "command_scale": None if policy.command_scale is None else policy.command_scale.tolist()}
     (out_dir / "export.json").write_text(json.dumps(meta, indent=2) + "\n")
     written["meta"] = str(out_dir / "export.json")
     return written

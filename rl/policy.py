@@ -29,8 +29,30 @@ def resolve_checkpoint(name_or_path: str | Path) -> Path:
         f"file or folder, and no shipped policy of that name (shipped: {', '.join(available) or 'none'}); check the path")
 
 
+def command_scale(action_map: str, env) -> list[float] | None:
+    """Per-axis command of a unit action under ``TrainConfig.action_map`` (None for ``clip``): for
+    ``envelope``, the trot's command envelope of ``env``'s robot model [m/s, m/s, rad/s]."""
+    if action_map == "clip":
+        return None
+    envelope = getattr(env.robot_model.params, "envelope", None) if action_map == "envelope" else None
+    if envelope is None:
+        raise ValueError(f"action_map must be 'clip', or 'envelope' on a robot model with a command envelope (robot='legged'), "
+                         f"got {action_map!r} on robot model {env.robot_model.name!r}")
+    return [float(e) for e in envelope]
+
+
+def to_commands(actions: torch.Tensor, action_limit: torch.Tensor, scale: torch.Tensor | None = None) -> torch.Tensor:
+    """Robot commands [..., 3] (vx, vy [m/s], wz [rad/s]) from policy actions [..., 3]: clipped to
+    +-action_limit (``scale`` None: ``action_map='clip'``), or clipped to [-1, 1] and multiplied by
+    ``scale`` (``action_map='envelope'``)."""
+    if scale is None:
+        return torch.maximum(torch.minimum(actions, action_limit), -action_limit)
+    return actions.clamp(-1.0, 1.0) * scale
+
+
 class LearnedPolicy:
-    """Leader and follower actors of a checkpoint; ``act`` returns their mean actions, clipped.
+    """Leader and follower actors of a checkpoint; ``act`` returns their mean actions as commands
+    (:func:`to_commands`: clipped, or clipped and scaled, as in training).
 
     Each actor reads only its own observation source (CoLF's follower: obs["follower"], which has
     no goal information). The policies are memoryless, so ``reset`` has nothing to clear.
@@ -41,6 +63,9 @@ class LearnedPolicy:
         self.model, self.cfg = ckpt.model_from_checkpoint(payload, device)
         self.sources = payload["sources"]
         self.action_limit = torch.tensor(payload["action_limit"], dtype=torch.float32, device=device)
+        scale = payload.get("command_scale")  # TrainConfig.action_map='envelope'; absent from checkpoints before it
+        #: per-axis command of a unit action, or None: actions are commands, clipped (:func:`to_commands`)
+        self.command_scale = None if scale is None else torch.tensor(scale, dtype=torch.float32, device=device)
         self.checkpoint_path = payload["path"]
         self.name = self.cfg.method
         #: training budget behind these weights: env-steps taken, at cfg.num_envs environments
@@ -55,7 +80,7 @@ class LearnedPolicy:
         leader = self.model.leader(select(obs, self.sources["leader"]))
         follower = self.model.follower(select(obs, self.sources["follower"]))
         actions = torch.stack([leader, follower], 1)
-        return torch.maximum(torch.minimum(actions, self.action_limit), -self.action_limit)
+        return to_commands(actions, self.action_limit, self.command_scale)
 
 
 def register_shipped_policies() -> list[str]:

@@ -90,7 +90,7 @@ def test_train_resume_and_export_end_to_end(tmp_path):
     meta = json.loads(open(written["meta"]).read())
     assert meta["actors"]["follower"] == {"observation": "follower", "obs_dim": 11,
                                           "action": "vx, vy [m/s], wz [rad/s] in the robot's base frame",
-                                          "action_limit": [1.0, 1.0, 1.0]}
+                                          "action_limit": [1.0, 1.0, 1.0], "command_scale": None}
 
 
 def test_eval_prints_the_metrics_as_json(tmp_path):

@@ -116,3 +116,51 @@ def test_shipped_legged_policy_evaluates_on_legs_with_the_base_policys_keys(meth
     assert set(legged) == set(base)
     assert legged["trials"] == 2 and legged["controller"] == method
     assert 0.0 <= legged["sr_065"] <= 1.0 and math.isfinite(legged["ogd_mean"]) and legged["ogd_mean"] > 0.0
+
+
+def test_to_commands_clips_or_scales():
+    """action_map (issue 21): 'clip' passes actions on clipped to the action limit (the policies before it);
+    'envelope' clips each axis to [-1, 1] and scales it by the trot's envelope."""
+    from rl.policy import to_commands
+
+    actions = torch.tensor([[2.0, -0.5, 0.25], [-3.0, 1.5, -1.0]])
+    limit, envelope = torch.ones(3), torch.tensor([0.8, 0.3, 0.8])
+    torch.testing.assert_close(to_commands(actions, limit), torch.tensor([[1.0, -0.5, 0.25], [-1.0, 1.0, -1.0]]))
+    torch.testing.assert_close(to_commands(actions, limit, envelope), torch.tensor([[0.8, -0.15, 0.2], [-0.8, 0.3, -0.8]]))
+
+
+def test_envelope_action_map_needs_the_legged_trot():
+    with pytest.raises(ValueError, match="action_map='envelope' .* needs robot='legged' with locomotion='trot', got robot='base'"):
+        TrainConfig.from_flat(action_map="envelope").validate()
+    with pytest.raises(ValueError, match="unknown action_map 'tanh'; valid choices: clip, envelope"):
+        TrainConfig.from_flat(action_map="tanh").validate()
+    TrainConfig.from_flat(action_map="envelope", robot="legged").validate()
+
+
+def test_envelope_checkpoint_commands_within_the_trots_envelope_live_and_exported(tmp_path):
+    """A run with action_map='envelope' on the legged robots saves the trot's envelope with its checkpoint;
+    the checkpoint's controller and its TorchScript export give the same commands, each axis within
+    (0.8 m/s, 0.3 m/s, 0.8 rad/s) and reaching it on far-off inputs."""
+    pytest.importorskip("mujoco")
+    env = TransportEnv(EnvConfig(num_envs=2, seed=0, robot="legged"))
+    cfg = TrainConfig.from_flat(method="colf", num_envs=2, num_steps_per_env=4, num_mini_batches=1, num_learning_epochs=1,
+                                total_steps=8, out=str(tmp_path), run_name="env", progress=False, robot="legged",
+                                action_map="envelope")
+    runner = Runner(cfg, env=env)
+    envelope = torch.tensor([0.8, 0.3, 0.8])
+    torch.testing.assert_close(runner.commands(torch.full((2, 2, 3), -5.0)), -envelope.expand(2, 2, 3))
+    runner.learn()
+    path = runner.run_dir / "checkpoints" / "final.pt"
+    policy = LearnedPolicy(path)
+    assert policy.cfg.action_map == "envelope" and policy.command_scale.tolist() == pytest.approx([0.8, 0.3, 0.8])
+    written = export_policy(path, tmp_path / "export", onnx=False)
+    leader = torch.jit.load(written["leader_torchscript"])
+    obs = env.reset()
+    g = torch.Generator().manual_seed(0)
+    noisy = {k: v + 30.0 * torch.randn(v.shape, generator=g) for k, v in obs.items()}
+    live = policy.act(env, noisy)
+    torch.testing.assert_close(leader(noisy["leader"]), live[:, 0], rtol=1e-6, atol=1e-6)
+    assert bool((live.abs() <= envelope + 1e-6).all())
+    assert live[..., 1].abs().max() == pytest.approx(0.3)  # the sideways axis hit its 0.3 m/s
+    meta = json.loads((tmp_path / "export" / "export.json").read_text())
+    assert meta["actors"]["leader"]["command_scale"] == pytest.approx([0.8, 0.3, 0.8])
