@@ -18,20 +18,19 @@ import torch
 from torch import nn
 
 from rl.networks import GaussianActor
-from rl.policy import LearnedPolicy
+from rl.policy import LearnedPolicy, command_bounds
 
 
 class DeterministicActor(nn.Module):
-    """obs [B, D] -> command [B, 3]: clamp(mean action, -bound, bound) * scale, where bound is the action limit and
-    scale 1 (``action_map='clip'``), or bound 1 and scale the checkpoint's command scale (``'envelope'``)."""
+    """obs [B, D] -> command [B, 3]: clamp(mean action, -bound, bound) * scale, the map of
+    :func:`rl.policy.to_commands` (bound and scale from :func:`rl.policy.command_bounds`)."""
 
     def __init__(self, actor: GaussianActor, action_limit: torch.Tensor, command_scale: torch.Tensor | None = None):
         super().__init__()
         self.normalizer = copy.deepcopy(actor.normalizer).cpu()
         self.net = copy.deepcopy(actor.net).cpu()
         self.action_dim = actor.action_dim
-        bound = action_limit if command_scale is None else torch.ones_like(action_limit)
-        scale = torch.ones_like(action_limit) if command_scale is None else command_scale
+        bound, scale = command_bounds(action_limit, command_scale)
         self.register_buffer("bound", bound.detach().clone().float().cpu())
         self.register_buffer("scale", scale.detach().clone().float().cpu())
 

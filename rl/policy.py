@@ -34,20 +34,26 @@ def command_scale(action_map: str, env) -> list[float] | None:
     ``envelope``, the trot's command envelope of ``env``'s robot model [m/s, m/s, rad/s]."""
     if action_map == "clip":
         return None
-    envelope = getattr(env.robot_model.params, "envelope", None) if action_map == "envelope" else None
-    if envelope is None:
+    envelope = getattr(env.robot_model.params, "envelope", None)
+    if action_map != "envelope" or envelope is None:
         raise ValueError(f"action_map must be 'clip', or 'envelope' on a robot model with a command envelope (robot='legged'), "
                          f"got {action_map!r} on robot model {env.robot_model.name!r}")
     return [float(e) for e in envelope]
 
 
-def to_commands(actions: torch.Tensor, action_limit: torch.Tensor, scale: torch.Tensor | None = None) -> torch.Tensor:
-    """Robot commands [..., 3] (vx, vy [m/s], wz [rad/s]) from policy actions [..., 3]: clipped to
-    +-action_limit (``scale`` None: ``action_map='clip'``), or clipped to [-1, 1] and multiplied by
-    ``scale`` (``action_map='envelope'``)."""
+def command_bounds(action_limit: torch.Tensor, scale: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
+    """(bound, factor) [3] of the map command = clamp(action, -bound, bound) * factor: the action limit and 1
+    (``scale`` None: ``action_map='clip'``), or 1 and ``scale`` (``action_map='envelope'``)."""
     if scale is None:
-        return torch.maximum(torch.minimum(actions, action_limit), -action_limit)
-    return actions.clamp(-1.0, 1.0) * scale
+        return action_limit, torch.ones_like(action_limit)
+    return torch.ones_like(scale), scale
+
+
+def to_commands(actions: torch.Tensor, action_limit: torch.Tensor, scale: torch.Tensor | None = None) -> torch.Tensor:
+    """Robot commands [..., 3] (vx, vy [m/s], wz [rad/s]) from policy actions [..., 3] (:func:`command_bounds`):
+    clipped to +-action_limit (``scale`` None), or clipped to [-1, 1] and multiplied by ``scale``."""
+    bound, factor = command_bounds(action_limit, scale)
+    return torch.maximum(torch.minimum(actions, bound), -bound) * factor
 
 
 class LearnedPolicy:

@@ -165,8 +165,8 @@ class Runner:
         if self.env.num_envs != cfg.num_envs:
             raise ValueError(f"environment has {self.env.num_envs} envs, config says {cfg.num_envs}")
         #: per-axis command of a unit action (TrainConfig.action_map='envelope'), or None: actions clipped to the limit
-        self.command_scale = command_scale(cfg.action_map, self.env)
-        self._command_scale = None if self.command_scale is None else torch.tensor(self.command_scale, device=self.device)
+        scale = command_scale(cfg.action_map, self.env)
+        self.command_scale = None if scale is None else torch.tensor(scale, device=self.device)
         self.sources = {"leader": self.spec.leader_obs, "follower": self.spec.follower_obs,
                         "critic": self.spec.critic_obs}
         self.input_dims = {role: source_dim(self.env.obs_dims, src) for role, src in self.sources.items()}
@@ -191,8 +191,8 @@ class Runner:
         rng = {"torch": torch.get_rng_state(), "generator": self.generator.get_state()}
         return {"format_version": ckpt.FORMAT_VERSION, "config": self.cfg.to_dict(), "method": self.cfg.method,
                 "ce_coef": self.ce_coef, "input_dims": self.input_dims, "sources": self.sources,
-                "action_limit": self.env.action_limit.detach().cpu().tolist(), "command_scale": self.command_scale,
-                "dt": float(self.env.dt),
+                "action_limit": self.env.action_limit.detach().cpu().tolist(),
+                "command_scale": None if self.command_scale is None else self.command_scale.tolist(), "dt": float(self.env.dt),
                 "iteration": self.iteration, "env_steps": self.env_steps, "world_size": self.group.world_size,
                 "model": self.model.state_dict(), "optimizer": self.algorithm.optimizer.state_dict(),
                 "learning_rate": self.algorithm.learning_rate, "rng": rng,
@@ -313,9 +313,9 @@ class Runner:
     def commands(self, actions: torch.Tensor) -> torch.Tensor:
         """The robots' commands for sampled actions [N, 2, 3] (``TrainConfig.action_map``); with ``clip`` the
         actions themselves, which the environment clips to its action limit."""
-        if self._command_scale is None:
+        if self.command_scale is None:
             return actions
-        return to_commands(actions, self.env.action_limit, self._command_scale)
+        return to_commands(actions, self.env.action_limit, self.command_scale)
 
     def _bootstrap_values(self, timeout: torch.Tensor, final_critic: torch.Tensor) -> torch.Tensor:
         """V(final observation) [N] where an episode timed out, 0 elsewhere.
