@@ -10,7 +10,9 @@ Per robot i, in its own base frame (x forward, y left, yaw only for planar vecto
 |        |      | other robot's relative planar position (2) and relative yaw (1)                  | rad         |
 
 Groups: ``leader`` = [o_obj, o_goal, o_rest] of robot 0 (13); ``follower`` = [o_obj, o_rest] of
-robot 1 (11, no goal information); ``symmetric`` [N, 2, 13] = [o_obj, o_goal, o_rest] per robot;
+robot 1 (11, no goal information); ``follower_motion`` (13) = ``follower`` then the object's planar
+velocity (vx, vy) [m/s] in robot 1's base frame (the box's motion, still no goal information; the
+follower of the ``colf_motion`` method); ``symmetric`` [N, 2, 13] = [o_obj, o_goal, o_rest] per robot;
 ``critic`` (20) = world-frame global state: per robot x, y, cos(yaw), sin(yaw) (8), per robot
 vx, vy, wz (6), object x, y, cos(yaw), sin(yaw) (4), leader's goal x, y (2); ``critic_aac`` (23) =
 critic plus object vx, vy [m/s] and wz [rad/s].
@@ -27,10 +29,14 @@ import functools
 import torch
 import warp as wp
 
-OBS_DIMS = {"leader": 13, "follower": 11, "symmetric": 13, "critic": 20, "critic_aac": 23}
-GROUP_SHAPES = {"symmetric": (2, 13), "follower": (11,), "critic": (20,), "critic_aac": (23,)}
-"""Per-environment shapes of the groups that :func:`observe_envs` writes (``leader`` is a view of
-``symmetric``)."""
+OBS_DIMS = {"leader": 13, "follower": 11, "follower_motion": 13, "symmetric": 13, "critic": 20, "critic_aac": 23}
+GROUP_SHAPES = {"symmetric": (2, 13), "follower": (11,), "follower_motion": (13,), "critic": (20,), "critic_aac": (23,)}
+"""Per-environment shapes of the groups that :func:`observe_envs` writes, in its argument order (``leader``
+is a view of ``symmetric``)."""
+EXTENDS = {"follower_motion": "follower"}
+"""Groups whose first entries are another group's, in the same order: ``EXTENDS[a] = b`` means
+``obs[a][:, :OBS_DIMS[b]] == obs[b]``. A network trained on b can start one on a with the extra inputs'
+weights at zero (:func:`rl.checkpoint.widen_inputs`)."""
 
 BOX, ROBOT0, LANDMARK0 = 0, 1, 3
 """Body slots within a world: box, robot 0, robot 1, then the landmarks."""
@@ -99,6 +105,20 @@ def write_critic_pair(critic: wp.array2d[wp.float32], critic_aac: wp.array2d[wp.
     critic_aac[env, k] = value
 
 
+@wp.func
+def write_follower_row(out: wp.array2d[wp.float32], env: int, o_obj: wp.vec2, v_base: wp.vec3, g_base: wp.vec3,
+                       other_rel: wp.vec2, other_yaw: float):
+    """The follower's 11 entries [o_obj, o_rest] into row ``env`` of ``out`` (follower or follower_motion)."""
+    out[env, 0] = o_obj[0]
+    out[env, 1] = o_obj[1]
+    for k in range(3):
+        out[env, 2 + k] = v_base[k]
+        out[env, 5 + k] = g_base[k]
+    out[env, 8] = other_rel[0]
+    out[env, 9] = other_rel[1]
+    out[env, 10] = other_yaw
+
+
 @wp.kernel
 def observe_envs(
     body_q: wp.array2d[wp.transform],
@@ -107,6 +127,7 @@ def observe_envs(
     goal_index: wp.array2d[wp.int64],
     symmetric: wp.array3d[wp.float32],
     follower: wp.array2d[wp.float32],
+    follower_motion: wp.array2d[wp.float32],
     critic: wp.array2d[wp.float32],
     critic_aac: wp.array2d[wp.float32],
 ):
@@ -114,7 +135,7 @@ def observe_envs(
 
     body_q [N, B] poses, body_qd [N, B] (linear [m/s], angular [rad/s]) world-frame velocities,
     goal_pos [N, G] landmark positions [m], goal_index [N, 2] the landmark each robot refers to.
-    Outputs: symmetric [N, 2, 13], follower [N, 11], critic [N, 20], critic_aac [N, 23]. Robot i's
+    Outputs: symmetric [N, 2, 13], follower [N, 11], follower_motion [N, 13], critic [N, 20], critic_aac [N, 23]. Robot i's
     thread writes its own entries; robot 0's also writes the object's and the goal's. Every value
     is written from registers (no read-back of the outputs): at 65,536 environments one thread
     per environment left most of the GPU idle behind 80 strided stores each.
@@ -143,15 +164,12 @@ def observe_envs(
     symmetric[env, i, 10] = other_rel[0]
     symmetric[env, i, 11] = other_rel[1]
     symmetric[env, i, 12] = other_yaw
-    if i == 1:  # the follower's group leaves out o_goal
-        follower[env, 0] = o_obj[0]
-        follower[env, 1] = o_obj[1]
-        for k in range(3):
-            follower[env, 2 + k] = v_base[k]
-            follower[env, 5 + k] = g_base[k]
-        follower[env, 8] = other_rel[0]
-        follower[env, 9] = other_rel[1]
-        follower[env, 10] = other_yaw
+    if i == 1:  # the follower's groups leave out o_goal
+        write_follower_row(follower, env, o_obj, v_base, g_base, other_rel, other_yaw)
+        write_follower_row(follower_motion, env, o_obj, v_base, g_base, other_rel, other_yaw)
+        box_v = to_frame(planar(wp.spatial_top(body_qd[env, BOX])), yaw)
+        follower_motion[env, 11] = box_v[0]
+        follower_motion[env, 12] = box_v[1]
     # critic: per robot x, y, cos(yaw), sin(yaw), then per robot vx, vy, wz
     write_critic_pair(critic, critic_aac, env, 4 * i + 0, xy[0])
     write_critic_pair(critic, critic_aac, env, 4 * i + 1, xy[1])
@@ -179,5 +197,5 @@ def observe_envs(
 def groups_from_buffers(buffers: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """The observation dict (module table) from the tensors :func:`observe_envs` wrote."""
     b = buffers
-    return {"leader": b["symmetric"][:, 0], "follower": b["follower"], "symmetric": b["symmetric"], "critic": b["critic"],
-            "critic_aac": b["critic_aac"]}
+    return {"leader": b["symmetric"][:, 0], "follower": b["follower"], "follower_motion": b["follower_motion"],
+            "symmetric": b["symmetric"], "critic": b["critic"], "critic_aac": b["critic_aac"]}

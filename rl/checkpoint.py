@@ -205,6 +205,36 @@ def _mismatch(error: BaseException) -> str:
     return (lines[0][:200] + (f" and {len(lines) - 1} more" if len(lines) > 1 else "")) if lines else type(error).__name__
 
 
+def widen_inputs(payload: dict, sources: dict[str, str], input_dims: dict[str, int]) -> dict:
+    """The weights of checkpoint ``payload`` for a network whose inputs are ``sources`` / ``input_dims``
+    ({leader, follower, critic}), where each source is the checkpoint's own or one that extends it
+    (:data:`physics.observations.EXTENDS`, e.g. ``follower_motion`` extends ``follower``).
+
+    A widened role's first layer gets zero weights for the extra inputs, and its observation
+    normaliser mean 0 and variance 1 for them, so the network computes what the checkpoint's did until
+    training moves those weights. Raises ``ValueError`` (one line) for any other difference.
+    """
+    from physics.observations import EXTENDS
+
+    theirs_sources, theirs_dims = payload.get("sources", {}), payload.get("input_dims", {})
+    state = dict(payload["model"])
+    for role in ("leader", "follower", "critic"):
+        ours, theirs = sources[role], theirs_sources.get(role)
+        if ours == theirs and input_dims[role] == theirs_dims.get(role):
+            continue
+        if theirs is None or EXTENDS.get(ours.split(":")[0]) != theirs or ":" in ours:
+            raise ValueError(f"init_from checkpoint {payload.get('path', '?')} has {role} observations {theirs!r} "
+                             f"({theirs_dims.get(role)} inputs), this run {ours!r} ({input_dims[role]}); a fine-tune may only "
+                             f"add inputs to a group it extends ({', '.join(f'{a} extends {b}' for a, b in EXTENDS.items())})")
+        extra = input_dims[role] - int(theirs_dims[role])
+        weight = state[f"{role}.net.0.weight"]
+        state[f"{role}.net.0.weight"] = torch.cat([weight, weight.new_zeros(weight.shape[0], extra)], 1)
+        for name, fill in (("mean", 0.0), ("var", 1.0)):
+            key = f"{role}.normalizer.{name}"
+            state[key] = torch.cat([state[key], state[key].new_full((extra,), fill)])
+    return state
+
+
 def config_from_checkpoint(payload: dict) -> TrainConfig:
     try:
         cfg = TrainConfig.from_dict(payload["config"])

@@ -56,7 +56,8 @@ class TrainConfig:
 
     # --- run ---------------------------------------------------------------------------------
     method: str = "colf"
-    """Learning method: mappo, mappo_aac, colf, colf_no_aac or colf_no_ce (see rl/methods.py)."""
+    """Learning method: mappo, mappo_aac, colf, colf_no_aac, colf_no_ce (the paper's) or colf_motion (CoLF whose
+    follower also sees the box's velocity; see rl/methods.py)."""
     seed: int = 0
     """Seed of the environment, the network initialisation and the sampling."""
     device: str = "cpu"
@@ -114,7 +115,7 @@ class TrainConfig:
     max_grad_norm: float = 1.0
     """Gradient-norm clip, applied separately to leader, follower and critic parameters."""
     ce_coef: float = -1.0
-    """CoLF lambda, weight of the follower's cross-entropy loss L_CE; negative: the method's default (0.03 for colf and colf_no_aac, 0 otherwise)."""
+    """CoLF lambda, weight of the follower's cross-entropy loss L_CE; negative: the method's default (0.03 for colf, colf_no_aac and colf_motion, 0 otherwise)."""
     value_norm_beta: float = 0.99
     """Per-iteration decay of the running mean/std used to normalise the critic's value target."""
     obs_norm: bool = True
@@ -142,7 +143,8 @@ class TrainConfig:
     init_from: str = ""
     """Checkpoint, run folder or shipped policy name whose network weights (and observation
     statistics) start this new run: fine-tuning, e.g. a policy trained on robot=base continued on
-    robot=legged. Same method and network required; optimiser, iteration and env-steps start fresh."""
+    robot=legged. Same method and network required, except that a colf checkpoint may start colf_motion (the
+    follower's extra inputs start at zero weight); optimiser, iteration and env-steps start fresh."""
     init_from_std: float = 0.0
     """With init_from: set every actor's exploration standard deviation to this value [m/s or
     rad/s] instead of the checkpoint's (its follower's leader-prediction std is kept); 0: keep the checkpoint's."""

@@ -1,4 +1,4 @@
-"""The five learning methods of the CoLF paper, as configuration of one trainer.
+"""The five learning methods of the CoLF paper, and one variant of CoLF, as configuration of one trainer.
 
 A method fixes what each actor and the centralised critic observe, and the weight of the
 follower's cross-entropy loss. Observation sources name an observation group of
@@ -43,7 +43,11 @@ METHODS: dict[str, MethodSpec] = {
                               "as colf, critic without object velocity"),
     "colf_no_ce": MethodSpec("colf_no_ce", "leader", "follower", "critic_aac", 0.0,
                              "as colf without the cross-entropy loss (lambda = 0)"),
+    "colf_motion": MethodSpec("colf_motion", "leader", "follower_motion", "critic_aac", COLF_CE_COEF,
+                              "as colf, the follower also sees the box's planar velocity in its frame (not in the paper; "
+                              "still no goal)"),
 }
+
 
 
 def get_method(name: str) -> MethodSpec:

@@ -214,17 +214,20 @@ class Runner:
 
         path = resolve_checkpoint(source)
         payload = ckpt.load(path, device="cpu")
-        if payload.get("method") != self.cfg.method:
-            raise ValueError(f"init_from must be a checkpoint of the run's method {self.cfg.method!r}, got a {payload.get('method')!r} "
-                             f"checkpoint ({path}); use --method {payload.get('method')} or another checkpoint")
+        method = payload.get("method")
+        widened = method != self.cfg.method and payload.get("sources", {}).get("follower") != self.sources["follower"]
+        if method != self.cfg.method and not (widened and payload.get("ce_coef", 0) == self.ce_coef):
+            raise ValueError(f"init_from must be a checkpoint of the run's method {self.cfg.method!r}, got a {method!r} "
+                             f"checkpoint ({path}); use --method {method} or another checkpoint")
         theirs, ours = list(payload.get("config", {}).get("hidden_dims", [])), list(self.cfg.hidden_dims)
         if theirs and theirs != ours:  # before the weights: load_weights would blame the file
             raise ValueError(f"init_from checkpoint {path} has hidden layers {theirs}, this run {ours}; fine-tuning keeps the "
                              f"network: give --hidden-dims {','.join(map(str, theirs))}")
-        if payload.get("input_dims") != self.input_dims:
+        if not widened and payload.get("input_dims") != self.input_dims:
             raise ValueError(f"init_from checkpoint {path} has observation sizes {payload.get('input_dims')}, this run "
                              f"{self.input_dims}; fine-tune on an environment with the same observation groups")
-        ckpt.load_weights(self.model, payload["model"], payload)
+        ckpt.load_weights(self.model, ckpt.widen_inputs(payload, self.sources, self.input_dims) if widened else payload["model"],
+                          payload)
         if self._refit_obs_stats(payload):
             self.model.restart_normalizer_counts()
         if self.cfg.init_from_std > 0:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import torch
 
-OBS_DIMS = {"leader": 13, "follower": 11, "symmetric": 13, "critic": 12, "critic_aac": 15}
+OBS_DIMS = {"leader": 13, "follower": 11, "follower_motion": 13, "symmetric": 13, "critic": 12, "critic_aac": 15}
 
 
 class PointTransportEnv:
@@ -67,7 +67,8 @@ class PointTransportEnv:
                                         torch.zeros(n, 1, device=self.device)], -1))
         symmetric = torch.stack(per_robot, 1)
         critic = torch.cat([self.robot_pos.flatten(1), self.robot_vel.flatten(1), self.box_pos, self.goal], -1)
-        obs = {"leader": symmetric[:, 0], "follower": torch.cat([symmetric[:, 1, :2], symmetric[:, 1, 4:]], -1),
+        follower = torch.cat([symmetric[:, 1, :2], symmetric[:, 1, 4:]], -1)
+        obs = {"leader": symmetric[:, 0], "follower": follower, "follower_motion": torch.cat([follower, self.box_vel], -1),
                "symmetric": symmetric, "critic": critic,
                "critic_aac": torch.cat([critic, self.box_vel, torch.zeros(n, 1, device=self.device)], -1)}
         if self.nan_group is not None and self.step_count == self.nan_at_step:

@@ -31,6 +31,25 @@ def test_the_follower_searches_for_the_goal_exactly_where_its_policy_takes_one()
     assert follower_observes_goal(Recorder()) is False  # declares nothing: the object only, as before
 
 
+def test_perception_refuses_a_follower_that_reads_the_box_velocity():
+    """colf_motion's follower reads follower_motion, whose last two entries are the box's velocity:
+    perception estimates positions only, so the wrapper refuses it and replace_targets never passes
+    that group's ground truth on."""
+    from types import SimpleNamespace
+
+    from colf_mb.perception.pipeline import replace_targets
+
+    motion = SimpleNamespace(name="colf_motion", sources={"leader": "leader", "follower": "follower_motion", "critic": "critic_aac"})
+    with pytest.raises(ValueError, match="got a policy reading 'follower_motion' .the box's velocity., which perception does not "
+                                         "estimate; evaluate colf_motion on ground truth .perception oracle."):
+        PerceivingController(motion)
+    env = TransportEnv(EnvConfig(num_envs=2))
+    obs = env.reset()
+    o_obj, o_goal = truth_in_robot_frame(env)
+    swapped = replace_targets(obs, o_obj + 0.5, o_goal)
+    assert "follower_motion" not in swapped and torch.allclose(swapped["follower"][:, :2], o_obj[:, 1] + 0.5)
+
+
 def test_a_perceiving_mappo_follower_acquires_the_goal_within_the_same_search_time_as_the_leader(grounder):
     """one_goal, both robots facing 1.6 rad to the left of the landmark (mirror-image positions):
     each turns at 0.8 rad/s until it has seen everything its policy takes. The MAPPO follower takes

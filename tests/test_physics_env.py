@@ -41,6 +41,21 @@ def test_follower_group_carries_no_goal_information():
     assert not torch.allclose(a["leader"], b["leader"])
 
 
+def test_follower_motion_is_the_follower_group_then_the_box_velocity_in_its_frame():
+    env = make_env()
+    robots = [[0.0, 0.0, 0.2], [1.0, 2.0, math.pi / 2]]  # the follower faces world +y
+    place(env, [1.0, 1.0, 0.0], robots, goal=[[3.0, -2.0]])
+    env.body_qd[0, 0, 0:3] = torch.tensor([0.3, -0.2, 0.0])  # the box slides at (0.3, -0.2) m/s in the world
+    obs = env.observe()
+    motion = obs["follower_motion"][0]
+    assert torch.equal(motion[:11], obs["follower"][0])
+    # world (0.3, -0.2) in a frame of heading +90 deg: x_robot = world y, y_robot = -world x
+    assert torch.allclose(motion[11:13], torch.tensor([-0.2, -0.3]), atol=1e-6)
+    moved = place(env, [1.0, 1.0, 0.0], robots, goal=[[-4.0, 5.0]])  # at rest, another goal
+    assert torch.allclose(moved["follower_motion"][0, 11:13], torch.zeros(2), atol=1e-6)
+    assert torch.equal(moved["follower_motion"][0, :11], obs["follower"][0])  # no goal information either
+
+
 @pytest.mark.parametrize("weights", [None, (3.0, 1.5)])
 def test_rewards_equal_the_formulas(weights):
     from physics.rewards import ROBOT_WEIGHTS

@@ -60,7 +60,7 @@ def test_unknown_option_and_bad_values_are_errors():
     result = cli.invoke(app, ["train", "--learning-rat", "1e-3"])
     assert result.exit_code == 2 and "No such option" in result.output
     result = cli.invoke(app, ["train", "--method", "ppo"], env={"COLUMNS": "200"})
-    assert result.exit_code == 2 and "valid choices: colf, colf_no_aac, colf_no_ce, mappo, mappo_aac" in result.output
+    assert result.exit_code == 2 and "valid choices: colf, colf_motion, colf_no_aac, colf_no_ce, mappo, mappo_aac" in result.output
     result = cli.invoke(app, ["train", "--hidden-dims", "64,x"], env={"COLUMNS": "200"})
     assert result.exit_code == 2 and "comma-separated integers" in result.output
 

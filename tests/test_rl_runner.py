@@ -125,7 +125,7 @@ def test_nan_loss_stops_training_naming_the_loss(tmp_path):
 
 
 def test_bad_config_is_refused_with_choices():
-    with pytest.raises(ValueError, match="valid choices: colf, colf_no_aac, colf_no_ce, mappo, mappo_aac"):
+    with pytest.raises(ValueError, match="valid choices: colf, colf_motion, colf_no_aac, colf_no_ce, mappo, mappo_aac"):
         TrainConfig(method="ppo").validate()
     with pytest.raises(ValueError, match="divisible"):
         TrainConfig.from_flat(num_envs=5, num_steps_per_env=3, num_mini_batches=4).validate()
@@ -195,3 +195,39 @@ def test_init_from_starts_a_new_run_from_a_checkpoints_weights(tmp_path):
         Runner(_cfg(tmp_path, iterations=1, run_name="other", method="mappo", init_from=str(source)), env=PointTransportEnv(NUM_ENVS))
     with pytest.raises(ValueError, match=r"has hidden layers \[32, 32\], this run \[16, 16\]; fine-tuning keeps the network: give --hidden-dims 32,32"):
         Runner(_cfg(tmp_path, iterations=1, run_name="narrow", hidden_dims=(16, 16), init_from=str(source)), env=PointTransportEnv(NUM_ENVS))
+
+
+def test_colf_checkpoint_starts_colf_motion_with_the_box_velocity_at_zero_weight(tmp_path):
+    """colf_motion (issue 21): its follower reads follower_motion = [follower, box vx, vy]. Started
+    from a colf checkpoint, the follower's extra inputs get zero weights and unit statistics, so each
+    actor's output equals the checkpoint's for any box velocity; other methods are refused."""
+    from rl.checkpoint import model_from_checkpoint
+
+    first = Runner(_cfg(tmp_path, iterations=1), env=PointTransportEnv(NUM_ENVS))
+    first.learn()
+    source = tmp_path / "run" / "checkpoints" / "final.pt"
+    motion = Runner(_cfg(tmp_path, iterations=1, run_name="motion", method="colf_motion", init_from=str(source)),
+                    env=PointTransportEnv(NUM_ENVS))
+    assert motion.input_dims["follower"] == 13 and motion.sources["follower"] == "follower_motion"
+    colf, _ = model_from_checkpoint(ckpt.load(source))
+    obs = PointTransportEnv(NUM_ENVS, seed=3).reset()
+    box_v = torch.tensor([[0.4, -0.3]]).expand(NUM_ENVS, 2)
+    with torch.no_grad():
+        a_motion, aux_motion = motion.model.follower.heads(torch.cat([obs["follower"], box_v], -1))
+        a_colf, aux_colf = colf.follower.heads(obs["follower"])
+    assert torch.allclose(a_motion, a_colf, atol=1e-6) and torch.allclose(aux_motion, aux_colf, atol=1e-6)
+    assert torch.equal(motion.model.follower.net[0].weight[:, 11:], torch.zeros(32, 2))
+    assert torch.equal(motion.model.follower.normalizer.var[11:], torch.ones(2))
+    motion.learn()
+    assert motion.iteration == 1 and ckpt.load(motion.run_dir)["input_dims"]["follower"] == 13
+    with pytest.raises(ValueError, match="init_from must be a checkpoint of the run's method 'colf_motion', got a 'colf_no_ce'"):
+        no_ce = Runner(_cfg(tmp_path, iterations=1, run_name="no_ce", method="colf_no_ce"), env=PointTransportEnv(NUM_ENVS))
+        no_ce.save(final=True)
+        Runner(_cfg(tmp_path, iterations=1, run_name="m2", method="colf_motion", init_from=str(no_ce.run_dir / "checkpoints" / "final.pt")),
+               env=PointTransportEnv(NUM_ENVS))
+    no_aac = Runner(_cfg(tmp_path, iterations=1, run_name="no_aac", method="colf_no_aac"), env=PointTransportEnv(NUM_ENVS))
+    no_aac.save(final=True)
+    with pytest.raises(ValueError, match=r"has critic observations 'critic' \(12 inputs\), this run 'critic_aac' \(15\); a fine-tune "
+                                         r"may only add inputs to a group it extends \(follower_motion extends follower\)"):
+        Runner(_cfg(tmp_path, iterations=1, run_name="m3", method="colf_motion", init_from=str(no_aac.run_dir / "checkpoints" / "final.pt")),
+               env=PointTransportEnv(NUM_ENVS))

@@ -179,6 +179,11 @@ class Perception:
         return out
 
 
+UNPERCEIVED = ("follower_motion",)
+"""Observation groups that :func:`replace_targets` leaves out: they hold the box's velocity, which
+perception does not estimate (their ground truth must not reach a perceiving policy)."""
+
+
 def replace_targets(obs: dict[str, torch.Tensor], o_obj: torch.Tensor, o_goal: torch.Tensor) -> dict[str, torch.Tensor]:
     """Observation dict with o_obj [N, 2, 2] and o_goal [N, 2, 2] (robot frames) swapped in:
     ``symmetric`` [..., 0:2] and [..., 2:4], ``leader`` (robot 0's row), ``follower`` [:, 0:2]."""
@@ -187,7 +192,8 @@ def replace_targets(obs: dict[str, torch.Tensor], o_obj: torch.Tensor, o_goal: t
     sym[..., 2:4] = o_goal
     follower = obs["follower"].clone()
     follower[:, 0:2] = o_obj[:, 1]
-    return {**obs, "symmetric": sym, "leader": sym[:, 0].clone(), "follower": follower}
+    kept = {k: v for k, v in obs.items() if k not in UNPERCEIVED}  # what perception cannot estimate is not passed on
+    return {**kept, "symmetric": sym, "leader": sym[:, 0].clone(), "follower": follower}
 
 
 def truth_in_robot_frame(env) -> tuple[torch.Tensor, torch.Tensor]:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import torch
 
-from colf_mb.perception.pipeline import Perception, PerceptionConfig
+from colf_mb.perception.pipeline import UNPERCEIVED, Perception, PerceptionConfig
 
 GOAL_SOURCES = ("symmetric", "leader")
 """Observation groups that hold o_goal (:mod:`physics.observations`); ``follower`` does not."""
@@ -39,6 +39,12 @@ def follower_observes_goal(controller) -> bool:
 
 class PerceivingController:
     def __init__(self, controller, cfg: PerceptionConfig | None = None, grounder=None):
+        sources = getattr(controller, "sources", None)
+        unperceived = [s for s in (sources.values() if isinstance(sources, dict) else ()) if str(s).split(":")[0] in UNPERCEIVED]
+        if unperceived:
+            raise ValueError(f"perception must feed every observation the controller reads, got a policy reading "
+                             f"{unperceived[0]!r} (the box's velocity), which perception does not estimate; evaluate "
+                             f"{getattr(controller, 'name', 'it')} on ground truth (perception oracle)")
         self.controller, self.cfg, self._grounder = controller, cfg or PerceptionConfig(), grounder
         self.perception: Perception | None = None
         self.name = f"{getattr(controller, 'name', type(controller).__name__)}+{self.cfg.grounder}"
