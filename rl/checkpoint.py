@@ -212,7 +212,10 @@ def widen_inputs(payload: dict, sources: dict[str, str], input_dims: dict[str, i
 
     A widened role's first layer gets zero weights for the extra inputs, and its observation
     normaliser mean 0 and variance 1 for them, so the network computes what the checkpoint's did until
-    training moves those weights. Raises ``ValueError`` (one line) for any other difference.
+    training moves those weights. The normaliser's sample count is one for all inputs: with the
+    statistics refit (``init_from_obs_stats``) the first rollout sets the new inputs' too; kept, they fold
+    on behind the checkpoint's count, so the new inputs stay close to their raw units (m/s for the box's
+    velocity). Raises ``ValueError`` (one line) for any other difference.
     """
     from physics.observations import EXTENDS
 

@@ -1,0 +1,42 @@
+"""Issue 21: colf_motion (CoLF whose follower also sees the box's planar velocity) against plain CoLF on legs, the
+same recipe and budget: colf_motion seeds 0-2 and colf seeds 3-5 (this folder, one batch on one card), colf seeds 0-2
+(../legged_train_gpu_2026-12-24_h200, the refit batch). Each run's pick on the selection set (every 100th checkpoint,
+one goal, free contact, 50 trials, seed 200), evaluated on the report sets (100 trials each, seeds 100-102).
+Run from this folder: python3 make_table.py."""
+import json
+import statistics as st
+from pathlib import Path
+
+here = Path(__file__).parent
+base_dir = here.parent / "legged_train_gpu_2026-12-24_h200"
+keys = ("sr_065", "sr_075", "ogd_mean", "fallen", "robots_collided")
+
+
+def rows_here():
+    for run, r in json.loads((here / "selection.json").read_text())["runs"].items():
+        yield run.rsplit("_seed", 1)[0] + " (this batch)", run, r["best"][0], r["report"]["iteration"], r["report"]["per_seed"]
+
+
+def rows_base():
+    for run, r in json.loads((base_dir / "selection.json").read_text())["runs"].items():
+        if not run.startswith("colf_"):
+            continue
+        it = r["best"][0]["iteration"]
+        per_seed = [json.loads((base_dir / "evals100" / f"{run}_it{it}_s{s}.json").read_text()) for s in (100, 101, 102)]
+        yield "colf (refit batch, 00:34)", run, r["best"][0], it, per_seed
+
+
+print("| arm | run | pick: iteration (env-steps) | selection SR<0.75 | SR<0.65 | SR<0.75 | OGD [m] | falls | robot collisions | SR<0.75 per seed 100 / 101 / 102 |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+summary = {}
+for arm, run, best, it, per_seed in sorted([*rows_base(), *rows_here()]):
+    mean = {k: st.mean(p[k] for p in per_seed) for k in keys}
+    summary.setdefault(arm, []).append((mean["sr_075"], mean["fallen"]))
+    print(f"| {arm} | {run} | {it} ({it * 6144 / 1e6:.2f} M) | {best['sr_075']:.2f} | {mean['sr_065']:.2f} | {mean['sr_075']:.2f} | "
+          f"{mean['ogd_mean']:.2f} | {mean['fallen']:.2f} | {mean['robots_collided']:.2f} | "
+          f"{' / '.join(format(p['sr_075'], '.2f') for p in per_seed)} |")
+print()
+colf = summary["colf (refit batch, 00:34)"] + summary["colf (this batch)"]
+for arm, v in [*sorted(summary.items()), ("colf, all six seeds", colf)]:
+    srs, falls = zip(*v)
+    print(f"{arm}: SR<0.75 {st.mean(srs):.2f} +- {st.stdev(srs):.2f} over {len(srs)} seeds, falls {st.mean(falls):.2f}")
