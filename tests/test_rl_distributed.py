@@ -30,10 +30,13 @@ ROLLOUT_FIELDS = ("actions", "log_probs", "values", "values_normalized", "advant
 
 
 def _cfg(out, num_envs, **kw):
-    # one minibatch per epoch: the union of the ranks' minibatches is the one-rank minibatch
+    # one minibatch per epoch: the union of the ranks' minibatches is the one-rank minibatch. float32: the test
+    # compares the all-reduce with one rank's update; update_precision auto is bfloat16 on CPUs with bfloat16
+    # matrix units (AMX, AVX-512-BF16), whose matmuls round a half-batch and the whole batch differently
+    # (1.2e-3 apart on an AMD EPYC with AVX-512-BF16, 2026-12-24)
     base = dict(method="colf", num_envs=num_envs, num_steps_per_env=STEPS, num_mini_batches=1, num_learning_epochs=4,
                 total_steps=num_envs * STEPS, out=str(out), run_name="run", progress=False, hidden_dims=(32, 32),
-                seed=3, torch_threads=1)
+                seed=3, torch_threads=1, update_precision="float32")
     base.update(kw)
     return TrainConfig.from_flat(**base)
 
