@@ -194,6 +194,7 @@ class Runner:
                 "action_limit": self.env.action_limit.detach().cpu().tolist(),
                 "command_scale": None if self.command_scale is None else self.command_scale.tolist(), "dt": float(self.env.dt),
                 "iteration": self.iteration, "env_steps": self.env_steps, "world_size": self.group.world_size,
+                "update_precision": self.algorithm.update_precision,
                 "model": self.model.state_dict(), "optimizer": self.algorithm.optimizer.state_dict(),
                 "learning_rate": self.algorithm.learning_rate, "rng": rng,
                 "rank_rng": self.group.gather_object(rng)}

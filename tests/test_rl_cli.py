@@ -73,7 +73,12 @@ def test_train_resume_and_export_end_to_end(tmp_path):
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output.strip().splitlines()[-1])
     assert summary["env_steps"] == 32 and summary["iteration"] == 2
+    from rl.config import resolve_update_precision
+
+    resolved = resolve_update_precision("auto", "cpu")  # bfloat16 or float32, by this machine's processor
+    assert summary["update_precision"] == resolved and f"; PPO update in {resolved})" in result.output
     run_dir = tmp_path / "cli"
+    assert ckpt.load(run_dir)["update_precision"] == resolved
     assert json.loads((run_dir / "config.json").read_text())["method"] == "colf_no_ce"
     assert list(run_dir.glob("events.out.tfevents.*"))
 

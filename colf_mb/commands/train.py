@@ -85,14 +85,15 @@ def train(ctx: typer.Context, **options) -> None:
     try:
         if main:
             typer.echo(f"run folder: {runner.run_dir}  (iteration {runner.iteration}, {runner.env_steps} env-steps so far"
-                       + (f", {runner.group.world_size} ranks)" if runner.group.world_size > 1 else ")"))
+                       + (f", {runner.group.world_size} ranks" if runner.group.world_size > 1 else "")
+                       + f"; PPO update in {runner.algorithm.update_precision})")
         logged = runner.learn()
     finally:
         runner.group.close()
     if main:
         typer.echo(dumps({"final_checkpoint": str(runner.run_dir / "checkpoints" / "final.pt"),
                           "env_steps": runner.env_steps, "iteration": runner.iteration,
-                          "world_size": runner.group.world_size,
+                          "world_size": runner.group.world_size, "update_precision": runner.algorithm.update_precision,
                           "steps_per_s": logged.get("perf/steps_per_s"),
                           "r_obj_per_step": logged.get("step/r_obj")}))
 
