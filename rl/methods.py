@@ -49,7 +49,6 @@ METHODS: dict[str, MethodSpec] = {
 }
 
 
-
 def get_method(name: str) -> MethodSpec:
     try:
         return METHODS[name]

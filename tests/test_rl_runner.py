@@ -220,9 +220,9 @@ def test_colf_checkpoint_starts_colf_motion_with_the_box_velocity_at_zero_weight
     assert torch.equal(motion.model.follower.normalizer.var[11:], torch.ones(2))
     motion.learn()
     assert motion.iteration == 1 and ckpt.load(motion.run_dir)["input_dims"]["follower"] == 13
+    no_ce = Runner(_cfg(tmp_path, iterations=1, run_name="no_ce", method="colf_no_ce"), env=PointTransportEnv(NUM_ENVS))
+    no_ce.save(final=True)
     with pytest.raises(ValueError, match="init_from must be a checkpoint of the run's method 'colf_motion', got a 'colf_no_ce'"):
-        no_ce = Runner(_cfg(tmp_path, iterations=1, run_name="no_ce", method="colf_no_ce"), env=PointTransportEnv(NUM_ENVS))
-        no_ce.save(final=True)
         Runner(_cfg(tmp_path, iterations=1, run_name="m2", method="colf_motion", init_from=str(no_ce.run_dir / "checkpoints" / "final.pt")),
                env=PointTransportEnv(NUM_ENVS))
     no_aac = Runner(_cfg(tmp_path, iterations=1, run_name="no_aac", method="colf_no_aac"), env=PointTransportEnv(NUM_ENVS))
