@@ -143,6 +143,13 @@ class EnvConfig:
     :func:`physics.legged.trot_controller`), ``learned`` (the shipped learned policy,
     :data:`physics.locomotion_policy.SHIPPED_POLICIES`) or the path of a learned policy's ``policy.npz``
     (``colf-mb train-locomotion``; run by :mod:`physics.locomotion_policy`). ``base`` takes ``trot`` only."""
+    command_shaping: str = "none"
+    """How a ``base`` robot's command reaches its drive: ``none`` (clipped to the action limits and
+    tracked with the drive's time constant) or ``trot`` (first the legged trot's command shaping:
+    scaled onto its envelope (vx, vy, wz) = (0.8 m/s, 0.3 m/s, 0.8 rad/s), a 0.15 s first-order
+    filter, rate bounds 2 m/s^2 and 4 rad/s^2; :class:`physics.legged.LeggedRobotParams`), so that a
+    policy trained on ``base`` meets the legged robots' command response. ``robot='legged'`` has the
+    trot itself: leave it at ``none`` there."""
     leader_rob_weight: float = 2.5
     """Weight w_0 of the leader's robot-object reward r_rob (:mod:`physics.rewards`); the paper's 2.5."""
     follower_rob_weight: float = 3.0
@@ -217,7 +224,7 @@ class EnvConfig:
                 raise ValueError(f"{name} must be a non-negative integer (0: MuJoCo's default), got {value!r}")
         if not isinstance(self.collision_interval, int) or not 1 <= self.collision_interval <= self.substeps:
             raise ValueError(f"collision_interval must be an integer from 1 to substeps={self.substeps}, got {self.collision_interval!r}")
-        from physics.robots import ROBOT_MODELS
+        from physics.robots import COMMAND_SHAPINGS, ROBOT_MODELS
         from physics.scenarios import get_scenario
 
         get_scenario(self.scenario)  # "unknown scenario ...; valid choices: ..." otherwise
@@ -230,6 +237,10 @@ class EnvConfig:
         if self.locomotion != "trot" and self.robot != "legged":
             raise ValueError(f"locomotion={self.locomotion!r} needs robot='legged' (robot={self.robot!r} has no legs); "
                              "leave locomotion at 'trot'")
+        check_choice("command shaping", self.command_shaping, COMMAND_SHAPINGS)
+        if self.command_shaping != "none" and self.robot != "base":
+            raise ValueError(f"command_shaping={self.command_shaping!r} gives robot='base' the legged trot's command response; "
+                             f"robot={self.robot!r} has the trot itself (leave command_shaping at 'none')")
         if (self.mujoco_iterations or self.mujoco_ls_iterations) and self.robot != "legged":
             raise ValueError(f"mujoco_iterations / mujoco_ls_iterations set the MuJoCo solver of robot='legged'; robot={self.robot!r} "
                              "runs on Newton's own solver (leave them at 0)")

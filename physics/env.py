@@ -139,7 +139,10 @@ class TransportEnv:
         self.device = cfg.device
         self.num_envs = n = cfg.num_envs
         self.scenario = get_scenario(cfg.scenario)
-        self.robot_model = ROBOT_MODELS[cfg.robot]() if cfg.locomotion == "trot" else ROBOT_MODELS[cfg.robot](locomotion=cfg.locomotion)
+        if cfg.robot == "base":
+            self.robot_model = ROBOT_MODELS["base"](command_shaping=cfg.command_shaping)
+        else:
+            self.robot_model = ROBOT_MODELS[cfg.robot]() if cfg.locomotion == "trot" else ROBOT_MODELS[cfg.robot](locomotion=cfg.locomotion)
         self.dt = cfg.dt
         self.sim_dt = cfg.dt / cfg.substeps
         self.max_episode_steps = cfg.max_episode_steps

@@ -40,13 +40,19 @@ def base_robot_drive(
     gravity: float,
     dt: float,
     observer_tau: float,
+    shaping: int,
+    envelope: wp.vec3,
+    command_tau: float,
+    accel_limits: wp.vec2,
     drive_prev_v: wp.array[wp.vec3],
     drive_prev_f: wp.array[wp.vec3],
     drive_load: wp.array[wp.vec3],
+    drive_command: wp.array[wp.vec3],
     body_f: wp.array[wp.spatial_vector],
     drive_prev_v_out: wp.array[wp.vec3],
     drive_prev_f_out: wp.array[wp.vec3],
     drive_load_out: wp.array[wp.vec3],
+    drive_command_out: wp.array[wp.vec3],
 ):
     """Locomotion layer of the single-body robot.
 
@@ -65,6 +71,13 @@ def base_robot_drive(
     ``_out`` arrays receive it after. The environment passes the same arrays for both (each thread
     reads its entry before writing it); a differentiable rollout passes one set per substep, since
     a ``wp.Tape`` cannot replay a kernel whose inputs were overwritten.
+
+    With ``shaping`` 1 the command first passes the legged trot's command shaping
+    (:class:`physics.legged.LeggedRobotParams`, the same formula per substep): scaled onto the ellipsoid of
+    semi-axes ``envelope`` (vx, vy [m/s], wz [rad/s]) when outside it, then a first-order filter of
+    time constant ``command_tau`` [s] whose change per substep is bounded by ``accel_limits`` (planar
+    [m/s^2], yaw [rad/s^2]) times dt; ``drive_command`` / ``drive_command_out`` [N*2] hold the
+    filtered command. With ``shaping`` 0 the command is used as given and the filter state is copied.
     """
     tid = wp.tid()
     b = robot_body[tid]
@@ -73,6 +86,18 @@ def base_robot_drive(
     q = wp.transform_get_rotation(X)
     v = wp.spatial_top(body_qd[b])
     w = wp.spatial_bottom(body_qd[b])
+    c = commands[tid]
+    if shaping != 0:
+        reach = wp.length(wp.cw_div(c, envelope))
+        if reach > 1.0:
+            c = c / reach
+        step = (c - drive_command[tid]) * wp.min(dt / command_tau, 1.0)
+        da = accel_limits[0] * dt
+        dw = accel_limits[1] * dt
+        c = drive_command[tid] + wp.vec3(wp.clamp(step[0], -da, da), wp.clamp(step[1], -da, da), wp.clamp(step[2], -dw, dw))
+        drive_command_out[tid] = c
+    else:
+        drive_command_out[tid] = drive_command[tid]
     up = wp.quat_rotate(q, wp.vec3(0.0, 0.0, 1.0))
     if up[2] < wp.cos(fall_tilt) or p[2] > stance_height + 0.15:
         drive_prev_v_out[tid] = wp.vec3(v[0], v[1], w[2])
@@ -88,7 +113,6 @@ def base_robot_drive(
 
     fwd = wp.quat_rotate(q, wp.vec3(1.0, 0.0, 0.0))
     yaw = wp.atan2(fwd[1], fwd[0])
-    c = commands[tid]
     cy = wp.cos(yaw)
     sy = wp.sin(yaw)
     fx = mass * (cy * c[0] - sy * c[1] - v[0]) / tau - load[0]

@@ -22,6 +22,9 @@ from physics import kernels
 from physics.footprint import RobotFootprint
 
 GRAVITY = 9.81
+
+COMMAND_SHAPINGS = ("none", "trot")
+"""How a ``base`` robot's command reaches its drive (``EnvConfig.command_shaping``)."""
 """Gravitational acceleration [m/s^2] (Newton's default, -z)."""
 
 
@@ -131,8 +134,21 @@ class BaseRobot(RobotModel):
 
     name = "base"
 
-    def __init__(self, params: BaseRobotParams | None = None):
+    def __init__(self, params: BaseRobotParams | None = None, command_shaping: str = "none"):
+        """``command_shaping``: ``none`` (the drive tracks the clipped command) or ``trot`` (the command
+        first passes the legged trot's envelope, filter and rate bounds, :class:`physics.legged.LeggedRobotParams`;
+        ``EnvConfig.command_shaping``)."""
+        if command_shaping not in COMMAND_SHAPINGS:
+            raise ValueError(f"command_shaping must be one of {', '.join(COMMAND_SHAPINGS)}, got {command_shaping!r}")
         self.params = params or BaseRobotParams()
+        self.command_shaping = command_shaping
+        if command_shaping == "trot":
+            from physics.legged import LeggedRobotParams  # the trot's own numbers, one source
+
+            t = LeggedRobotParams()
+            self._shaping = (1, wp.vec3(*t.envelope), t.command_tau, wp.vec2(t.accel_limit, t.yaw_accel_limit))
+        else:
+            self._shaping = (0, wp.vec3(1.0, 1.0, 1.0), 1.0, wp.vec2(0.0, 0.0))
 
     def add_to_builder(self, builder, x, y, label, shape_cfg):
         p = self.params
@@ -164,8 +180,9 @@ class BaseRobot(RobotModel):
         return self.drive[2]
 
     def new_drive_state(self, num_robots, device, requires_grad=False):
-        """Load observer state (previous planar velocity, previous effort, load estimate), vec3 [num_robots] each."""
-        return tuple(wp.zeros(num_robots, dtype=wp.vec3, device=device, requires_grad=requires_grad) for _ in range(3))
+        """Load observer state (previous planar velocity, previous effort, load estimate) and the shaped
+        command (zero unless ``command_shaping`` is ``trot``), vec3 [num_robots] each."""
+        return tuple(wp.zeros(num_robots, dtype=wp.vec3, device=device, requires_grad=requires_grad) for _ in range(4))
 
     def apply_commands(self, model, state, commands, robot_body, fall_tilt, dt, drive_in=None, drive_out=None):
         p = self.params
@@ -194,6 +211,7 @@ class BaseRobot(RobotModel):
                 GRAVITY,
                 dt,
                 p.observer_tau,
+                *self._shaping,
                 *drive_in,
             ],
             outputs=[state.body_f, *drive_out],

@@ -25,11 +25,12 @@ def weights_only(checkpoint: Path, dest: Path) -> None:
 
 
 def run_env(run: Path) -> dict:
-    """The robot model and locomotion controller a run trained under (``config.json``'s ``env.robot``
-    and ``env.locomotion``; runs from before either existed: base, trot), as ``EnvConfig`` keywords,
-    so that a run is evaluated under what it trained on."""
+    """The robot model, locomotion controller and command shaping a run trained under (``config.json``'s
+    ``env.robot``, ``env.locomotion`` and ``env.command_shaping``; runs from before one existed: base, trot,
+    none), as ``EnvConfig`` keywords, so that a run is evaluated under what it trained on."""
     env = json.loads((run / "config.json").read_text()).get("env", {})
-    return {"robot": env.get("robot", "base"), "locomotion": env.get("locomotion", "trot")}
+    return {"robot": env.get("robot", "base"), "locomotion": env.get("locomotion", "trot"),
+            "command_shaping": env.get("command_shaping", "none")}
 
 
 def main() -> None:

@@ -332,6 +332,18 @@ def test_eval_refuses_a_locomotion_policy_without_legs_or_file(tmp_path):
                  f"--locomotion: no policy file '{missing}'", "colf-mb train-locomotion run, learned or trot")
 
 
+def test_command_shaping_is_for_the_base_robots_only():
+    with pytest.raises(ValueError, match=r"unknown command shaping 'soft'; valid choices: none, trot"):
+        EnvConfig(command_shaping="soft")
+    with pytest.raises(ValueError, match=r"command_shaping='trot' gives robot='base' the legged trot's command response; "
+                                         r"robot='legged' has the trot itself \(leave command_shaping at 'none'\)"):
+        EnvConfig(command_shaping="trot", robot="legged")
+    _usage_error(cli.invoke(app, ["eval", "--checkpoint", "colf", "--robot", "legged", "--command-shaping", "trot"], env=WIDE),
+                 "--command-shaping 'trot' gives --robot base the legged trot's command response", "leave it at none")
+    _usage_error(cli.invoke(app, ["eval", "--checkpoint", "colf", "--command-shaping", "soft"], env=WIDE),
+                 "unknown command shaping 'soft'; valid choices: none, trot")
+
+
 def test_export_mpc_refuses_a_non_empty_folder(tmp_path):
     from controllers.export import export_mpc
 

@@ -58,6 +58,60 @@ def test_robot_tracks_constant_command_with_first_order_lag():
     assert vy_b.item() == pytest.approx(-0.3 * frac, rel=0.2)
 
 
+def _shaped(target, steps, dt, tau=0.15, envelope=(0.8, 0.3, 0.8), limits=(2.0, 2.0, 4.0)):
+    """The trot's command shaping in closed form (physics.legged.LeggedRobotParams), from rest, per substep dt."""
+    reach = math.sqrt(sum((t / e) ** 2 for t, e in zip(target, envelope)))
+    goal = [t / reach for t in target] if reach > 1.0 else list(target)
+    c = [0.0, 0.0, 0.0]
+    for _ in range(steps):
+        c = [ck + max(-lim * dt, min(lim * dt, (g - ck) * min(dt / tau, 1.0))) for ck, g, lim in zip(c, goal, limits)]
+    return c
+
+
+def test_trot_command_shaping_on_base_ramps_to_the_envelope_and_the_robot_follows():
+    """EnvConfig(command_shaping='trot'): a held command is scaled onto the trot's envelope, filtered with
+    0.15 s and its change bounded by 2 m/s^2 (4 rad/s^2), per substep, as the trot does; the robot tracks
+    the shaped command, not the raw one. Robot 0 holds the corner (1, 1, 1), robot 1 full speed ahead
+    (1, 0, 0), whose first 0.25 s are the 2 m/s^2 ramp."""
+    cmd = [[1.0, 1.0, 1.0], [1.0, 0.0, 0.0]]
+    env = long_episode(command_shaping="trot")
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, -FAR, 0.0]])
+    substeps, sub_dt = env.cfg.substeps, env.sim_dt
+    shaped = env.robot_model._drive_views[3]
+    done = 0
+    for steps in (1, 10, 100):
+        run(env, cmd, steps - done)
+        done = steps
+        for i in range(2):
+            assert shaped[i].tolist() == pytest.approx(_shaped(cmd[i], steps * substeps, sub_dt), abs=2e-5)
+        if steps == 1:
+            assert shaped[1, 0].item() == pytest.approx(substeps * 2.0 * sub_dt, abs=1e-6)  # the 2 m/s^2 bound
+    reach = math.sqrt(1 / 0.8**2 + 1 / 0.3**2 + 1 / 0.8**2)
+    assert shaped[0].tolist() == pytest.approx([1 / reach] * 3, abs=1e-4)  # on the envelope after 2 s
+    assert shaped[1].tolist() == pytest.approx([0.8, 0.0, 0.0], abs=1e-4)
+    for i, expected in ((0, [1 / reach] * 3), (1, [0.8, 0.0, 0.0])):
+        v, yaw = env.robot_velocity[0, i], env.robot_pose[0, i, 2]
+        vx_b = (math.cos(yaw) * v[0] + math.sin(yaw) * v[1]).item()
+        vy_b = (-math.sin(yaw) * v[0] + math.cos(yaw) * v[1]).item()
+        assert [vx_b, vy_b, v[2].item()] == pytest.approx(expected, abs=0.02)
+    # without shaping the same commands are tracked at the action limits (1 m/s, 1 rad/s)
+    env = long_episode()
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, -FAR, 0.0]])
+    run(env, cmd, 100)
+    assert env.robot_velocity[0, 0, 2].item() == pytest.approx(1.0, abs=0.03)
+    assert env.robot_velocity[0, 1, 0].item() == pytest.approx(1.0, abs=0.03)
+    assert env.robot_model._drive_views[3].abs().max().item() == 0.0
+
+
+def test_command_shaping_restarts_from_rest_at_reset():
+    env = long_episode(command_shaping="trot")
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, -FAR, 0.0]])
+    run(env, [[0.5, 0.0, 0.0], IDLE[1]], 20)
+    assert env.robot_model._drive_views[3][0, 0].item() > 0.3
+    place(env, [FAR, FAR, 0.0], [[0.0, 0.0, 0.0], [-FAR, -FAR, 0.0]])
+    assert env.robot_model._drive_views[3].abs().max().item() == 0.0
+
+
 def behind_box(gap=0.005):
     """Robot 0 behind the box facing +x, nose at ``gap`` [m] from the box face; robot 1 parked."""
     return [[-(HALF_BOX + ROBOT_HALF_LENGTH + gap), 0.0, 0.0], [-FAR, FAR, 0.0]]

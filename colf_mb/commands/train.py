@@ -142,6 +142,7 @@ def evaluate_command(
     robot: Annotated[str, typer.Option(help="Robot model: base (one rigid body under a force law) or legged (Go1-class quadrupeds on Newton's SolverMuJoCo); "
                                        "controllers and policies made on base run unchanged on legged.")] = "base",
     locomotion: Annotated[str, typer.Option(help="With --robot legged: trot (the model-based trot), learned (the shipped learned policy) or the path of a learned locomotion policy's policy.npz (colf-mb train-locomotion).")] = "trot",
+    command_shaping: Annotated[str, typer.Option(help="With --robot base: none, or trot (the base robots' commands pass the legged trot's envelope, filter and rate bounds first; EnvConfig.command_shaping).")] = "none",
     seed: Annotated[int, typer.Option(help="Seed of the initial states.")] = 0,
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
     perception: Annotated[str, typer.Option(help="oracle (ground-truth positions), builtin or clipseg (onboard cameras and that grounder).")] = "oracle",
@@ -177,6 +178,12 @@ def evaluate_command(
 
         if not locomotion_policy_path(locomotion).is_file():
             raise ValueError(f"--locomotion: no policy file {locomotion!r}; give the policy.npz of a colf-mb train-locomotion run, learned or trot")
+    from physics.robots import COMMAND_SHAPINGS
+
+    check_choice("command shaping", command_shaping, COMMAND_SHAPINGS)
+    if command_shaping != "none" and robot != "base":
+        raise ValueError(f"--command-shaping {command_shaping!r} gives --robot base the legged trot's command response; "
+                         f"--robot {robot} has the trot itself (leave it at none)")
     check_choice("perception", perception, PERCEPTION_MODES)
     check_number("--perception-every", perception_every, 1, integer=True)
     from colf_mb.perception.camera import CAMERAS
@@ -192,9 +199,11 @@ def evaluate_command(
 
         perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception)
     result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
-                      episode_length_s=episode_length_s, robot=robot, locomotion=locomotion)
+                      episode_length_s=episode_length_s, robot=robot, locomotion=locomotion, command_shaping=command_shaping)
     if locomotion != "trot":
         result["locomotion"] = locomotion
+    if command_shaping != "none":
+        result["command_shaping"] = command_shaping
     if checkpoint:
         result = {"checkpoint": agent.checkpoint_path, "method": agent.name, **result}
     if as_json:
