@@ -150,6 +150,12 @@ class EnvConfig:
     filter, rate bounds 2 m/s^2 and 4 rad/s^2; :class:`physics.legged.LeggedRobotParams`), so that a
     policy trained on ``base`` meets the legged robots' command response. ``robot='legged'`` has the
     trot itself: leave it at ``none`` there."""
+    base_load_compensation: bool = True
+    """Whether a ``base`` robot's drive cancels its load observer's estimate, keeping the commanded speed
+    under a push up to the traction limit (True, the default model), or lets a push slow it as
+    a force-per-velocity-error drive (False: the applied force is m (v_cmd - v) / tau, as the legged
+    trot's stance force grows with its velocity error). The estimate is computed either way (the
+    force-feedback follower's sensor). ``robot='legged'``: leave it at True."""
     leader_rob_weight: float = 2.5
     """Weight w_0 of the leader's robot-object reward r_rob (:mod:`physics.rewards`); the paper's 2.5."""
     follower_rob_weight: float = 3.0
@@ -241,6 +247,11 @@ class EnvConfig:
         if self.command_shaping != "none" and self.robot != "base":
             raise ValueError(f"command_shaping={self.command_shaping!r} gives robot='base' the legged trot's command response; "
                              f"robot={self.robot!r} has the trot itself (leave command_shaping at 'none')")
+        if not isinstance(self.base_load_compensation, bool):
+            raise ValueError(f"base_load_compensation must be True or False, got {self.base_load_compensation!r}")
+        if not self.base_load_compensation and self.robot != "base":
+            raise ValueError(f"base_load_compensation=False sets the drive of robot='base'; robot={self.robot!r} walks on its "
+                             "own legs (leave it at True)")
         if (self.mujoco_iterations or self.mujoco_ls_iterations) and self.robot != "legged":
             raise ValueError(f"mujoco_iterations / mujoco_ls_iterations set the MuJoCo solver of robot='legged'; robot={self.robot!r} "
                              "runs on Newton's own solver (leave them at 0)")

@@ -140,7 +140,7 @@ class TransportEnv:
         self.num_envs = n = cfg.num_envs
         self.scenario = get_scenario(cfg.scenario)
         if cfg.robot == "base":
-            self.robot_model = ROBOT_MODELS["base"](command_shaping=cfg.command_shaping)
+            self.robot_model = ROBOT_MODELS["base"](command_shaping=cfg.command_shaping, load_compensation=cfg.base_load_compensation)
         else:
             self.robot_model = ROBOT_MODELS[cfg.robot]() if cfg.locomotion == "trot" else ROBOT_MODELS[cfg.robot](locomotion=cfg.locomotion)
         self.dt = cfg.dt

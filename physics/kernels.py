@@ -40,6 +40,7 @@ def base_robot_drive(
     gravity: float,
     dt: float,
     observer_tau: float,
+    load_gain: float,
     shaping: int,
     envelope: wp.vec3,
     command_tau: float,
@@ -71,6 +72,10 @@ def base_robot_drive(
     ``_out`` arrays receive it after. The environment passes the same arrays for both (each thread
     reads its entry before writing it); a differentiable rollout passes one set per substep, since
     a ``wp.Tape`` cannot replay a kernel whose inputs were overwritten.
+
+    ``load_gain`` scales the compensation of the load estimate: 1 (the default model) keeps the commanded
+    speed under a push, 0 leaves the push to slow the robot (the estimate is still written, the
+    force-feedback follower's sensor).
 
     With ``shaping`` 1 the command first passes the legged trot's command shaping
     (:class:`physics.legged.LeggedRobotParams`, the same formula per substep): scaled onto the ellipsoid of
@@ -115,14 +120,14 @@ def base_robot_drive(
     yaw = wp.atan2(fwd[1], fwd[0])
     cy = wp.cos(yaw)
     sy = wp.sin(yaw)
-    fx = mass * (cy * c[0] - sy * c[1] - v[0]) / tau - load[0]
-    fy = mass * (sy * c[0] + cy * c[1] - v[1]) / tau - load[1]
+    fx = mass * (cy * c[0] - sy * c[1] - v[0]) / tau - load_gain * load[0]
+    fy = mass * (sy * c[0] + cy * c[1] - v[1]) / tau - load_gain * load[1]
     f_sq = fx * fx + fy * fy
     if f_sq > traction_limit * traction_limit:
         scale = traction_limit / wp.sqrt(f_sq)
         fx = fx * scale
         fy = fy * scale
-    tz = wp.clamp(inertia[2] * (c[2] - w[2]) / tau - load[2], -yaw_torque_limit, yaw_torque_limit)
+    tz = wp.clamp(inertia[2] * (c[2] - w[2]) / tau - load_gain * load[2], -yaw_torque_limit, yaw_torque_limit)
     drive_prev_v_out[tid] = v_planar
     drive_prev_f_out[tid] = wp.vec3(fx, fy, tz)
     drive_load_out[tid] = load

@@ -134,14 +134,16 @@ class BaseRobot(RobotModel):
 
     name = "base"
 
-    def __init__(self, params: BaseRobotParams | None = None, command_shaping: str = "none"):
+    def __init__(self, params: BaseRobotParams | None = None, command_shaping: str = "none", load_compensation: bool = True):
         """``command_shaping``: ``none`` (the drive tracks the clipped command) or ``trot`` (the command
         first passes the legged trot's envelope, filter and rate bounds, :class:`physics.legged.LeggedRobotParams`;
-        ``EnvConfig.command_shaping``)."""
+        ``EnvConfig.command_shaping``). ``load_compensation``: the drive cancels the load observer's
+        estimate (True) or lets a push slow the robot (False; ``EnvConfig.base_load_compensation``)."""
         if command_shaping not in COMMAND_SHAPINGS:
             raise ValueError(f"command_shaping must be one of {', '.join(COMMAND_SHAPINGS)}, got {command_shaping!r}")
         self.params = params or BaseRobotParams()
         self.command_shaping = command_shaping
+        self.load_compensation = bool(load_compensation)
         if command_shaping == "trot":
             from physics.legged import LeggedRobotParams  # the trot's own numbers, one source
 
@@ -211,6 +213,7 @@ class BaseRobot(RobotModel):
                 GRAVITY,
                 dt,
                 p.observer_tau,
+                1.0 if self.load_compensation else 0.0,
                 *self._shaping,
                 *drive_in,
             ],

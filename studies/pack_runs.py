@@ -25,12 +25,14 @@ def weights_only(checkpoint: Path, dest: Path) -> None:
 
 
 def run_env(run: Path) -> dict:
-    """The robot model, locomotion controller and command shaping a run trained under (``config.json``'s
-    ``env.robot``, ``env.locomotion`` and ``env.command_shaping``; runs from before one existed: base, trot,
-    none), as ``EnvConfig`` keywords, so that a run is evaluated under what it trained on."""
+    """The robot model, locomotion controller and base drive a run trained under (``config.json``'s
+    ``env.robot``, ``env.locomotion``, ``env.command_shaping`` and ``env.base_load_compensation``; runs from
+    before one existed: base, trot, none, True), as ``EnvConfig`` keywords, so that a run is evaluated under
+    what it trained on."""
     env = json.loads((run / "config.json").read_text()).get("env", {})
     return {"robot": env.get("robot", "base"), "locomotion": env.get("locomotion", "trot"),
-            "command_shaping": env.get("command_shaping", "none")}
+            "command_shaping": env.get("command_shaping", "none"),
+            "base_load_compensation": env.get("base_load_compensation", True)}
 
 
 def main() -> None:

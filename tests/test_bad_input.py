@@ -344,6 +344,15 @@ def test_command_shaping_is_for_the_base_robots_only():
                  "unknown command shaping 'soft'; valid choices: none, trot")
 
 
+def test_base_load_compensation_is_for_the_base_robots_only():
+    with pytest.raises(ValueError, match=r"base_load_compensation=False sets the drive of robot='base'; robot='legged' walks on its own legs"):
+        EnvConfig(base_load_compensation=False, robot="legged")
+    with pytest.raises(ValueError, match=r"base_load_compensation must be True or False, got 1"):
+        EnvConfig(base_load_compensation=1)
+    _usage_error(cli.invoke(app, ["eval", "--checkpoint", "colf", "--robot", "legged", "--no-base-load-compensation"], env=WIDE),
+                 "--no-base-load-compensation sets the drive of --robot base; --robot legged walks on its own legs")
+
+
 def test_export_mpc_refuses_a_non_empty_folder(tmp_path):
     from controllers.export import export_mpc
 

@@ -126,6 +126,20 @@ def test_robot_pushing_straight_moves_the_box_forward():
     assert abs(pose[1].item()) < 0.05 and abs(pose[2].item()) < 0.1
 
 
+@pytest.mark.parametrize("compensation", [True, False])
+def test_pushing_speed_with_and_without_load_compensation(compensation):
+    """A robot pushing a 4 kg box (mu 0.5) at a 0.5 m/s command: with the load observer's estimate cancelled
+    it keeps 0.5 m/s; without (EnvConfig.base_load_compensation=False) the drive's force m (v_cmd - v) / tau
+    balances the box's friction, v = v_cmd - mu m_box g tau / m."""
+    env = long_episode(box_mass=4.0, box_friction=0.5, base_load_compensation=compensation)
+    place(env, [0.0, 0.0, 0.0], behind_box())
+    poses = run(env, [[0.5, 0.0, 0.0], IDLE[1]], 150)
+    v = (poses[-1, 0, 0] - poses[-51, 0, 0]).item() / (50 * env.dt)  # the last second
+    p = BaseRobotParams()
+    expected = 0.5 if compensation else 0.5 - 0.5 * 4.0 * G * p.tau / p.mass
+    assert v == pytest.approx(expected, rel=0.05)
+
+
 @pytest.mark.parametrize("contact, follows", [("free", False), ("attached", True)])
 def test_backing_away_leaves_the_box_in_free_mode_and_drags_it_when_attached(contact, follows):
     env = long_episode(contact=contact)

@@ -404,7 +404,7 @@ def test_quick_transfer_study_puts_policies_made_on_legs_beside_the_base_ones(tm
     assert "colf made on legs" in summary
     config = json.loads((tmp_path / "transfer" / "provenance.json").read_text())["config"]
     assert "colf_legged" in config["legged_checkpoints"]["colf"]
-    assert run_env(tiny_legged_run) == {"robot": "legged", "locomotion": "trot", "command_shaping": "none"}  # studies/pack_runs.py evaluates it on legs
+    assert run_env(tiny_legged_run) == {"robot": "legged", "locomotion": "trot", "command_shaping": "none", "base_load_compensation": True}  # studies/pack_runs.py evaluates it on legs
     with pytest.raises(ValueError, match="trained on robot 'base'; give checkpoints of colf-mb train --robot legged"):
         transfer.run(str(tmp_path / "bad"), quick=True, controllers=["colf"], legged_checkpoints=["colf"])
 
@@ -427,7 +427,7 @@ def test_select_checkpoints_evaluates_a_run_under_the_locomotion_it_trained_unde
         return run
 
     run = run_under("learned", "learned")
-    assert run_env(run) == {"robot": "legged", "locomotion": "learned", "command_shaping": "none"}
+    assert run_env(run) == {"robot": "legged", "locomotion": "learned", "command_shaping": "none", "base_load_compensation": True}
     picked = select(run.parent, every=1, trials=2, seed=3, episode_length_s=1.0, out=tmp_path / "sel")["runs"]["colf"]["evaluations"][0]
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # as in the selection's workers
@@ -441,15 +441,15 @@ def test_select_checkpoints_evaluates_a_run_under_the_locomotion_it_trained_unde
         select(gone.parent, every=1, trials=2, seed=3, episode_length_s=1.0, out=tmp_path / "sel2")
 
 
-def test_run_env_reads_the_command_shaping_a_base_run_trained_under(tmp_path):
+def test_run_env_reads_the_base_drive_a_run_trained_under(tmp_path):
     from studies.pack_runs import run_env
 
     run = tmp_path / "run"
     run.mkdir()
-    (run / "config.json").write_text(json.dumps({"env": {"robot": "base", "command_shaping": "trot"}}))
-    assert run_env(run) == {"robot": "base", "locomotion": "trot", "command_shaping": "trot"}
+    (run / "config.json").write_text(json.dumps({"env": {"robot": "base", "command_shaping": "trot", "base_load_compensation": False}}))
+    assert run_env(run) == {"robot": "base", "locomotion": "trot", "command_shaping": "trot", "base_load_compensation": False}
     (run / "config.json").write_text(json.dumps({"env": {"robot": "base"}}))  # a run from before the field
-    assert run_env(run) == {"robot": "base", "locomotion": "trot", "command_shaping": "none"}
+    assert run_env(run) == {"robot": "base", "locomotion": "trot", "command_shaping": "none", "base_load_compensation": True}
 
 
 def test_a_policy_made_on_legs_evaluates_with_the_same_json_keys_as_a_base_one(tiny_legged_run):

@@ -143,6 +143,7 @@ def evaluate_command(
                                        "controllers and policies made on base run unchanged on legged.")] = "base",
     locomotion: Annotated[str, typer.Option(help="With --robot legged: trot (the model-based trot), learned (the shipped learned policy) or the path of a learned locomotion policy's policy.npz (colf-mb train-locomotion).")] = "trot",
     command_shaping: Annotated[str, typer.Option(help="With --robot base: none, or trot (the base robots' commands pass the legged trot's envelope, filter and rate bounds first; EnvConfig.command_shaping).")] = "none",
+    base_load_compensation: Annotated[bool, typer.Option(help="With --robot base: the drive keeps the commanded speed under a push (the default) or, with --no-base-load-compensation, a push slows the robot (EnvConfig.base_load_compensation).")] = True,
     seed: Annotated[int, typer.Option(help="Seed of the initial states.")] = 0,
     device: Annotated[str, typer.Option(help="Torch/Warp device, e.g. cpu or cuda:0.")] = "cpu",
     perception: Annotated[str, typer.Option(help="oracle (ground-truth positions), builtin or clipseg (onboard cameras and that grounder).")] = "oracle",
@@ -184,6 +185,8 @@ def evaluate_command(
     if command_shaping != "none" and robot != "base":
         raise ValueError(f"--command-shaping {command_shaping!r} gives --robot base the legged trot's command response; "
                          f"--robot {robot} has the trot itself (leave it at none)")
+    if not base_load_compensation and robot != "base":
+        raise ValueError(f"--no-base-load-compensation sets the drive of --robot base; --robot {robot} walks on its own legs")
     check_choice("perception", perception, PERCEPTION_MODES)
     check_number("--perception-every", perception_every, 1, integer=True)
     from colf_mb.perception.camera import CAMERAS
@@ -199,11 +202,14 @@ def evaluate_command(
 
         perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception)
     result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
-                      episode_length_s=episode_length_s, robot=robot, locomotion=locomotion, command_shaping=command_shaping)
+                      episode_length_s=episode_length_s, robot=robot, locomotion=locomotion, command_shaping=command_shaping,
+                      base_load_compensation=base_load_compensation)
     if locomotion != "trot":
         result["locomotion"] = locomotion
     if command_shaping != "none":
         result["command_shaping"] = command_shaping
+    if not base_load_compensation:
+        result["base_load_compensation"] = False
     if checkpoint:
         result = {"checkpoint": agent.checkpoint_path, "method": agent.name, **result}
     if as_json:
