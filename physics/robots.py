@@ -22,10 +22,10 @@ from physics import kernels
 from physics.footprint import RobotFootprint
 
 GRAVITY = 9.81
+"""Gravitational acceleration [m/s^2] (Newton's default, -z)."""
 
 COMMAND_SHAPINGS = ("none", "trot")
 """How a ``base`` robot's command reaches its drive (``EnvConfig.command_shaping``)."""
-"""Gravitational acceleration [m/s^2] (Newton's default, -z)."""
 
 
 @dataclass(frozen=True)
