@@ -19,6 +19,23 @@ ROLE_ROBOT0 = wp.constant(2)
 ROLE_ROBOT1 = wp.constant(3)
 
 
+@wp.func
+def shape_command(target: wp.vec3, previous: wp.vec3, envelope: wp.vec3, command_tau: float, accel_limit: float,
+                  yaw_accel_limit: float, dt: float) -> wp.vec3:
+    """The legged trot's command shaping over one substep ``dt`` [s]: ``target`` (vx, vy [m/s], wz [rad/s])
+    scaled onto the ellipsoid of semi-axes ``envelope`` when outside it, then a first-order filter of time
+    constant ``command_tau`` [s] from ``previous``, its change bounded by ``accel_limit`` [m/s^2] (vx, vy)
+    and ``yaw_accel_limit`` [rad/s^2] times dt. The trot (:func:`physics.legged.trot_controller`) and the
+    base drive with ``EnvConfig.command_shaping='trot'`` both call it."""
+    reach = wp.length(wp.cw_div(target, envelope))
+    if reach > 1.0:
+        target = target / reach
+    step = (target - previous) * wp.min(dt / command_tau, 1.0)
+    da = accel_limit * dt
+    dw = yaw_accel_limit * dt
+    return previous + wp.vec3(wp.clamp(step[0], -da, da), wp.clamp(step[1], -da, da), wp.clamp(step[2], -dw, dw))
+
+
 @wp.kernel
 def base_robot_drive(
     body_q: wp.array[wp.transform],
@@ -78,7 +95,7 @@ def base_robot_drive(
     force-feedback follower's sensor).
 
     With ``shaping`` 1 the command first passes the legged trot's command shaping
-    (:class:`physics.legged.LeggedRobotParams`, the same formula per substep): scaled onto the ellipsoid of
+    (:func:`shape_command`, with the numbers of :class:`physics.legged.LeggedRobotParams`): scaled onto the ellipsoid of
     semi-axes ``envelope`` (vx, vy [m/s], wz [rad/s]) when outside it, then a first-order filter of
     time constant ``command_tau`` [s] whose change per substep is bounded by ``accel_limits`` (planar
     [m/s^2], yaw [rad/s^2]) times dt; ``drive_command`` / ``drive_command_out`` [N*2] hold the
@@ -93,13 +110,7 @@ def base_robot_drive(
     w = wp.spatial_bottom(body_qd[b])
     c = commands[tid]
     if shaping != 0:
-        reach = wp.length(wp.cw_div(c, envelope))
-        if reach > 1.0:
-            c = c / reach
-        step = (c - drive_command[tid]) * wp.min(dt / command_tau, 1.0)
-        da = accel_limits[0] * dt
-        dw = accel_limits[1] * dt
-        c = drive_command[tid] + wp.vec3(wp.clamp(step[0], -da, da), wp.clamp(step[1], -da, da), wp.clamp(step[2], -dw, dw))
+        c = shape_command(c, drive_command[tid], envelope, command_tau, accel_limits[0], accel_limits[1], dt)
         drive_command_out[tid] = c
     else:
         drive_command_out[tid] = drive_command[tid]

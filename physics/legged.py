@@ -35,6 +35,7 @@ import numpy as np
 import warp as wp
 
 from physics.footprint import RobotFootprint
+from physics.kernels import shape_command
 
 GO1_MJCF = Path(__file__).parent / "assets" / "go1_class.xml"
 """The robot description (MJCF)."""
@@ -304,13 +305,7 @@ def trot_controller(
     w_world = wp.spatial_bottom(body_qd[trunk_body[tid]])
     v_h = wp.quat_rotate_inv(q_yaw, v_world)
 
-    target = commands[tid]
-    reach = wp.length(wp.cw_div(target, p.envelope))
-    if reach > 1.0:
-        target = target / reach
-    step = (target - command_in[tid]) * wp.min(dt / p.command_tau, 1.0)
-    da, dw = p.accel_limit * dt, p.yaw_accel_limit * dt
-    cmd = command_in[tid] + wp.vec3(wp.clamp(step[0], -da, da), wp.clamp(step[1], -da, da), wp.clamp(step[2], -dw, dw))
+    cmd = shape_command(commands[tid], command_in[tid], p.envelope, p.command_tau, p.accel_limit, p.yaw_accel_limit, dt)
     command_out[tid] = cmd
     # integral of the velocity error (base frame vx, vy; wz): the foot velocities absorb slip and scuffing
     err = wp.vec3(cmd[0] - v_h[0], cmd[1] - v_h[1], cmd[2] - w_world[2])
