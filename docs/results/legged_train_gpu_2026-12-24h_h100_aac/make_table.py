@@ -3,7 +3,8 @@
 - the selection set (one goal, free contact, 50 trials, seed 200) on every 50th checkpoint, scored on the GPU host's
   CPU while the runs trained (selection.json; the host's report-set evaluations did not finish inside the device time);
 - each run's final checkpoint (iteration 563-573, no choice made), evaluated here on the CPU on the selection set
-  (evals_s200/) and on the report sets (evals100/: 100 trials each, seeds 100-102).
+  (evals_s200/) and on the report sets (evals100/: 100 trials each, seeds 100-102);
+- the finals on two goals under perception (perc/: builtin grounder, both robots perceiving, 20 trials, seed 0).
 Run from this folder: python3 make_table.py."""
 import json
 import statistics as st
@@ -32,3 +33,23 @@ for method, v in summary.items():
     sr75, sr65, falls, hits = zip(*v)
     print(f"{method}: SR<0.75 {st.mean(sr75):.2f} +- {st.stdev(sr75):.2f} over {len(sr75)} seeds (SR<0.65 "
           f"{st.mean(sr65):.2f}), falls {st.mean(falls):.2f}, robot collisions {st.mean(hits):.2f}")
+
+# Two goals under perception (builtin grounder, both robots perceiving, fast camera, free contact, 20 trials, seed 0),
+# each run's final checkpoint (perc/, evaluated here on the CPU).
+perc = sorted((here / "perc").glob("*_two_goal_free_seed0_20.json"))
+if perc:
+    print()
+    print("| run | SR<0.65 | SR<0.75 | either landmark SR<0.75 | OGD [m] | falls | robot collisions |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    by_method = {}
+    for f in perc:
+        d = json.loads(f.read_text())
+        run = f.name.split("_two_goal")[0]
+        by_method.setdefault(run.split("_n4096")[0], []).append((d["sr_075"], d["sr_any_075"]))
+        print(f"| {run} | {d['sr_065']:.2f} | {d['sr_075']:.2f} | {d['sr_any_075']:.2f} | {d['ogd_mean']:.2f} | {d['fallen']:.2f} | "
+              f"{d['robots_collided']:.2f} |")
+    print()
+    for method, v in by_method.items():
+        sr, either = zip(*v)
+        print(f"{method}, two goals, perception: SR<0.75 {st.mean(sr):.2f} +- {st.stdev(sr):.2f} over {len(sr)} seeds "
+              f"(either landmark {st.mean(either):.2f})")
