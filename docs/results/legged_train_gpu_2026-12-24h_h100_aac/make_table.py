@@ -5,6 +5,8 @@
 - each run's final checkpoint (iteration 563-573, no choice made), evaluated here on the CPU on the selection set
   (evals_s200/) and on the report sets (evals100/: 100 trials each, seeds 100-102);
 - the finals on two goals under perception (perc/: builtin grounder, both robots perceiving, 20 trials, seed 0).
+- cross-play (cross/, cross_play.py): CoLF's leader actor with MAPPO (AAC)'s follower actor of the same seed, and the
+  other way round, 3 x 100 trials.
 Run from this folder: python3 make_table.py."""
 import json
 import statistics as st
@@ -53,3 +55,23 @@ if perc:
         sr, either = zip(*v)
         print(f"{method}, two goals, perception: SR<0.75 {st.mean(sr):.2f} +- {st.stdev(sr):.2f} over {len(sr)} seeds "
               f"(either landmark {st.mean(either):.2f})")
+
+# Cross-play (cross_play.py): one run's leader actor with another run's follower actor, same training seed, one goal,
+# free contact, 3 x 100 trials (cross/L_<leader run>__F_<follower run>__s<seed>.json; the self pairs are evals100/).
+cross = sorted((here / "cross").glob("L_*__F_*__s*.json"))
+if cross:
+    pairs = {}
+    for f in cross:
+        d = json.loads(f.read_text())
+        lead, follow = f.stem.split("__")[0][2:], f.stem.split("__")[1][2:]
+        pairs.setdefault((lead, follow), []).append(d)
+    print()
+    print("| leader actor | follower actor | SR<0.65 | SR<0.75 | falls | robot collisions | SR<0.75 per seed 100 / 101 / 102 |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for (lead, follow), ds in sorted(pairs.items(), key=lambda kv: (kv[0][0].split("_seed")[1], kv[0][0])):
+        if lead == follow:
+            continue
+        ds = sorted(ds, key=lambda d: d["seed"])
+        m = {k: st.mean(d[k] for d in ds) for k in ("sr_065", "sr_075", "fallen", "robots_collided")}
+        print(f"| {lead} | {follow} | {m['sr_065']:.2f} | {m['sr_075']:.2f} | {m['fallen']:.2f} | {m['robots_collided']:.2f} | "
+              f"{' / '.join(format(d['sr_075'], '.2f') for d in ds)} |")
