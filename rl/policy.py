@@ -81,12 +81,34 @@ class LearnedPolicy:
         """Stateless policies: nothing to reset."""
 
     @torch.no_grad()
+    def role_commands(self, obs: dict[str, torch.Tensor], role: str) -> torch.Tensor:
+        """Mean commands [N, 3] (vx, vy [m/s], wz [rad/s]) of one actor, ``role`` 'leader' or 'follower', from
+        its own observation source, through this checkpoint's action map (:func:`to_commands`)."""
+        if role not in ("leader", "follower"):
+            raise ValueError(f"role must be 'leader' or 'follower', got {role!r}")
+        actor = self.model.leader if role == "leader" else self.model.follower
+        return to_commands(actor(select(obs, self.sources[role])), self.action_limit, self.command_scale)
+
     def act(self, env, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         """Mean commands [N, 2, 3] (vx, vy [m/s], wz [rad/s]) in each robot's base frame."""
-        leader = self.model.leader(select(obs, self.sources["leader"]))
-        follower = self.model.follower(select(obs, self.sources["follower"]))
-        actions = torch.stack([leader, follower], 1)
-        return to_commands(actions, self.action_limit, self.command_scale)
+        return torch.stack([self.role_commands(obs, "leader"), self.role_commands(obs, "follower")], 1)
+
+
+class ActorPair:
+    """Cross-play: the leader actor of one :class:`LearnedPolicy` with the follower actor of another, each
+    reading its own observation source through its own checkpoint's action map. The two were not trained
+    together, so a pair also pays for the partner mismatch; ``ActorPair(p, p)`` acts as ``p``."""
+
+    def __init__(self, leader: LearnedPolicy, follower: LearnedPolicy):
+        self.leader, self.follower = leader, follower
+        self.name = f"{leader.name}_leader+{follower.name}_follower"
+
+    def reset(self, env, env_ids: torch.Tensor | None = None) -> None:
+        """Stateless policies: nothing to reset."""
+
+    def act(self, env, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        """Mean commands [N, 2, 3]: the leader's from ``leader``, the follower's from ``follower``."""
+        return torch.stack([self.leader.role_commands(obs, "leader"), self.follower.role_commands(obs, "follower")], 1)
 
 
 def register_shipped_policies() -> list[str]:

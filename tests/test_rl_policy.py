@@ -164,3 +164,22 @@ def test_envelope_checkpoint_commands_within_the_trots_envelope_live_and_exporte
     assert live[..., 1].abs().max() == pytest.approx(0.3)  # the sideways axis hit its 0.3 m/s
     meta = json.loads((tmp_path / "export" / "export.json").read_text())
     assert meta["actors"]["leader"]["command_scale"] == pytest.approx([0.8, 0.3, 0.8])
+
+
+def test_actor_pair_takes_each_role_from_its_own_checkpoint(tmp_path):
+    """Cross-play (rl.policy.ActorPair): the leader's commands come from the first checkpoint, the follower's
+    from the second, each as that checkpoint alone would give them; a pair of one checkpoint is that checkpoint."""
+    from rl.policy import ActorPair
+
+    colf_path, env = _checkpoint(tmp_path / "a", "colf", iterations=1)
+    mappo_path, _ = _checkpoint(tmp_path / "b", "mappo", env=env)
+    colf, mappo = LearnedPolicy(colf_path), LearnedPolicy(mappo_path)
+    obs = env.reset()
+    own_colf, own_mappo = colf.act(env, obs), mappo.act(env, obs)
+    assert (own_colf[:, 1] - own_mappo[:, 1]).abs().max() > 1e-4  # the two followers differ, so the test can tell
+    cross = ActorPair(colf, mappo).act(env, obs)
+    torch.testing.assert_close(cross[:, 0], own_colf[:, 0], rtol=0, atol=0)
+    torch.testing.assert_close(cross[:, 1], own_mappo[:, 1], rtol=0, atol=0)
+    torch.testing.assert_close(ActorPair(colf, colf).act(env, obs), own_colf, rtol=0, atol=0)
+    with pytest.raises(ValueError, match="role must be 'leader' or 'follower', got 'critic'"):
+        colf.role_commands(obs, "critic")

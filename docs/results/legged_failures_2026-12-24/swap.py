@@ -3,29 +3,13 @@ free contact, ground truth; each actor reads its own observation source. Usage: 
 import json, sys, time
 import torch
 from colf_mb.evaluation import evaluate
-from rl.policy import LearnedPolicy, select
+from rl.policy import ActorPair, LearnedPolicy
 
 torch.set_num_threads(1)
 lead_ck, fol_ck, trials, seed = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 
-
-class Pair:
-    def __init__(self, lead, fol):
-        self.lead, self.fol = LearnedPolicy(lead), LearnedPolicy(fol)
-        self.name = f"{lead}+{fol}"
-
-    def reset(self, env, env_ids=None):
-        pass
-
-    @torch.no_grad()
-    def act(self, env, obs):
-        a = torch.stack([self.lead.model.leader(select(obs, self.lead.sources["leader"])),
-                         self.fol.model.follower(select(obs, self.fol.sources["follower"]))], 1)
-        lim = self.lead.action_limit
-        return torch.maximum(torch.minimum(a, lim), -lim)
-
-
 t = time.time()
-r = evaluate(Pair(lead_ck, fol_ck), scenario="one_goal", trials=trials, contact="free", seed=seed, robot="legged")
+r = evaluate(ActorPair(LearnedPolicy(lead_ck), LearnedPolicy(fol_ck)), scenario="one_goal", trials=trials, contact="free",
+             seed=seed, robot="legged")
 print(json.dumps({"leader": lead_ck, "follower": fol_ck, "trials": trials, "seed": seed, **{k: r[k] for k in
       ("sr_065", "sr_075", "ogd_mean", "fallen", "robots_collided", "terminated")}, "wall_s": round(time.time() - t)}))
