@@ -11,7 +11,8 @@ metrics are those of the CoLF paper, measured from the box centre to the landmar
   landmark counts). With one landmark both sets are equal;
 - ``terminated``: fraction of episodes ended by a fall or a robot-robot collision, split into
   ``fallen`` (a robot tilted over) and ``robots_collided`` (the two robots touched); an episode
-  can count in both when both happen in its last step;
+  can count in both when both happen in its last step; ``fallen_leader`` and ``fallen_follower``:
+  the fraction of episodes in which that robot fell (both can fall in one step);
 - ``contact_losses_mean``: robot-box contact losses per episode (a robot that touched the box
   stops touching it), the failure mode of the rigid-contact assumption.
 """
@@ -47,6 +48,8 @@ def metrics(result: Rollout) -> dict:
         trials=int(d.numel()),
         terminated=float(result.terminated.float().mean()),
         fallen=float(result.fallen.float().mean()),
+        **({} if result.fallen_by_robot is None else
+           {f"fallen_{who}": float(result.fallen_by_robot[:, k].float().mean()) for k, who in enumerate(("leader", "follower"))}),
         robots_collided=float(result.robots_collided.float().mean()),
         contact_losses_mean=float(result.contact_losses.mean()),
         env_steps_per_s=float(d.numel() * result.steps / max(result.wall_s, 1e-9)),

@@ -28,6 +28,7 @@ class Rollout:
     final_distance: torch.Tensor
     terminated: torch.Tensor
     fallen: torch.Tensor
+    """[trials] a robot fell (tilted past ``EnvConfig.fall_tilt``) while the trial ran."""
     robots_collided: torch.Tensor
     contact_losses: torch.Tensor
     steps: int
@@ -39,6 +40,8 @@ class Rollout:
     """[trials] the landmark assigned to the leader (``env.goal_index[:, 0]``) at the episode's start."""
     final_object_xy: torch.Tensor | None = None
     """[trials, 2] the box's final position [m] (where its episode ended)."""
+    fallen_by_robot: torch.Tensor | None = None
+    """[trials, 2] which robot fell (leader, follower); ``fallen`` is its ``any`` over the robots."""
 
 
 def nearest_goal_distance(object_xy: torch.Tensor, goal_pos: torch.Tensor) -> torch.Tensor:
@@ -61,7 +64,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     final_distance = torch.zeros(n, device=env.device)
     final_xy = torch.zeros(n, 2, device=env.device)
     terminated_any = torch.zeros(n, dtype=torch.bool, device=env.device)
-    fallen_any = torch.zeros(n, dtype=torch.bool, device=env.device)
+    fallen_each = torch.zeros(n, 2, dtype=torch.bool, device=env.device)
     collided_any = torch.zeros(n, dtype=torch.bool, device=env.device)
     losses = torch.zeros(n, device=env.device)
     was_touching = torch.zeros(n, 2, dtype=torch.bool, device=env.device)
@@ -86,7 +89,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
         final_distance = torch.where(done, nearest_goal_distance(info["object_pose"][:, :2], goal_pos), final_distance)
         final_xy = torch.where(done[:, None], info["object_pose"][:, :2], final_xy)
         terminated_any |= terminated & active
-        fallen_any |= info["fallen"].any(-1) & active
+        fallen_each |= info["fallen"] & active[:, None]
         collided_any |= info["robots_collided"] & active
         active &= ~done
     bar.close()
@@ -96,7 +99,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     return Rollout(
         final_distance=final_distance,
         terminated=terminated_any,
-        fallen=fallen_any,
+        fallen=fallen_each.any(-1),
         robots_collided=collided_any,
         contact_losses=losses,
         steps=steps,
@@ -106,4 +109,5 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
         goal_pos=goal_pos,
         goal_index=goal_index,
         final_object_xy=final_xy,
+        fallen_by_robot=fallen_each,
     )

@@ -34,7 +34,7 @@ from pathlib import Path
 from rl.checkpoint import numbered_checkpoints
 from rl.run_folder import is_training
 
-REPORTED = ("sr_065", "sr_075", "ogd_mean", "ogd_std", "fallen", "robots_collided", "terminated")
+REPORTED = ("sr_065", "sr_075", "ogd_mean", "ogd_std", "fallen", "fallen_leader", "fallen_follower", "robots_collided", "terminated")
 """The evaluation's metrics kept per checkpoint (those of :func:`colf_mb.evaluation.evaluate`)."""
 
 

@@ -65,6 +65,22 @@ def test_evaluation_splits_terminations_into_falls_and_robot_collisions():
     assert out["fallen"] == 0.0
 
 
+def test_evaluation_says_which_robot_fell():
+    """fallen_leader / fallen_follower (issue 21 diagnostic): a hard roll shove on the follower of environment 1
+    only (body 2; body 0 is the box, body 1 the leader) is counted as the follower's fall, in that trial alone."""
+    from physics import EnvConfig, TransportEnv
+
+    env = TransportEnv(EnvConfig(num_envs=2, scenario="train", episode_length_s=1.0))
+    env.reset()
+    robots = torch.tensor([[[0.0, 0.0, 0.0], [-12.0, 0.0, 0.0]]] * 2)
+    env.reset_to(torch.tensor([[12.0, 12.0, 0.0]] * 2), robots, torch.tensor([[[5.0, 5.0]]] * 2))
+    env.body_qd[1, 2, 3] = 12.0  # the shove of test_tipping_terminates, about the roll axis [rad/s]
+    result = rollout(env, StandStill())
+    assert result.fallen_by_robot.tolist() == [[False, False], [False, True]]
+    out = metrics(result)
+    assert (out["fallen"], out["fallen_leader"], out["fallen_follower"]) == (0.5, 0.0, 0.5)
+
+
 def test_nearest_goal_distance_picks_the_nearer_landmark():
     d = nearest_goal_distance(torch.tensor([[0.0, 1.0]]), torch.tensor([[[0.0, -2.0], [0.0, 1.5]]]))
     assert d.item() == pytest.approx(0.5)
