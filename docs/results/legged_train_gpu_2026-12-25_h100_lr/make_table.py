@@ -109,3 +109,19 @@ if cross:
         m = {k: st.mean(d[k] for d in ds) for k in ("sr_065", "sr_075", "fallen", "robots_collided")}
         print(f"| {lead} | {follow} | {m['sr_065']:.2f} | {m['sr_075']:.2f} | {m['fallen']:.2f} | {m['robots_collided']:.2f} | "
               f"{' / '.join(format(d['sr_075'], '.2f') for d in ds)} |")
+
+# Which robot fell (falls/: the same four pairs through cross_play.py after colf-mb eval gained fallen_leader /
+# fallen_follower; the self pairs are the shipped checkpoints as trained), 3 x 100 trials, here on the CPU.
+falls = sorted(f for f in (here / "falls").glob("L_*__F_*__s*.json") if f.stat().st_size)
+if falls:
+    pairs = {}
+    for f in falls:
+        d = json.loads(f.read_text().strip().splitlines()[-1])
+        pairs.setdefault((f.stem.split("__")[0][2:], f.stem.split("__")[1][2:]), []).append(d)
+    print()
+    print("| leader actor | follower actor | SR<0.75 | a robot fell | the leader fell | the follower fell | robot collisions | trials |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for (lead, follow), ds in sorted(pairs.items()):
+        m = {k: st.mean(d[k] for d in ds) for k in ("sr_075", "fallen", "fallen_leader", "fallen_follower", "robots_collided")}
+        print(f"| {lead} | {follow} | {m['sr_075']:.2f} | {m['fallen']:.2f} | {m['fallen_leader']:.2f} | {m['fallen_follower']:.2f} | "
+              f"{m['robots_collided']:.2f} | {len(ds)} x 100 |")
