@@ -48,8 +48,8 @@ def metrics(result: Rollout) -> dict:
         trials=int(d.numel()),
         terminated=float(result.terminated.float().mean()),
         fallen=float(result.fallen.float().mean()),
-        **({} if result.fallen_by_robot is None else
-           {f"fallen_{who}": float(result.fallen_by_robot[:, k].float().mean()) for k, who in enumerate(("leader", "follower"))}),
+        fallen_leader=float(result.fallen_by_robot[:, 0].float().mean()),
+        fallen_follower=float(result.fallen_by_robot[:, 1].float().mean()),
         robots_collided=float(result.robots_collided.float().mean()),
         contact_losses_mean=float(result.contact_losses.mean()),
         env_steps_per_s=float(d.numel() * result.steps / max(result.wall_s, 1e-9)),
@@ -147,8 +147,6 @@ def evaluate_seeds(
     GPU busy where one seed's ``trials`` would not. Perception statistics (``perception``) are the
     whole batch's; ``record`` adds each block's :class:`Rollout` under ``"rollout"``. Returns one
     result per seed, in order."""
-    import dataclasses
-
     from colf_mb.scenarios import REAL_WORLD, success_rate
 
     seeds = [int(s) for s in seeds]
@@ -168,11 +166,7 @@ def evaluate_seeds(
     name = getattr(controller, "name", type(controller).__name__)
     outs = []
     for k, seed in enumerate(seeds):
-        envs = slice(k * trials, (k + 1) * trials)
-        trajectories = ("object_traj", "robot_traj")  # [T, trials, ...]: the trial axis is the second
-        block = dataclasses.replace(
-            result, **{f.name: (value[:, envs] if f.name in trajectories else value[envs]) for f in dataclasses.fields(result)
-                       if isinstance(value := getattr(result, f.name), torch.Tensor)})
+        block = result.select(slice(k * trials, (k + 1) * trials))
         out = metrics(block)
         out.update(scenario=scenario, contact=contact, seed=seed, controller=name, batch_trials=trials * len(seeds))
         out.update(report)

@@ -8,6 +8,7 @@ metrics computed from it are :mod:`colf_mb.evaluation`'s; model-based controller
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -27,8 +28,8 @@ class Rollout:
 
     final_distance: torch.Tensor
     terminated: torch.Tensor
-    fallen: torch.Tensor
-    """[trials] a robot fell (tilted past ``EnvConfig.fall_tilt``) while the trial ran."""
+    fallen_by_robot: torch.Tensor
+    """[trials, 2] which robot fell (leader, follower): tilted past ``EnvConfig.fall_tilt`` while the trial ran."""
     robots_collided: torch.Tensor
     contact_losses: torch.Tensor
     steps: int
@@ -40,8 +41,18 @@ class Rollout:
     """[trials] the landmark assigned to the leader (``env.goal_index[:, 0]``) at the episode's start."""
     final_object_xy: torch.Tensor | None = None
     """[trials, 2] the box's final position [m] (where its episode ended)."""
-    fallen_by_robot: torch.Tensor | None = None
-    """[trials, 2] which robot fell (leader, follower); ``fallen`` is its ``any`` over the robots."""
+
+    @property
+    def fallen(self) -> torch.Tensor:
+        """[trials] a robot fell while the trial ran (either of :attr:`fallen_by_robot`)."""
+        return self.fallen_by_robot.any(-1)
+
+    def select(self, trials: slice) -> "Rollout":
+        """The rollout of trials ``trials`` only (every per-trial tensor sliced; the trajectories on their
+        trial axis, the second); ``steps`` and ``wall_s`` stay the whole batch's."""
+        return dataclasses.replace(self, **{
+            f.name: value[:, trials] if f.name in ("object_traj", "robot_traj") else value[trials]
+            for f in dataclasses.fields(self) if isinstance(value := getattr(self, f.name), torch.Tensor)})
 
 
 def nearest_goal_distance(object_xy: torch.Tensor, goal_pos: torch.Tensor) -> torch.Tensor:
@@ -99,7 +110,7 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
     return Rollout(
         final_distance=final_distance,
         terminated=terminated_any,
-        fallen=fallen_each.any(-1),
+        fallen_by_robot=fallen_each,
         robots_collided=collided_any,
         contact_losses=losses,
         steps=steps,
@@ -109,5 +120,4 @@ def rollout(env: TransportEnv, controller, record: bool = False, progress: bool 
         goal_pos=goal_pos,
         goal_index=goal_index,
         final_object_xy=final_xy,
-        fallen_by_robot=fallen_each,
     )

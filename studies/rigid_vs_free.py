@@ -28,7 +28,6 @@ MPCs (which solve per environment) 32 min at 20 trials, so about 2.7 h at the de
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import os
 import json
@@ -122,15 +121,6 @@ def batched_env(contact: str, scenario: str, conditions: list[tuple], trials: in
     return env
 
 
-def _envs(result, envs: slice):
-    """``result`` (a :class:`colf_mb.evaluation.Rollout`) of environments ``envs`` only; steps and
-    wall time stay the batch's (no row reports them)."""
-    return dataclasses.replace(result, final_distance=result.final_distance[envs], terminated=result.terminated[envs],
-                               contact_losses=result.contact_losses[envs], goal_pos=result.goal_pos[envs],
-                               goal_index=None if result.goal_index is None else result.goal_index[envs],
-                               final_object_xy=None if result.final_object_xy is None else result.final_object_xy[envs])
-
-
 def _row(name: str, contact: str, friction: float, mass: float, scenario: str, trials: int, result) -> dict:
     from colf_mb.evaluation import metrics
 
@@ -153,7 +143,7 @@ def evaluate_cells(controller, name: str, contact: str, scenario: str, condition
     from colf_mb.evaluation import rollout
 
     result = rollout(batched_env(contact, scenario, conditions, trials, episode_length_s, device, seed, robot), controller)
-    return [_row(name, contact, f, m, scenario, trials, _envs(result, slice(i * trials, (i + 1) * trials))) for i, (f, m) in enumerate(conditions)]
+    return [_row(name, contact, f, m, scenario, trials, result.select(slice(i * trials, (i + 1) * trials))) for i, (f, m) in enumerate(conditions)]
 
 
 def plot(rows: list[dict], path) -> None:

@@ -79,6 +79,9 @@ def test_evaluation_says_which_robot_fell():
     assert result.fallen_by_robot.tolist() == [[False, False], [False, True]]
     out = metrics(result)
     assert (out["fallen"], out["fallen_leader"], out["fallen_follower"]) == (0.5, 0.0, 0.5)
+    alone = result.select(slice(1, 2))  # the per-trial slice that evaluate_seeds and rigid_vs_free take
+    assert alone.fallen_by_robot.tolist() == [[False, True]] and alone.fallen.tolist() == [True]
+    assert metrics(alone)["fallen_follower"] == 1.0 and alone.steps == result.steps
 
 
 def test_nearest_goal_distance_picks_the_nearer_landmark():
