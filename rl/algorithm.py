@@ -1,10 +1,12 @@
 """MAPPO with the CoLF follower loss: one PPO update over a stored rollout.
 
 Loss per minibatch (robots i = leader, follower; one centralised critic):
-    sum_i [ L_clip_i - c_H * H_i ] + lambda * L_CE + c_V * L_V
-with L_CE = -E[log q(a_leader | o_follower)] on the leader's sampled action (the target comes
-from the buffer, so its gradient reaches only follower parameters), and L_V the clipped squared
-error of the normalised value against the normalised target R_hat.
+    sum_i [ L_clip_i - c_H * H_i + c_B * L_B_i ] + lambda * L_CE + c_V * L_V
+with L_CE = -E[log q(a_leader | o_follower)] on the leader's sampled action, or on that action clipped
+to the action bound (``TrainConfig.ce_target``; the target comes from the buffer, so its gradient
+reaches only follower parameters), L_B_i the squared excess of robot i's mean action over the action
+bound (rl_games' bounds loss; c_B = ``TrainConfig.bound_loss_coef``, 0 by default), and L_V the
+clipped squared error of the normalised value against the normalised target R_hat.
 """
 
 from __future__ import annotations
@@ -45,6 +47,12 @@ def cross_entropy_loss(aux_mean: torch.Tensor, aux_log_std: torch.Tensor,
     return -gaussian_log_prob(leader_actions.detach(), aux_mean, aux_log_std).mean()
 
 
+def bound_loss(mean: torch.Tensor, bound: torch.Tensor) -> torch.Tensor:
+    """L_B = E[sum_axes max(|mean| - bound, 0)^2]: the squared excess of the mean action [B, 3] over the action
+    bound [3] (past it the command is clipped, so the excess changes nothing the robot does), batch mean -> []."""
+    return torch.relu(mean.abs() - bound).square().sum(-1).mean()
+
+
 def _as_float32(x: torch.Tensor | None) -> torch.Tensor | None:
     """Network outputs back to float32, so that log-probabilities, ratios and losses are computed
     in float32 whatever precision the network pass ran in."""
@@ -54,12 +62,21 @@ def _as_float32(x: torch.Tensor | None) -> torch.Tensor | None:
 class MAPPO:
     """PPO trainer of an :class:`ActorCritic`; ``ce_coef`` is the method's lambda. ``group``
     (:mod:`rl.distributed`) makes the update data-parallel: gradients, loss statistics, advantage
-    and value statistics over all ranks; default: one process."""
+    and value statistics over all ranks; default: one process. ``action_bound`` [3] is where the
+    action map clips each action axis (:func:`rl.policy.command_bounds`); with it every update also
+    reports each actor's bound loss L_B (``bound_<robot>``), and ``TrainConfig.ce_target='clipped'``
+    and ``bound_loss_coef > 0`` need it."""
 
-    def __init__(self, model: ActorCritic, cfg: TrainConfig, ce_coef: float, group: Local | None = None):
+    def __init__(self, model: ActorCritic, cfg: TrainConfig, ce_coef: float, group: Local | None = None,
+                 action_bound: torch.Tensor | None = None):
         if ce_coef > 0 and not model.follower.aux_action_dim:
             raise ValueError("ce_coef > 0 needs a follower with the auxiliary leader-action head")
+        if action_bound is None and (cfg.ce_target == "clipped" or cfg.bound_loss_coef > 0):
+            raise ValueError(f"ce_target={cfg.ce_target!r} and bound_loss_coef={cfg.bound_loss_coef} need the action bound "
+                             "(MAPPO(..., action_bound=...); the runner passes the action map's)")
         self.model, self.cfg, self.ce_coef = model, cfg, ce_coef
+        self.action_bound = None if action_bound is None else torch.as_tensor(action_bound, dtype=torch.float32).to(
+            next(model.parameters()).device)
         self.group = group if group is not None else Local()
         self.learning_rate = cfg.learning_rate
         # the precision the update's network passes run in (``auto`` resolved for this device)
@@ -114,8 +131,13 @@ class MAPPO:
             with torch.no_grad():
                 out[f"approx_kl_{robot}"] = ((torch.exp(log_ratio) - 1.0) - log_ratio).mean()
                 out[f"clip_fraction_{robot}"] = ((torch.exp(log_ratio) - 1.0).abs() > cfg.clip_param).float().mean()
+            if self.action_bound is not None:
+                out[f"bound_{robot}"] = bound_loss(mean, self.action_bound)
             if aux_mean is not None:
-                out["cross_entropy"] = cross_entropy_loss(aux_mean, actor.aux_log_std, batch["actions"][:, 0])
+                target = batch["actions"][:, 0]
+                if cfg.ce_target == "clipped":
+                    target = torch.maximum(torch.minimum(target, self.action_bound), -self.action_bound)
+                out["cross_entropy"] = cross_entropy_loss(aux_mean, actor.aux_log_std, target)
         targets = self.model.value_normalizer.normalize(batch["returns"])
         out["value"] = clipped_value_loss(values, batch["values_normalized"], targets, cfg.clip_param)
         return out
@@ -132,6 +154,8 @@ class MAPPO:
         total = cfg.value_loss_coef * losses["value"]
         for robot in ROBOTS:
             total = total + losses[f"surrogate_{robot}"] - cfg.entropy_coef * losses[f"entropy_{robot}"]
+            if cfg.bound_loss_coef > 0:
+                total = total + cfg.bound_loss_coef * losses[f"bound_{robot}"]
         if self.ce_coef > 0:
             total = total + self.ce_coef * losses["cross_entropy"]
         return total

@@ -116,6 +116,13 @@ class TrainConfig:
     """Gradient-norm clip, applied separately to leader, follower and critic parameters."""
     ce_coef: float = -1.0
     """CoLF lambda, weight of the follower's cross-entropy loss L_CE; negative: the method's default (0.03 for colf, colf_no_aac and colf_motion, 0 otherwise)."""
+    ce_target: str = "sampled"
+    """Target of the follower's leader-prediction loss L_CE: sampled, the leader's sampled action (the paper's
+    construction; every shipped checkpoint), or clipped, that action clipped to the action bound, as the
+    robot executes it (what lies past the clip never reaches the robot; docs/results.md, transfer)."""
+    bound_loss_coef: float = 0.0
+    """Weight of each actor's bound loss: the squared excess of its mean action over the action bound, where the
+    action map clips it (rl_games' bounds loss); 0: off. The loss is reported either way (loss/bound_<robot>)."""
     value_norm_beta: float = 0.99
     """Per-iteration decay of the running mean/std used to normalise the critic's value target."""
     obs_norm: bool = True
@@ -201,6 +208,8 @@ class TrainConfig:
             check_number(name, getattr(self, name), 0.0, low_open=True)
         check_number("clip_param", self.clip_param, 0.0, 1.0, low_open=True)
         check_number("entropy_coef", self.entropy_coef, 0.0, hint="use 0 for no entropy bonus")
+        check_choice("ce_target", self.ce_target, ["sampled", "clipped"])
+        check_number("bound_loss_coef", self.bound_loss_coef, 0.0, hint="use 0 for no bound loss")
         check_number("init_from_std", self.init_from_std, 0.0, hint="use 0 to keep the checkpoint's std")
         check_choice("init_from_obs_stats", self.init_from_obs_stats, list(INIT_FROM_OBS_STATS))
         check_choice("action_map", self.action_map, list(ACTION_MAPS))

@@ -24,7 +24,7 @@ from rl.checks import RolloutFiniteMonitor
 from rl.config import TrainConfig
 from rl.distributed import Local, ProcessGroup, check_launch, rank_seed, resolve_device
 from rl.methods import get_method, resolve_ce_coef, select, source_dim
-from rl.policy import command_scale, to_commands
+from rl.policy import command_bounds, command_scale, to_commands
 from rl.storage import RolloutStorage
 
 ROLES = ("leader", "follower", "critic")
@@ -171,7 +171,8 @@ class Runner:
                         "critic": self.spec.critic_obs}
         self.input_dims = {role: source_dim(self.env.obs_dims, src) for role, src in self.sources.items()}
         self.model = ckpt.build_model(cfg, self.input_dims).to(self.device)
-        self.algorithm = MAPPO(self.model, cfg, self.ce_coef, group)
+        self.algorithm = MAPPO(self.model, cfg, self.ce_coef, group,
+                              action_bound=command_bounds(self.env.action_limit, self.command_scale)[0])
         self.storage = RolloutStorage(cfg.num_steps_per_env, cfg.num_envs, self.input_dims, device=self.device)
         self.monitor = RolloutFiniteMonitor(self.device)
         self.stats = EpisodeStats(cfg.num_envs, self.device)

@@ -134,6 +134,8 @@ def test_every_command_checks_device_before_starting(command):
     ("value_norm_beta", 5.0, r"value_norm_beta must be a finite number in \[0, 1\), got 5\.0"),
     ("entropy_coef", -0.1, r"entropy_coef must be a finite number >= 0, got -0\.1; use 0 for no entropy bonus"),
     ("max_wall_s", -1.0, r"max_wall_s must be a finite number >= 0, got -1\.0; use 0 for no wall-clock limit"),
+    ("bound_loss_coef", -1.0, r"bound_loss_coef must be a finite number >= 0, got -1\.0; use 0 for no bound loss"),
+    ("ce_target", "mean", r"unknown ce_target 'mean'; valid choices: sampled, clipped"),
     ("torch_threads", -1, r"torch_threads must be an integer >= 0, got -1; use 0 for torch's default"),
     ("value_loss_coef", 0.0, r"value_loss_coef must be a finite number > 0, got 0\.0"),
     ("clip_param", 1.5, r"clip_param must be a finite number in \(0, 1\], got 1\.5"),

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from rl import checkpoint as ckpt
-from rl.algorithm import MAPPO, clipped_surrogate_loss, clipped_value_loss, cross_entropy_loss
+from rl.algorithm import MAPPO, bound_loss, clipped_surrogate_loss, clipped_value_loss, cross_entropy_loss
 from rl.config import TrainConfig
 from rl.storage import RolloutStorage
 
@@ -32,12 +32,12 @@ def test_cross_entropy_is_batch_mean_and_matches_torch_normal():
     torch.testing.assert_close(cross_entropy_loss(mean, log_std, action), reference)
 
 
-def _algorithm_and_batch(method="colf", samples=32, update_precision="float32"):
+def _algorithm_and_batch(method="colf", samples=32, update_precision="float32", action_bound=None, **fields):
     torch.manual_seed(0)
     cfg = TrainConfig.from_flat(method=method, num_envs=samples, num_steps_per_env=1, num_mini_batches=1,
-                      update_precision=update_precision)
+                      update_precision=update_precision, **fields)
     model = ckpt.build_model(cfg, DIMS)
-    alg = MAPPO(model, cfg, ce_coef=0.03 if method == "colf" else 0.0)
+    alg = MAPPO(model, cfg, ce_coef=0.03 if method == "colf" else 0.0, action_bound=action_bound)
     storage = RolloutStorage(1, samples, DIMS)
     obs = {k: torch.randn(samples, d) for k, d in DIMS.items()}
     actions, log_probs = alg.act(obs["leader"], obs["follower"])
@@ -90,6 +90,40 @@ def test_mappo_follower_has_no_auxiliary_head_and_positive_lambda_is_refused():
     assert "cross_entropy" not in alg.compute_losses(batch, batch["advantages"])
     with pytest.raises(ValueError, match="colf"):
         ckpt.build_model(TrainConfig(method="mappo", ce_coef=0.1), DIMS)
+
+
+def test_bound_loss_by_hand():
+    # bound (1, 1, 0.5): row 1 exceeds by 1.5 (vx) and 0.25 (wz); row 2 lies inside
+    mean = torch.tensor([[2.5, -0.3, -0.75], [0.9, -1.0, 0.5]])
+    expected = (1.5 ** 2 + 0.25 ** 2 + 0.0) / 2
+    assert bound_loss(mean, torch.tensor([1.0, 1.0, 0.5])).item() == pytest.approx(expected)
+    assert bound_loss(mean.clamp(-0.5, 0.5), torch.tensor([1.0, 1.0, 0.5])).item() == 0.0
+
+
+def test_clipped_ce_target_is_the_clipped_sampled_action_and_bound_loss_enters_the_total():
+    bound = torch.tensor([0.2, 0.2, 0.2])  # small, so that some of the sampled leader actions lie past it
+    alg, batch = _algorithm_and_batch(action_bound=bound, ce_target="clipped", bound_loss_coef=0.5)
+    assert (batch["actions"][:, 0].abs() > 0.2).any()
+    losses = alg.compute_losses(batch, batch["advantages"])
+    aux_mean = alg.model.follower.heads(batch["obs/follower"])[1]
+    clipped = batch["actions"][:, 0].clamp(-0.2, 0.2)
+    torch.testing.assert_close(losses["cross_entropy"], cross_entropy_loss(aux_mean, alg.model.follower.aux_log_std, clipped))
+    raw = cross_entropy_loss(aux_mean, alg.model.follower.aux_log_std, batch["actions"][:, 0])
+    assert (losses["cross_entropy"] - raw).abs() > 1e-3
+    for robot, actor in (("leader", alg.model.leader), ("follower", alg.model.follower)):
+        torch.testing.assert_close(losses[f"bound_{robot}"], bound_loss(actor.heads(batch[f"obs/{robot}"])[0], bound))
+    without = dict(losses, bound_leader=torch.zeros(()), bound_follower=torch.zeros(()))
+    torch.testing.assert_close(alg.total_loss(losses) - alg.total_loss(without),
+                               0.5 * (losses["bound_leader"] + losses["bound_follower"]))
+    # the default target is the sampled action itself, and without an action bound there is no bound loss
+    alg, batch = _algorithm_and_batch()
+    losses = alg.compute_losses(batch, batch["advantages"])
+    assert "bound_leader" not in losses
+    aux_mean = alg.model.follower.heads(batch["obs/follower"])[1]
+    torch.testing.assert_close(losses["cross_entropy"],
+                               cross_entropy_loss(aux_mean, alg.model.follower.aux_log_std, batch["actions"][:, 0]))
+    with pytest.raises(ValueError, match="need the action bound"):
+        _algorithm_and_batch(ce_target="clipped")
 
 
 def test_clipped_surrogate_and_value_loss_by_hand():
