@@ -9,10 +9,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
 from studies.select_checkpoints import ranking  # noqa: E402
 
+FETCHED_FROM = 250  # the every-50th checkpoints that came back: iterations 250-500 (ckpt/, not kept in the tree)
 sel = json.load(open("r/selection/selection.json"))
 picks = {}
 for run, r in sel["runs"].items():
-    rows = [e for e in r["evaluations"] if (Path("ckpt") / run / f"model_{e['iteration']:06d}.pt").is_file()]
+    rows = [e for e in r["evaluations"] if e["iteration"] >= FETCHED_FROM]
     best = ranking(rows)[0]
     overall = r["best"][0]
     picks[run] = {"iteration": best["iteration"], "sr_075": best["sr_075"], "fallen": best["fallen"],

@@ -6,7 +6,7 @@ prediction q(a_leader | o_follower)'s mean. Prints one JSON line, per command ax
 raw means past the bound and their RMS; for CoLF the prediction's R^2 and RMS error against the leader's raw means and
 against its clipped actions (the prediction clipped too), and the head's std. Usage (from the repository root):
 
-    python3 docs/results/legged_train_gpu_2026-12-25b_h100_std/leader_prediction.py CHECKPOINT TRIALS SEED"""
+    python3 docs/results/legged_train_gpu_2026-12-25b_h200_std/leader_prediction.py CHECKPOINT TRIALS SEED"""
 import json
 import sys
 

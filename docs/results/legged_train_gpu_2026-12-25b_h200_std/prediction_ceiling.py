@@ -7,7 +7,7 @@ squares to the leader's action clipped to the action bound (what the robot execu
 R^2 against the clipped action of: each fit (its output clipped), and the checkpoint's own follower head
 q(a_leader | o_follower) (clipped). Prints one JSON line. Usage (from the repository root):
 
-    python3 docs/results/legged_train_gpu_2026-12-25b_h100_std/prediction_ceiling.py CHECKPOINT TRIALS SEED"""
+    python3 docs/results/legged_train_gpu_2026-12-25b_h200_std/prediction_ceiling.py CHECKPOINT TRIALS SEED"""
 import json
 import sys
 
