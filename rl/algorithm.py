@@ -20,6 +20,7 @@ from rl.checks import raise_if_nonfinite
 from rl.config import TrainConfig, resolve_update_precision
 from rl.distributed import Local
 from rl.networks import ActorCritic, gaussian_entropy, gaussian_log_prob
+from rl.policy import clip_to_bound
 from rl.storage import RolloutStorage
 
 ROBOTS = ("leader", "follower")
@@ -136,7 +137,7 @@ class MAPPO:
             if aux_mean is not None:
                 target = batch["actions"][:, 0]
                 if cfg.ce_target == "clipped":
-                    target = torch.maximum(torch.minimum(target, self.action_bound), -self.action_bound)
+                    target = clip_to_bound(target, self.action_bound)
                 out["cross_entropy"] = cross_entropy_loss(aux_mean, actor.aux_log_std, target)
         targets = self.model.value_normalizer.normalize(batch["returns"])
         out["value"] = clipped_value_loss(values, batch["values_normalized"], targets, cfg.clip_param)

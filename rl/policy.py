@@ -49,11 +49,16 @@ def command_bounds(action_limit: torch.Tensor, scale: torch.Tensor | None) -> tu
     return torch.ones_like(scale), scale
 
 
+def clip_to_bound(actions: torch.Tensor, bound: torch.Tensor) -> torch.Tensor:
+    """Actions [..., 3] clipped to +-bound [3] per axis (the clip of :func:`to_commands`, before its factor)."""
+    return torch.maximum(torch.minimum(actions, bound), -bound)
+
+
 def to_commands(actions: torch.Tensor, action_limit: torch.Tensor, scale: torch.Tensor | None = None) -> torch.Tensor:
     """Robot commands [..., 3] (vx, vy [m/s], wz [rad/s]) from policy actions [..., 3] (:func:`command_bounds`):
     clipped to +-action_limit (``scale`` None), or clipped to [-1, 1] and multiplied by ``scale``."""
     bound, factor = command_bounds(action_limit, scale)
-    return torch.maximum(torch.minimum(actions, bound), -bound) * factor
+    return clip_to_bound(actions, bound) * factor
 
 
 class LearnedPolicy:

@@ -14,29 +14,35 @@ import torch
 
 from colf_mb.evaluation import evaluate
 from rl.methods import select
-from rl.policy import LearnedPolicy, command_bounds
-
-torch.set_num_threads(1)
+from rl.policy import LearnedPolicy, clip_to_bound, command_bounds, to_commands
 
 
 class Recording(LearnedPolicy):
-    """The checkpoint's mean-action policy, recording both actors' raw means and the follower's prediction each step."""
+    """The checkpoint's mean-action policy, recording each step both actors' raw means, the follower's observation and,
+    for a CoLF follower, its prediction of the leader (also used by prediction_ceiling.py)."""
 
     def __init__(self, checkpoint):
         super().__init__(checkpoint)
-        self.raw, self.pred = {"leader": [], "follower": []}, []
+        self.raw, self.pred, self.follower_obs = {"leader": [], "follower": []}, [], []
 
     @torch.no_grad()
     def act(self, env, obs):
+        """The commands of :meth:`LearnedPolicy.act`, from the one actor pass whose outputs are recorded."""
+        commands = []
         for role, actor in (("leader", self.model.leader), ("follower", self.model.follower)):
-            mean, aux = actor.heads(select(obs, self.sources[role]))
+            o = select(obs, self.sources[role])
+            mean, aux = actor.heads(o)
             self.raw[role].append(mean)
+            if role == "follower":
+                self.follower_obs.append(o.clone())
             if aux is not None:
                 self.pred.append(aux)
-        return super().act(env, obs)
+            commands.append(to_commands(mean, self.action_limit, self.command_scale))
+        return torch.stack(commands, 1)
 
 
 def r2(target, estimate):
+    """Coefficient of determination per axis over the samples: [S, 3] -> [3]."""
     return 1.0 - ((target - estimate) ** 2).sum(0) / ((target - target.mean(0)) ** 2).sum(0)
 
 
@@ -44,21 +50,27 @@ def fmt(t):
     return [round(float(x), 3) for x in t]
 
 
-checkpoint, trials, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-policy = Recording(checkpoint)
-r = evaluate(policy, scenario="one_goal", trials=trials, contact="free", seed=seed, robot="legged")
-bound = command_bounds(policy.action_limit, policy.command_scale)[0]
-clip = lambda a: torch.maximum(torch.minimum(a, bound), -bound)  # noqa: E731
-out = {"checkpoint": checkpoint, "method": policy.cfg.method, "trials": trials, "seed": seed, "sr_075": round(r["sr_075"], 3),
-       "action_bound": fmt(bound)}
-for role, means in policy.raw.items():
-    raw = torch.cat(means)
-    out[f"{role}_raw_past_bound"] = fmt((raw.abs() > bound).float().mean(0))
-    out[f"{role}_raw_rms"] = fmt(raw.square().mean(0).sqrt())
-out["samples"] = int(raw.shape[0])
-if policy.pred:
-    raw, pred = torch.cat(policy.raw["leader"]), torch.cat(policy.pred)
-    out |= {"r2_raw": fmt(r2(raw, pred)), "rmse_raw": fmt((raw - pred).square().mean(0).sqrt()),
-            "r2_clipped": fmt(r2(clip(raw), clip(pred))), "rmse_clipped": fmt((clip(raw) - clip(pred)).square().mean(0).sqrt()),
-            "aux_std": fmt(policy.model.follower.aux_log_std.detach().exp())}
-print(json.dumps(out))
+def main():
+    torch.set_num_threads(1)
+    checkpoint, trials, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    policy = Recording(checkpoint)
+    r = evaluate(policy, scenario="one_goal", trials=trials, contact="free", seed=seed, robot="legged")
+    bound = command_bounds(policy.action_limit, policy.command_scale)[0]
+    out = {"checkpoint": checkpoint, "method": policy.cfg.method, "trials": trials, "seed": seed, "sr_075": round(r["sr_075"], 3),
+           "action_bound": fmt(bound)}
+    for role, means in policy.raw.items():
+        raw = torch.cat(means)
+        out[f"{role}_raw_past_bound"] = fmt((raw.abs() > bound).float().mean(0))
+        out[f"{role}_raw_rms"] = fmt(raw.square().mean(0).sqrt())
+    out["samples"] = int(raw.shape[0])
+    if policy.pred:
+        raw, pred = torch.cat(policy.raw["leader"]), torch.cat(policy.pred)
+        cr, cp = clip_to_bound(raw, bound), clip_to_bound(pred, bound)
+        out |= {"r2_raw": fmt(r2(raw, pred)), "rmse_raw": fmt((raw - pred).square().mean(0).sqrt()),
+                "r2_clipped": fmt(r2(cr, cp)), "rmse_clipped": fmt((cr - cp).square().mean(0).sqrt()),
+                "aux_std": fmt(policy.model.follower.aux_log_std.detach().exp())}
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

@@ -15,31 +15,9 @@ import torch
 from torch import nn
 
 from colf_mb.evaluation import evaluate
-from rl.methods import select
+from leader_prediction import Recording, fmt, r2  # this folder's script (python puts its folder on sys.path)
 from rl.networks import mlp
-from rl.policy import LearnedPolicy, command_bounds
-
-torch.set_num_threads(1)
-
-
-class Recording(LearnedPolicy):
-    def __init__(self, checkpoint):
-        super().__init__(checkpoint)
-        if not self.model.follower.aux_action_dim:
-            raise ValueError(f"{checkpoint}: the follower has no leader-prediction head (not a CoLF checkpoint)")
-        self.obs, self.lead, self.pred = [], [], []
-
-    @torch.no_grad()
-    def act(self, env, obs):
-        o = select(obs, self.sources["follower"])
-        self.obs.append(o.clone())
-        self.lead.append(self.model.leader(select(obs, self.sources["leader"])))
-        self.pred.append(self.model.follower.heads(o)[1])
-        return super().act(env, obs)
-
-
-def r2(target, estimate):
-    return [round(float(x), 3) for x in 1.0 - ((target - estimate) ** 2).sum(0) / ((target - target.mean(0)) ** 2).sum(0)]
+from rl.policy import clip_to_bound, command_bounds
 
 
 def fit(x, y, steps=4000, seed=0):
@@ -48,7 +26,7 @@ def fit(x, y, steps=4000, seed=0):
     net = mlp(x.shape[1], (256, 256, 128), y.shape[1])
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
     g = torch.Generator().manual_seed(seed)
-    for _ in range(steps):  # (torch.enable_grad around the loop: the evaluation may leave grad mode off)
+    for _ in range(steps):  # the caller turns grad mode on (the evaluation may leave it off)
         i = torch.randint(0, x.shape[0], (1024,), generator=g)
         loss = nn.functional.mse_loss(net(x[i]), y[i])
         opt.zero_grad()
@@ -57,23 +35,32 @@ def fit(x, y, steps=4000, seed=0):
     return net
 
 
-checkpoint, trials, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-policy = Recording(checkpoint)
-r = evaluate(policy, scenario="one_goal", trials=trials, contact="free", seed=seed, robot="legged")
-bound = command_bounds(policy.action_limit, policy.command_scale)[0]
-clip = lambda a: torch.maximum(torch.minimum(a, bound), -bound)  # noqa: E731
-obs, lead, pred = (torch.stack(v) for v in (policy.obs, policy.lead, policy.pred))  # [T, trials, ...]
-cut = int(0.7 * trials)
-tr = lambda t: t[:, :cut].flatten(0, 1)  # noqa: E731
-te = lambda t: t[:, cut:].flatten(0, 1)  # noqa: E731
-mu, sd = tr(obs).mean(0), tr(obs).std(0) + 1e-6
-x_tr, x_te = (tr(obs) - mu) / sd, (te(obs) - mu) / sd
-y_te = clip(te(lead))
-with torch.enable_grad():
-    nets = fit(x_tr, clip(tr(lead))), fit(x_tr, tr(lead))
-with torch.no_grad():
-    clipped_fit, raw_fit = (clip(net(x_te)) for net in nets)
-print(json.dumps({"checkpoint": checkpoint, "trials": trials, "seed": seed, "sr_075": round(r["sr_075"], 3),
-                  "train_samples": int(x_tr.shape[0]), "test_samples": int(x_te.shape[0]),
-                  "r2_clipped_fit_on_clipped": r2(y_te, clipped_fit), "r2_raw_fit_on_clipped": r2(y_te, raw_fit),
-                  "r2_follower_head_on_clipped": r2(y_te, clip(te(pred)))}))
+def main():
+    torch.set_num_threads(1)
+    checkpoint, trials, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    policy = Recording(checkpoint)
+    if not policy.model.follower.aux_action_dim:
+        raise ValueError(f"{checkpoint}: the follower has no leader-prediction head (not a CoLF checkpoint)")
+    r = evaluate(policy, scenario="one_goal", trials=trials, contact="free", seed=seed, robot="legged")
+    bound = command_bounds(policy.action_limit, policy.command_scale)[0]
+    clip = lambda a: clip_to_bound(a, bound)  # noqa: E731
+    # [T, trials, ...]
+    obs, lead, pred = (torch.stack(v) for v in (policy.follower_obs, policy.raw["leader"], policy.pred))
+    cut = int(0.7 * trials)
+    tr = lambda t: t[:, :cut].flatten(0, 1)  # noqa: E731
+    te = lambda t: t[:, cut:].flatten(0, 1)  # noqa: E731
+    mu, sd = tr(obs).mean(0), tr(obs).std(0) + 1e-6
+    x_tr, x_te = (tr(obs) - mu) / sd, (te(obs) - mu) / sd
+    y_te = clip(te(lead))
+    with torch.enable_grad():
+        nets = fit(x_tr, clip(tr(lead))), fit(x_tr, tr(lead))
+    with torch.no_grad():
+        clipped_fit, raw_fit = (clip(net(x_te)) for net in nets)
+    print(json.dumps({"checkpoint": checkpoint, "trials": trials, "seed": seed, "sr_075": round(r["sr_075"], 3),
+                      "train_samples": int(x_tr.shape[0]), "test_samples": int(x_te.shape[0]),
+                      "r2_clipped_fit_on_clipped": fmt(r2(y_te, clipped_fit)), "r2_raw_fit_on_clipped": fmt(r2(y_te, raw_fit)),
+                      "r2_follower_head_on_clipped": fmt(r2(y_te, clip(te(pred))))}))
+
+
+if __name__ == "__main__":
+    main()
