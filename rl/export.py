@@ -18,11 +18,11 @@ import torch
 from torch import nn
 
 from rl.networks import GaussianActor
-from rl.policy import LearnedPolicy, command_bounds
+from rl.policy import LearnedPolicy, clip_to_bound, command_bounds
 
 
 class DeterministicActor(nn.Module):
-    """obs [B, D] -> command [B, 3]: clamp(mean action, -bound, bound) * scale, the map of
+    """obs [B, D] -> command [B, 3]: ``clip_to_bound(mean action, bound) * scale``, the map of
     :func:`rl.policy.to_commands` (bound and scale from :func:`rl.policy.command_bounds`)."""
 
     def __init__(self, actor: GaussianActor, action_limit: torch.Tensor, command_scale: torch.Tensor | None = None):
@@ -36,7 +36,7 @@ class DeterministicActor(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         mean = self.net(self.normalizer(obs))[:, : self.action_dim]
-        return torch.maximum(torch.minimum(mean, self.bound), -self.bound) * self.scale
+        return clip_to_bound(mean, self.bound) * self.scale
 
 
 def deterministic_actors(policy: LearnedPolicy) -> dict[str, DeterministicActor]:
