@@ -585,3 +585,32 @@ def test_select_checkpoints_ranks_each_runs_checkpoints_on_the_selection_set_and
         select(runs, every=0, trials=3)
     with pytest.raises(FileNotFoundError, match="multiple of 1000"):
         select(runs, every=1000, trials=3, out=tmp_path / "none")
+
+
+def test_batch_table_prints_each_arms_mean_and_spread_over_its_seeds(tmp_path, capsys):
+    from studies.batch_table import print_batch
+
+    def ev(sr):
+        return {"sr_065": sr - 0.1, "sr_075": sr, "ogd_mean": 0.8, "fallen": 0.2, "fallen_leader": 0.05,
+                "fallen_follower": 0.15, "robots_collided": 0.1}
+
+    (tmp_path / "r").mkdir()
+    (tmp_path / "evals100").mkdir()
+    picks, report = {}, {"a_seed0": (0.7, 0.8, 0.9), "a_seed1": (0.5, 0.6, 0.7)}
+    for run, srs in report.items():
+        picks[run] = {"iteration": 100, "sr_075": 0.9, "fallen": 0.2}
+        (tmp_path / "r" / f"train_{run}.log").write_text('run folder: x\n{"iteration": 120, "env_steps": 2949120}\n')
+        for s, sr in zip((100, 101, 102), srs):
+            (tmp_path / "evals100" / f"pick_{run}_it100_s{s}.json").write_text("warning line\n" + json.dumps(ev(sr)) + "\n")
+        rows = [{"policy/std_leader": 0.4, "policy/std_follower": 0.5, "loss/cross_entropy": 6.0, "step/r_obj": 1.0,
+                 "policy/approx_kl_leader": 0.01, "policy/approx_kl_follower": k} for k in (0.01, 0.02, 0.03)]
+        (tmp_path / "runs" / run).mkdir(parents=True)
+        (tmp_path / "runs" / run / "scalars.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    (tmp_path / "picks.json").write_text(json.dumps(picks))
+    print_batch(tmp_path, {0: 10e6, 1: 20e6}, samples=1000)
+    out = capsys.readouterr().out
+    # seed 0's pick at 10 M + 100 x 1000 env-steps, its report mean 0.80; no finals evaluated
+    assert "| a_seed0 | 10.0 M | 100 (10.1 M) | 0.90 | 0.70 | 0.80 | 0.80 | 0.20 (0.05 / 0.15) | 0.10 | 0.70 / 0.80 / 0.90 | 120 (12.9 M) | - | - |" in out
+    # the arm over its two seeds: mean(0.8, 0.6) = 0.70, std 0.14
+    assert "pick, a: SR<0.75 0.70 +- 0.14 over 2 seed(s) (SR<0.65 0.60)" in out
+    assert "approx-KL median leader 0.0100, follower 0.0200" in out
