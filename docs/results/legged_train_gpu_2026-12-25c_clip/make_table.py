@@ -42,6 +42,13 @@ for name, patterns in SETS.items():
           f"{st.mean(sr):.2f} +- {spread:.2f}; either landmark {st.mean(d['sr_any_075'] for d in ds.values()):.2f}, "
           f"falls {st.mean(d['fallen'] for d in ds.values()):.2f}, robot collisions {st.mean(d['robots_collided'] for d in ds.values()):.2f}")
 
+# the same two checkpoints with the leader given the true object and goal (--leader-perception oracle), trial seeds 0-1
+print()
+for name in ("colf_legged", "mappo_aac_legged"):
+    ds = [json.loads((here / "perc_leader_oracle" / f"{name}_two_goal_free_seed{s}_20.json").read_text().strip().splitlines()[-1]) for s in (0, 1)]
+    print(f"{name}, leader oracle: two goals, perception, trial seeds [0, 1] x 20: SR<0.75 {' / '.join(format(d['sr_075'], '.2f') for d in ds)} = "
+          f"{st.mean(d['sr_075'] for d in ds):.2f}; either landmark {st.mean(d['sr_any_075'] for d in ds):.2f}, falls {st.mean(d['fallen'] for d in ds):.2f}")
+
 # the follower's prediction of its leader's executed action (prediction/, leader_prediction.py of the batch before)
 print()
 for f in sorted((here / "prediction").glob("*.json")):
