@@ -17,6 +17,12 @@ KEYS = ("sr_065", "sr_075", "ogd_mean", "fallen", "fallen_leader", "fallen_follo
 REPORT_SEEDS = (100, 101, 102)
 
 
+def last_json(path: Path) -> dict:
+    """The JSON object on a file's last line: what ``colf-mb eval --json`` and ``colf-mb train`` end with (earlier
+    lines may hold warnings)."""
+    return json.loads(path.read_text().strip().splitlines()[-1])
+
+
 def load_report(folder: Path, name: str) -> list[dict] | None:
     """The report sets' evaluations of ``name`` (``evals100/<name>_s<seed>.json``), or None if one is missing."""
     out = []
@@ -24,7 +30,7 @@ def load_report(folder: Path, name: str) -> list[dict] | None:
         f = folder / "evals100" / f"{name}_s{s}.json"
         if not (f.exists() and f.stat().st_size):
             return None
-        out.append(json.loads(f.read_text().strip().splitlines()[-1]))
+        out.append(last_json(f))
     return out
 
 
@@ -43,7 +49,7 @@ def print_batch(folder: Path, start: dict[int, float], samples: int = 4096 * 24)
     for run, p in sorted(picks.items()):
         arm, seed = run.rsplit("_seed", 1)
         seed = int(seed)
-        log = json.loads((folder / "r" / f"train_{run}.log").read_text().strip().splitlines()[-1])
+        log = last_json(folder / "r" / f"train_{run}.log")
         pk, fn = load_report(folder, f"pick_{run}_it{p['iteration']}"), load_report(folder, f"final_{run}")
         if pk is None:
             continue

@@ -4,13 +4,16 @@ checkpoint) against env-steps on legs in all: the lambda 0.03 runs of ../legged_
 action (clip) or its sampled action (samp, the control); each run's pick is ringed. The report sets' figure of each
 pick (3 x 100 trials) is the black cross -> selection_curves.png. Run from this folder: python3 make_plot.py."""
 import json
-import statistics as st
+import sys
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
+from studies.batch_table import load_report, mean  # noqa: E402
 
 here = Path(__file__).parent
 prev = json.loads((here.parent / "legged_train_gpu_2026-12-25b_h200_std" / "r" / "selection" / "selection.json").read_text())["runs"]
@@ -19,11 +22,6 @@ picks = json.loads((here / "picks.json").read_text())
 SAMPLES = 4096 * 24
 PREV_START = {0: 99.6e6, 1: 75.3e6, 2: 79.9e6}  # env-steps on legs of the batch before's starts
 START = {0: 134.0e6, 1: 104.8e6, 2: 119.2e6}  # this batch's starts: that batch's std picks
-
-
-def report(run, it):
-    ds = [json.loads((here / "evals100" / f"pick_{run}_it{it}_s{s}.json").read_text().strip().splitlines()[-1]) for s in (100, 101, 102)]
-    return st.mean(d["sr_075"] for d in ds)
 
 
 fig, axes = plt.subplots(1, 2, figsize=(11, 3.9), sharey=True)
@@ -38,7 +36,7 @@ for ax, arm, title in zip(axes, ("clip", "samp"), ("L_CE on the leader's clipped
         it = picks[run]["iteration"]
         x = (START[seed] + it * SAMPLES) / 1e6
         ax.plot([x], [picks[run]["sr_075"]], "o", ms=9, mfc="none", color=f"C{seed}")
-        ax.plot([x], [report(run, it)], "kx", ms=7)
+        ax.plot([x], [mean(load_report(here, f"pick_{run}_it{it}"))["sr_075"]], "kx", ms=7)
         ax.axvline(START[seed] / 1e6, color=f"C{seed}", lw=0.5, ls=":")
     ax.axhline(0.76, color="gray", lw=0.8)
     ax.set_title(f"CoLF on legs, trained on from the 2026-12-25b picks (dotted):\n{title}", fontsize=9)

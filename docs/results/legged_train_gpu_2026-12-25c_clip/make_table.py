@@ -5,13 +5,12 @@ bonus, 4,096 environments x 24 steps, 850 s each on one H200. Readings: the sele
 50 trials, seed 200) on every 50th checkpoint, on the GPU host's CPU while the runs trained
 (r/selection/selection.json; every run's pick came back, picks.json); each run's pick and its final on the report
 sets (seeds 100-102, 100 trials each), here on the CPU (evals100/). Run from this folder: python3 make_table.py."""
-import json
 import statistics as st
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
-from studies.batch_table import print_batch  # noqa: E402
+from studies.batch_table import last_json, print_batch  # noqa: E402
 
 here = Path(__file__).parent
 # env-steps on legs of each run's start: the 2026-12-25b picks (that batch's table.txt).
@@ -33,7 +32,7 @@ for name, patterns in SETS.items():
         for pat in patterns:
             f = Path(str(pat).format(s=s))
             if f.exists() and f.stat().st_size:
-                ds[s] = json.loads(f.read_text().strip().splitlines()[-1])
+                ds[s] = last_json(f)
     if not ds:
         continue
     sr = [d["sr_075"] for d in ds.values()]
@@ -45,7 +44,7 @@ for name, patterns in SETS.items():
 # the same two checkpoints with the leader given the true object and goal (--leader-perception oracle), trial seeds 0-1
 print()
 for name in ("colf_legged", "mappo_aac_legged"):
-    ds = [json.loads((here / "perc_leader_oracle" / f"{name}_two_goal_free_seed{s}_20.json").read_text().strip().splitlines()[-1]) for s in (0, 1)]
+    ds = [last_json(here / "perc_leader_oracle" / f"{name}_two_goal_free_seed{s}_20.json") for s in (0, 1)]
     print(f"{name}, leader oracle: two goals, perception, trial seeds [0, 1] x 20: SR<0.75 {' / '.join(format(d['sr_075'], '.2f') for d in ds)} = "
           f"{st.mean(d['sr_075'] for d in ds):.2f}; either landmark {st.mean(d['sr_any_075'] for d in ds):.2f}, falls {st.mean(d['fallen'] for d in ds):.2f}")
 
@@ -53,5 +52,5 @@ for name in ("colf_legged", "mappo_aac_legged"):
 print()
 for f in sorted((here / "prediction").glob("*.json")):
     if f.stat().st_size:
-        d = json.loads(f.read_text().strip().splitlines()[-1])
+        d = last_json(f)
         print(f.name, {k: v for k, v in d.items() if k not in ("checkpoint", "trials", "seed")})
