@@ -124,3 +124,32 @@ def test_the_batched_masked_quantile_is_torch_quantile_per_view():
     for q in (0.1, 0.5):
         expected = torch.stack([values[i][mask[i]].quantile(q) if mask[i].any() else torch.tensor(10.0) for i in range(40)])
         torch.testing.assert_close(masked_quantile(values, mask, q, 10.0), expected, atol=1e-6, rtol=0)
+
+
+def test_goal_tracker_keeps_the_fuller_view_of_a_landmark():
+    """keep_ratio 0.5: a detection with less than half the pixels of the largest mask seen (the landmark half
+    hidden behind the box) leaves the estimate where the full view put it; keep_ratio 0 takes every detection."""
+    full, sliver, again = (torch.tensor([[[2.0, 1.0], [5.0, 5.0]]]), torch.tensor([[[1.7, 1.0], [5.0, 5.0]]]),
+                           torch.tensor([[[2.05, 1.0], [5.0, 5.0]]]))
+    found = torch.tensor([[True, False]])
+    keep, every = TargetTracker(num_envs=1, keep_ratio=0.5), TargetTracker(num_envs=1)
+    for tracker in (keep, every):
+        tracker.update(found, full, pixels=torch.tensor([[1000.0, 0.0]]))
+        tracker.update(found, sliver, pixels=torch.tensor([[300.0, 0.0]]))
+    assert keep.world_xy[0, 0].tolist() == [2.0, 1.0]
+    assert every.world_xy[0, 0].tolist() == pytest.approx([1.7, 1.0])
+    assert keep.counts["rejected"].tolist() == [[1, 0]] and keep.counts["detected"].tolist() == [[1, 0]]
+    assert keep.counts["held"].tolist() == [[0, 0]] and every.counts["rejected"].sum() == 0
+    keep.update(found, again, pixels=torch.tensor([[600.0, 0.0]]))  # at least half of 1000: taken
+    assert keep.world_xy[0, 0].tolist() == pytest.approx([2.05, 1.0])
+    keep.reset(torch.tensor([True]))  # a new episode forgets the largest mask too
+    keep.update(found, sliver, pixels=torch.tensor([[300.0, 0.0]]))
+    assert keep.world_xy[0, 0].tolist() == pytest.approx([1.7, 1.0])
+    with pytest.raises(ValueError, match="needs each detection's mask size"):
+        keep.update(found, full)
+    with pytest.raises(ValueError, match=r"keep_ratio must be in \[0, 1\].*got 1.5"):
+        TargetTracker(num_envs=1, keep_ratio=1.5)
+    from colf_mb.perception.pipeline import PerceptionConfig
+
+    with pytest.raises(ValueError, match=r"goal_keep_ratio must be in \[0, 1\].*got -0.1"):
+        PerceptionConfig(goal_keep_ratio=-0.1)

@@ -140,3 +140,5 @@ def test_eval_cli_rejects_camera_and_leader_options_without_perception_and_bad_v
     assert "apply with --perception builtin or clipseg" in message(["--leader-perception", "oracle"])
     assert "valid choices: perceive, oracle" in message(["--perception", "builtin", "--leader-perception", "truth"])
     assert "valid choices: fast, paper" in message(["--perception", "builtin", "--camera", "hd"])
+    assert "apply with --perception builtin or clipseg" in message(["--goal-keep-ratio", "0.5"])
+    assert "--goal-keep-ratio must be a finite number in [0, 1], got 1.5" in message(["--perception", "builtin", "--goal-keep-ratio", "1.5"])

@@ -150,6 +150,7 @@ def evaluate_command(
     perception_every: Annotated[int, typer.Option(help="With perception: perceive every N control steps.")] = 1,
     camera: Annotated[str, typer.Option(help="With perception: fast (96 x 56 px) or paper (1280 x 720 px, resized to 224 x 224 before grounding).")] = "fast",
     leader_perception: Annotated[str, typer.Option(help="With perception: perceive (the leader grounds the texts like the follower) or oracle (the leader gets the true object and goal; the paper's assumption).")] = "perceive",
+    goal_keep_ratio: Annotated[float, typer.Option(help="With perception: a goal detection replaces a robot's estimate only if its mask has at least this fraction of the largest goal mask the robot has seen (the landmark stands still; a view half hidden by the box falls short); 0: every detection (the paper's rule).")] = 0.0,
     episode_length_s: Annotated[float, typer.Option(help="Episode time-out [s] (the paper's protocol, and the default: 20 s).")] = 20.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
@@ -194,13 +195,15 @@ def evaluate_command(
 
     check_choice("camera", camera, tuple(CAMERAS))
     check_choice("leader perception", leader_perception, LEADER_MODES)
-    if perception == "oracle" and (camera != "fast" or leader_perception != "perceive"):
-        raise ValueError("--camera and --leader-perception apply with --perception builtin or clipseg, not with oracle (ground truth)")
+    if perception == "oracle" and (camera != "fast" or leader_perception != "perceive" or goal_keep_ratio != 0.0):
+        raise ValueError("--camera, --leader-perception and --goal-keep-ratio apply with --perception builtin or clipseg, not with oracle (ground truth)")
+    check_number("--goal-keep-ratio", goal_keep_ratio, 0.0, 1.0)
     agent = make_agent(checkpoint, controller, device)
     if perception != "oracle":
         from colf_mb.perception.pipeline import PerceptionConfig
 
-        perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception)
+        perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception,
+                                      goal_keep_ratio=goal_keep_ratio)
     result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
                       episode_length_s=episode_length_s, robot=robot, locomotion=locomotion, command_shaping=command_shaping,
                       base_load_compensation=base_load_compensation)

@@ -52,6 +52,11 @@ class PerceptionConfig:
     MAPPO (AAC); no for the CoLF follower, which never observes it)."""
     leader: str = "perceive"
     """:data:`LEADER_MODES`: ``perceive`` or ``oracle``."""
+    goal_keep_ratio: float = 0.0
+    """The goal landmark stands still: with r > 0 a goal detection replaces a robot's estimate only if
+    its mask has at least r times the pixels of the largest goal mask that robot has seen this episode
+    (a landmark half hidden behind the box gives an estimate up to its radius short,
+    :class:`~colf_mb.perception.tracker.TargetTracker`); 0: every detection replaces it (the paper's rule)."""
     object_text: str | None = None
     """Instruction naming the object; default: the scenario's task (:mod:`tasks`)."""
     goal_text: str | None = None
@@ -67,6 +72,8 @@ class PerceptionConfig:
         self.camera = camera_spec(self.camera)
         if self.leader not in LEADER_MODES:
             raise ValueError(f"unknown leader perception {self.leader!r}; valid choices: {', '.join(LEADER_MODES)}")
+        if not 0.0 <= self.goal_keep_ratio <= 1.0:
+            raise ValueError(f"goal_keep_ratio must be in [0, 1] (a fraction of the largest goal mask seen), got {self.goal_keep_ratio}")
 
 
 class Perception:
@@ -88,7 +95,7 @@ class Perception:
         self.follower_searches_goal = bool(self.cfg.follower_searches_goal)
         """Set by the wrapper where ``cfg.follower_searches_goal`` is None (see the module docstring)."""
         n = env.num_envs
-        self.trackers = {t: TargetTracker(n, env.device) for t in TARGETS}
+        self.trackers = {"object": TargetTracker(n, env.device), "goal": TargetTracker(n, env.device, self.cfg.goal_keep_ratio)}
         self.errors: dict[str, list[torch.Tensor]] = {t: [] for t in (*TARGETS, "goal_nearest")}
         self.steps = 0
         self.last: dict | None = None
@@ -117,7 +124,7 @@ class Perception:
             det = localize(maps[:, k], depth, pose, s, self.cfg.localize)
             detections[target] = det
             found = det.found.view(n, 2)
-            self.trackers[target].update(found, det.point[:, :2].reshape(n, 2, 2), active, self.env.episode_step)
+            self.trackers[target].update(found, det.point[:, :2].reshape(n, 2, 2), active, self.env.episode_step, det.pixels.view(n, 2))
         self._record_errors(detections)
         self.last = {"frame": frame, "maps": maps.view(n, 2, len(TARGETS), *maps.shape[-2:]), "detections": detections}
         self.steps += 1
@@ -170,7 +177,8 @@ class Perception:
     def stats(self) -> dict:
         """Detection / hold / search fractions per target and median estimate errors of detections."""
         out = {"grounder": self.grounder.name, "texts": list(self.texts), "perception_steps": self.steps,
-               "camera": self.cameras.spec.label, "leader": self.cfg.leader, "follower_searches_goal": self.follower_searches_goal}
+               "camera": self.cameras.spec.label, "leader": self.cfg.leader, "follower_searches_goal": self.follower_searches_goal,
+               "goal_keep_ratio": self.cfg.goal_keep_ratio}
         for target in TARGETS:
             out[target] = self.trackers[target].summary(self.env.dt)
         for name, errs in self.errors.items():

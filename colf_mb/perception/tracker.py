@@ -5,8 +5,16 @@ frame and re-expressed in the robot's current base frame, i.e. moved with the ro
 the odometry here is the simulator's base pose (ideal, no drift). Before a robot's first detection
 there is no estimate (the wrapper rotates the robot in place meanwhile).
 
+A tracker of a target that stands still (the goal landmark) may be given ``keep_ratio`` r > 0: a
+detection then replaces a robot's estimate only if its mask has at least r times the pixels of the
+largest mask of that target the robot has seen this episode. A landmark half hidden behind the box
+or cut by the image border gives a mask too narrow for the localiser's extent correction, so its
+estimate falls up to the landmark's radius short; those detections are counted as ``rejected`` and
+the estimate from the fuller view is kept. r = 0: every detection replaces it (the paper's rule).
+
 Counters per robot and target (perception steps only): ``detected``, ``held`` (nothing passed the
-threshold, the last estimate was kept), ``searching`` (nothing seen yet). Given the control step of
+threshold, the last estimate was kept), ``searching`` (nothing seen yet), ``rejected`` (a detection
+smaller than ``keep_ratio`` of the largest, the last estimate was kept). Given the control step of
 each environment's episode, the tracker also counts first detections (``acquired``) and sums their
 steps, so that :meth:`summary` reports the mean search time until a robot first saw the target.
 """
@@ -19,10 +27,15 @@ from physics.observations import rotate_to_frame
 
 
 class TargetTracker:
-    def __init__(self, num_envs: int, device: str = "cpu"):
+    def __init__(self, num_envs: int, device: str = "cpu", keep_ratio: float = 0.0):
+        if not 0.0 <= keep_ratio <= 1.0:
+            raise ValueError(f"keep_ratio must be in [0, 1] (a fraction of the largest mask seen), got {keep_ratio}")
+        self.keep_ratio = keep_ratio
         self.world_xy = torch.zeros(num_envs, 2, 2, device=device)
         self.seen = torch.zeros(num_envs, 2, dtype=torch.bool, device=device)
-        self.counts = {k: torch.zeros(num_envs, 2, dtype=torch.long, device=device) for k in ("detected", "held", "searching")}
+        self.best_pixels = torch.zeros(num_envs, 2, device=device)
+        """[N, 2] pixels of the largest mask each robot has seen this episode (with ``keep_ratio`` > 0)."""
+        self.counts = {k: torch.zeros(num_envs, 2, dtype=torch.long, device=device) for k in ("detected", "held", "searching", "rejected")}
         self.acquired = torch.zeros(num_envs, 2, dtype=torch.long, device=device)
         self.acquired_step_sum = torch.zeros(num_envs, 2, dtype=torch.long, device=device)
 
@@ -30,14 +43,25 @@ class TargetTracker:
         """Forget the estimates of the environments in ``mask`` [N] (bool); counters are kept."""
         self.seen &= ~mask[:, None]
         self.world_xy.masked_fill_(mask[:, None, None], 0.0)
+        self.best_pixels.masked_fill_(mask[:, None], 0.0)
 
     def update(self, found: torch.Tensor, world_xy: torch.Tensor, active: torch.Tensor | None = None,
-               step: torch.Tensor | None = None) -> None:
+               step: torch.Tensor | None = None, pixels: torch.Tensor | None = None) -> None:
         """found [N, 2] bool, world_xy [N, 2, 2] [m]; ``active`` [N] bool selects the environments counted;
-        ``step`` [N] the control step of each environment's episode (for the search time)."""
+        ``step`` [N] the control step of each environment's episode (for the search time); ``pixels``
+        [N, 2] the detections' mask sizes (needed with ``keep_ratio`` > 0)."""
         act = torch.ones_like(found) if active is None else active[:, None].expand_as(found)
+        rejected = torch.zeros_like(found)
+        if self.keep_ratio > 0:
+            if pixels is None:
+                raise ValueError("a tracker with keep_ratio > 0 needs each detection's mask size (pixels)")
+            pixels = pixels.to(self.best_pixels)
+            rejected = found & (pixels < self.keep_ratio * self.best_pixels)  # only after a first detection (best > 0)
+            found = found & ~rejected
+            self.best_pixels = torch.where(found, torch.maximum(self.best_pixels, pixels), self.best_pixels)
         self.counts["detected"] += (found & act).long()
-        self.counts["held"] += (~found & self.seen & act).long()
+        self.counts["rejected"] += (rejected & act).long()
+        self.counts["held"] += (~found & ~rejected & self.seen & act).long()
         self.counts["searching"] += (~found & ~self.seen & act).long()
         if step is not None:
             first = found & ~self.seen & act
