@@ -32,19 +32,20 @@ def sr(ds: list[dict], key: str = "sr_075") -> str:
     return f"{p:.2f} +- {st.pstdev(v):.2f} [{max(p - half, 0):.2f}, {min(p + half, 1):.2f}]"
 
 
+def columns(kind: str, ds: list[dict] | None) -> list[str]:
+    """A cell's columns: SR, then either landmark (two goals, perceived) and falls (perceived); "not run" in each
+    where its files are missing."""
+    fields = [sr]
+    if kind in ("perceive", "oracle"):
+        fields.append(lambda ds: f"{st.mean(d['sr_any_075'] for d in ds):.2f}")
+    if kind != "truth":
+        fields.append(lambda ds: f"{st.mean(d['fallen'] for d in ds):.2f}")
+    return [f(ds) if ds is not None else "not run" for f in fields]
+
+
 print("| policy | two goals, ground truth | two goals, both perceiving | either landmark | falls | "
       "two goals, leader oracle | either landmark | falls | one goal, both perceiving | falls |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for name, label in POLICIES:
-    row = [label]
-    for kind, pattern in CELLS:
-        ds = cell(name, kind, pattern)
-        if ds is None:
-            row += ["not run"] * (1 if kind == "truth" else 3 if kind != "one_goal" else 2)
-            continue
-        row.append(sr(ds))
-        if kind in ("perceive", "oracle"):
-            row.append(f"{st.mean(d['sr_any_075'] for d in ds):.2f}")
-        if kind != "truth":
-            row.append(f"{st.mean(d['fallen'] for d in ds):.2f}")
+    row = [label] + [c for kind, pattern in CELLS for c in columns(kind, cell(name, kind, pattern))]
     print("| " + " | ".join(row) + " |")

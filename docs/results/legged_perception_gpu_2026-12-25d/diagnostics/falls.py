@@ -24,7 +24,6 @@ for step in range(env.max_episode_steps):
     a = ctrl.act(env, obs)
     if mode != "truth":
         srch = ctrl.perception.searching().cpu()
-        o_est = ctrl.perception.trackers["object"].est if hasattr(ctrl.perception.trackers["object"], "est") else None
     else:
         srch = torch.zeros(n, 2, dtype=torch.bool)
     rp = env.robot_pose.clone(); op = env.object_pose.clone()
