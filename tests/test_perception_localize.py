@@ -65,6 +65,50 @@ def test_largest_component_ignores_the_smaller_blob():
     assert everything.uv[0, 0].item() > largest.uv[0, 0].item()
 
 
+def test_largest_component_labels_each_view_on_its_own():
+    from colf_mb.perception.localize import largest_component
+
+    mask = torch.zeros(4, 12, 12, dtype=torch.bool)
+    mask[0, 0:2, 0:2] = True  # 4 px
+    mask[0, 5:8, 5:7] = True  # 6 px: view 0 keeps this one
+    mask[1, 0:2, 0:1] = True  # 2 px on view 0's 4 px blob: joined across views that blob would count 6 and win view 0
+    mask[1, 9:12, 9:12] = True  # 9 px
+    mask[3, 0:2, 0:2] = True  # two equal blobs: the first in raster order is kept
+    mask[3, 10:12, 10:12] = True
+    mask[3, 11, 0] = True  # one pixel, diagonal to nothing
+    keep = largest_component(mask)
+    assert keep[0].sum() == 6 and keep[0, 5:8, 5:7].all()
+    assert keep[1].sum() == 9 and keep[1, 9:12, 9:12].all()
+    assert not keep[2].any()
+    assert keep[3].sum() == 4 and keep[3, 0:2, 0:2].all()
+    diagonal = torch.zeros(1, 5, 5, dtype=torch.bool)
+    diagonal[0, 1, 1] = diagonal[0, 2, 2] = diagonal[0, 3, 3] = True  # 8-connected: one component of 3
+    diagonal[0, 0, 4] = True
+    assert largest_component(diagonal).sum() == 3
+
+
+def test_largest_component_on_the_device_matches_scipy():
+    """The GPU path (label propagation, run here on the CPU) against scipy's labelling: random masks
+    of every density, and a snake whose one component is 9 rows long end to end."""
+    from colf_mb.perception.localize import _largest_component_propagate, _largest_component_scipy
+
+    gen = torch.Generator().manual_seed(0)
+    for density in (1.0, 0.7, 0.55, 0.5, 0.4, 0.1, 0.005):
+        mask = torch.rand(30, 24, 32, generator=gen) < density
+        mask[::7] = False
+        assert torch.equal(_largest_component_propagate(mask), _largest_component_scipy(mask)), density
+    snake = torch.zeros(2, 36, 36, dtype=torch.bool)
+    snake[0, ::4] = True
+    for row in range(0, 32, 8):
+        snake[0, row:row + 4, 35] = True
+        snake[0, row + 4:row + 8, 0] = True
+    snake[0, 20, 10:14] = False  # cut one row: two components of different sizes
+    snake[1, 30:, 30:] = True
+    keep = _largest_component_propagate(snake)
+    assert torch.equal(keep, _largest_component_scipy(snake))
+    assert keep[0, 0, 0] and keep[0, 20, 20] and not keep[0, 20, 5] and not keep[0, 32, 20] and keep[1].sum() == 36
+
+
 def test_nothing_above_the_threshold_is_no_detection():
     sim = torch.full((2, 224, 224), 0.49)
     det = localize(sim, torch.full((2, 56, 96), 2.0), CameraPose(*(t.expand(2, *t.shape[1:]) for t in (_pose().position, _pose().rotation))), SPEC)
@@ -153,3 +197,27 @@ def test_goal_tracker_keeps_the_fuller_view_of_a_landmark():
 
     with pytest.raises(ValueError, match=r"goal_keep_ratio must be in \[0, 1\].*got -0.1"):
         PerceptionConfig(goal_keep_ratio=-0.1)
+
+
+def test_tracker_sets_the_range_of_touching_robots_on_their_bearing():
+    tracker = TargetTracker(num_envs=2)
+    robots = torch.tensor([[[0.0, 0.0], [1.0, 1.0]], [[0.0, 0.0], [0.0, 0.0]]])
+    tracker.update(torch.tensor([[True, True], [False, False]]), torch.tensor([[[0.6, 0.8], [1.0, 3.0]], [[5.0, 5.0], [5.0, 5.0]]]))
+    touching = torch.tensor([[True, False], [True, True]])
+    tracker.set_range(robots, 0.5, touching)
+    assert tracker.world_xy[0, 0].tolist() == pytest.approx([0.3, 0.4], abs=1e-6)  # 1.0 m out on (0.6, 0.8): now 0.5 m
+    assert tracker.world_xy[0, 1].tolist() == [1.0, 3.0]  # not touching: untouched
+    assert not tracker.seen[1].any() and tracker.world_xy[1].abs().sum() == 0  # nothing seen yet: no bearing, nothing set
+    assert tracker.touched.tolist() == [[1, 0], [0, 0]]
+    close = torch.tensor([[[0.1, 0.0], [1.0, 1.0]], [[0.0, 0.0], [0.0, 0.0]]])
+    tracker.set_range(close, 0.5, touching)  # an estimate nearer than the range is moved out to it
+    assert tracker.world_xy[0, 0].tolist() == pytest.approx([0.1 + 0.5 * 0.2 / math.hypot(0.2, 0.4), 0.5 * 0.4 / math.hypot(0.2, 0.4)], abs=1e-6)
+    summary = tracker.summary()
+    assert summary["leader"]["touched"] == pytest.approx(2 / 2) and summary["follower"]["touched"] == 0.0
+
+
+def test_object_touch_options_are_checked():
+    from colf_mb.perception.pipeline import PerceptionConfig
+
+    with pytest.raises(ValueError, match=r"object_range must be None or in \(0, 2\] m, got -0.1"):
+        PerceptionConfig(object_touch=True, object_range=-0.1)

@@ -142,3 +142,6 @@ def test_eval_cli_rejects_camera_and_leader_options_without_perception_and_bad_v
     assert "valid choices: fast, paper" in message(["--perception", "builtin", "--camera", "hd"])
     assert "apply with --perception builtin or clipseg" in message(["--goal-keep-ratio", "0.5"])
     assert "--goal-keep-ratio must be a finite number in [0, 1], got 1.5" in message(["--perception", "builtin", "--goal-keep-ratio", "1.5"])
+    assert "apply with --perception builtin or clipseg" in message(["--localize-component", "largest"])
+    assert "'biggest'; valid choices: all, largest" in message(["--perception", "builtin", "--localize-component", "biggest"])
+    assert "apply with --perception builtin or clipseg" in message(["--object-touch"])

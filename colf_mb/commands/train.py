@@ -151,6 +151,8 @@ def evaluate_command(
     camera: Annotated[str, typer.Option(help="With perception: fast (96 x 56 px) or paper (1280 x 720 px, resized to 224 x 224 before grounding).")] = "fast",
     leader_perception: Annotated[str, typer.Option(help="With perception: perceive (the leader grounds the texts like the follower) or oracle (the leader gets the true object and goal; the paper's assumption).")] = "perceive",
     goal_keep_ratio: Annotated[float, typer.Option(help="With perception: a goal detection replaces a robot's estimate only if its mask has at least this fraction of the largest goal mask the robot has seen (the landmark stands still; a view half hidden by the box falls short); 0: every detection (the paper's rule).")] = 0.0,
+    localize_component: Annotated[str, typer.Option(help="With perception: all (the centroid of every pixel above the threshold, the paper's rule) or largest (of the mask's largest 8-connected component: one of two identical landmarks, not the point between them); LocalizeConfig.component.")] = "all",
+    object_touch: Annotated[bool, typer.Option(help="With perception: while a robot touches the box, its box estimate is put at the contact distance on its bearing (at contact the camera no longer sees the box's near face; PerceptionConfig.object_touch). Default: the camera alone (the paper's rule).")] = False,
     episode_length_s: Annotated[float, typer.Option(help="Episode time-out [s] (the paper's protocol, and the default: 20 s).")] = 20.0,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
@@ -195,15 +197,21 @@ def evaluate_command(
 
     check_choice("camera", camera, tuple(CAMERAS))
     check_choice("leader perception", leader_perception, LEADER_MODES)
-    if perception == "oracle" and (camera != "fast" or leader_perception != "perceive" or goal_keep_ratio != 0.0):
-        raise ValueError("--camera, --leader-perception and --goal-keep-ratio apply with --perception builtin or clipseg, not with oracle (ground truth)")
+    from colf_mb.perception.localize import COMPONENTS, LocalizeConfig
+
+    check_choice("localize component", localize_component, COMPONENTS)
+    if perception == "oracle" and (camera != "fast" or leader_perception != "perceive" or goal_keep_ratio != 0.0 or localize_component != "all"
+                                   or object_touch):
+        raise ValueError("--camera, --leader-perception, --goal-keep-ratio, --localize-component and --object-touch apply with --perception "
+                         "builtin or clipseg, not with oracle (ground truth)")
     check_number("--goal-keep-ratio", goal_keep_ratio, 0.0, 1.0)
     agent = make_agent(checkpoint, controller, device)
     if perception != "oracle":
         from colf_mb.perception.pipeline import PerceptionConfig
 
         perception = PerceptionConfig(grounder=perception, every=perception_every, camera=camera, leader=leader_perception,
-                                      goal_keep_ratio=goal_keep_ratio)
+                                      goal_keep_ratio=goal_keep_ratio, localize=LocalizeConfig(component=localize_component),
+                                      object_touch=object_touch)
     result = evaluate(agent, scenario, trials, contact=contact, seed=seed, device=device, perception=perception,
                       episode_length_s=episode_length_s, robot=robot, locomotion=locomotion, command_shaping=command_shaping,
                       base_load_compensation=base_load_compensation)

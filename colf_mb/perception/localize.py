@@ -62,16 +62,63 @@ class Detection:
 
 
 def largest_component(mask: torch.Tensor) -> torch.Tensor:
-    """Keep the largest 8-connected component of each mask [V, h, w] (bool)."""
+    """Keep the largest 8-connected component of each mask [V, h, w] (bool); of equal sizes the one
+    whose first pixel comes first in raster order. On the CPU scipy labels all views in one pass
+    (:func:`_largest_component_scipy`); on a GPU the labels propagate on the device
+    (:func:`_largest_component_propagate`, no copy to the host). Both give the same masks."""
+    if mask.device.type == "cpu":
+        return _largest_component_scipy(mask)
+    return _largest_component_propagate(mask)
+
+
+def _largest_component_scipy(mask: torch.Tensor) -> torch.Tensor:
+    """:func:`largest_component` by one scipy labelling of all views at once (a 3D structure that
+    does not connect neighbouring views)."""
+    import numpy as np
     from scipy import ndimage  # scipy comes with osqp
 
-    out = torch.zeros_like(mask)
-    for v, m in enumerate(mask.cpu().numpy()):
-        labels, count = ndimage.label(m, structure=[[1, 1, 1], [1, 1, 1], [1, 1, 1]])
-        if count:
-            sizes = ndimage.sum_labels(m, labels, index=range(1, count + 1))
-            out[v] = torch.as_tensor(labels == 1 + int(sizes.argmax()), device=mask.device)
-    return out
+    m = mask.cpu().numpy()
+    structure = np.zeros((3, 3, 3), dtype=bool)
+    structure[1] = True  # 8-connected within a view, never across views
+    labels, count = ndimage.label(m, structure=structure)
+    if count == 0:
+        return torch.zeros_like(mask)
+    sizes = np.bincount(labels[m], minlength=count + 1)  # over the mask only: a tenth of the time of all pixels
+    ids = np.arange(1, count + 1)
+    # labels are numbered in raster order, so each view's labels are one run: (last label before it, its last label]
+    last = np.maximum.accumulate(labels.reshape(len(m), -1).max(1))
+    view = np.searchsorted(last, ids, side="left")
+    order = np.lexsort((-ids, sizes[1:], view))  # by view, then size, then the lower label
+    ends = np.r_[np.flatnonzero(np.diff(view[order])), len(order) - 1]
+    best = np.zeros(len(m), dtype=labels.dtype)
+    best[view[order[ends]]] = ids[order[ends]]
+    keep = (labels == best[:, None, None]) & (labels > 0)
+    return torch.as_tensor(keep, device=mask.device)
+
+
+def _largest_component_propagate(mask: torch.Tensor, check_every: int = 8) -> torch.Tensor:
+    """:func:`largest_component` on the mask's device: each pixel starts with its raster index as
+    its label and takes the smallest label in its 3 x 3 neighbourhood, then its label's label
+    (pointer jumping), until nothing changes; a component ends labelled with its first pixel.
+    Labels are float32 (exact below 2^24 pixels a view, checked)."""
+    v, h, w = mask.shape
+    if h * w >= 2**24:
+        raise ValueError(f"masks of {h} x {w} pixels are too large for float32 labels (below 2^24 pixels a view)")
+    none = float(h * w)  # the label of pixels outside the mask
+    lab = torch.where(mask, torch.arange(h * w, device=mask.device, dtype=torch.float32).view(1, h, w), none)
+    pad = torch.full((v, 1), none, device=mask.device)
+    while True:
+        before = lab
+        for _ in range(check_every):
+            lab = torch.where(mask, -F.max_pool2d(-lab[:, None], 3, stride=1, padding=1)[:, 0], none)
+            flat = torch.cat([lab.flatten(1), pad], 1)  # index h * w: outside the mask
+            lab = flat.gather(1, lab.flatten(1).long()).view(v, h, w)
+        if torch.equal(lab, before):
+            break
+    ids = lab.flatten(1).long()
+    sizes = torch.zeros(v, h * w + 1, device=mask.device).scatter_add_(1, ids, torch.ones_like(lab.flatten(1)))
+    best = sizes[:, : h * w].argmax(1)  # the first of equal sizes: the lowest label, the earliest first pixel
+    return mask & (ids == best[:, None]).view(v, h, w)
 
 
 def masked_quantile(values: torch.Tensor, mask: torch.Tensor, q: float, empty: float) -> torch.Tensor:

@@ -18,6 +18,7 @@ and never searches; the follower still perceives.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import torch
@@ -57,6 +58,16 @@ class PerceptionConfig:
     its mask has at least r times the pixels of the largest goal mask that robot has seen this episode
     (a landmark half hidden behind the box gives an estimate up to its radius short,
     :class:`~colf_mb.perception.tracker.TargetTracker`); 0: every detection replaces it (the paper's rule)."""
+    object_touch: bool = False
+    """False: the box estimate comes from the camera alone (the paper's rule). True: while a robot
+    touches the box (its contact sensing, ``env.box_contact``), its box estimate is put at
+    ``object_range`` from it on its current bearing: at contact the camera, 0.40 m above the base,
+    no longer sees the box's near face, and its estimate lies about 0.3 m beyond the centre
+    (docs/results.md)."""
+    object_range: float | None = None
+    """[m] with ``object_touch``: the robot-to-box-centre distance at contact; None: the robot's
+    contact reach plus half the box's side (0.275 + 0.295 m on legs, 0.30 + 0.295 m on ``base``),
+    a face-on touch."""
     object_text: str | None = None
     """Instruction naming the object; default: the scenario's task (:mod:`tasks`)."""
     goal_text: str | None = None
@@ -72,6 +83,8 @@ class PerceptionConfig:
         self.camera = camera_spec(self.camera)
         if self.leader not in LEADER_MODES:
             raise ValueError(f"unknown leader perception {self.leader!r}; valid choices: {', '.join(LEADER_MODES)}")
+        if self.object_range is not None and not (math.isfinite(self.object_range) and 0.0 < self.object_range <= 2.0):
+            raise ValueError(f"object_range must be None or in (0, 2] m, got {self.object_range}")
         if not 0.0 <= self.goal_keep_ratio <= 1.0:
             raise ValueError(f"goal_keep_ratio must be in [0, 1] (a fraction of the largest goal mask seen), got {self.goal_keep_ratio}")
 
@@ -96,6 +109,12 @@ class Perception:
         """Set by the wrapper where ``cfg.follower_searches_goal`` is None (see the module docstring)."""
         n = env.num_envs
         self.trackers = {"object": TargetTracker(n, env.device), "goal": TargetTracker(n, env.device, self.cfg.goal_keep_ratio)}
+        self.object_range = self.cfg.object_range
+        """[m] (``object_touch``) the robot-to-box-centre distance at contact."""
+        if self.object_range is None:
+            from physics.scene import BOX_SIZE
+
+            self.object_range = env.robot_model.params.contact_reach + 0.5 * min(BOX_SIZE[:2])
         self.errors: dict[str, list[torch.Tensor]] = {t: [] for t in (*TARGETS, "goal_nearest")}
         self.steps = 0
         self.last: dict | None = None
@@ -125,6 +144,8 @@ class Perception:
             detections[target] = det
             found = det.found.view(n, 2)
             self.trackers[target].update(found, det.point[:, :2].reshape(n, 2, 2), active, self.env.episode_step, det.pixels.view(n, 2))
+        if self.cfg.object_touch:
+            self.trackers["object"].set_range(self.env.robot_pose[..., :2], self.object_range, self.env.box_contact, active)
         self._record_errors(detections)
         self.last = {"frame": frame, "maps": maps.view(n, 2, len(TARGETS), *maps.shape[-2:]), "detections": detections}
         self.steps += 1
@@ -178,7 +199,8 @@ class Perception:
         """Detection / hold / search fractions per target and median estimate errors of detections."""
         out = {"grounder": self.grounder.name, "texts": list(self.texts), "perception_steps": self.steps,
                "camera": self.cameras.spec.label, "leader": self.cfg.leader, "follower_searches_goal": self.follower_searches_goal,
-               "goal_keep_ratio": self.cfg.goal_keep_ratio}
+               "goal_keep_ratio": self.cfg.goal_keep_ratio, "localize_component": self.cfg.localize.component,
+               "object_touch": self.cfg.object_touch, "object_range_m": self.object_range if self.cfg.object_touch else None}
         for target in TARGETS:
             out[target] = self.trackers[target].summary(self.env.dt)
         for name, errs in self.errors.items():

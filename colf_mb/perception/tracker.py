@@ -12,9 +12,14 @@ or cut by the image border gives a mask too narrow for the localiser's extent co
 estimate falls up to the landmark's radius short; those detections are counted as ``rejected`` and
 the estimate from the fuller view is kept. r = 0: every detection replaces it (the paper's rule).
 
+A robot that touches the target knows its range better than its camera does (at contact the box's
+near face is below the image): :meth:`set_range` puts the estimates of the robots given at a given
+distance, keeping each one's bearing (the perception pipeline's ``object_touch``).
+
 Counters per robot and target (perception steps only): ``detected``, ``held`` (nothing passed the
 threshold, the last estimate was kept), ``searching`` (nothing seen yet), ``rejected`` (a detection
-smaller than ``keep_ratio`` of the largest, the last estimate was kept). Given the control step of
+smaller than ``keep_ratio`` of the largest, the last estimate was kept); ``touched`` counts the
+updates at which :meth:`set_range` set the estimate. Given the control step of
 each environment's episode, the tracker also counts first detections (``acquired``) and sums their
 steps, so that :meth:`summary` reports the mean search time until a robot first saw the target.
 """
@@ -36,6 +41,8 @@ class TargetTracker:
         self.best_pixels = torch.zeros(num_envs, 2, device=device)
         """[N, 2] pixels of the largest mask each robot has seen this episode (with ``keep_ratio`` > 0)."""
         self.counts = {k: torch.zeros(num_envs, 2, dtype=torch.long, device=device) for k in ("detected", "held", "searching", "rejected")}
+        self.touched = torch.zeros(num_envs, 2, dtype=torch.long, device=device)
+        """[N, 2] updates at which :meth:`set_range` set the estimate."""
         self.acquired = torch.zeros(num_envs, 2, dtype=torch.long, device=device)
         self.acquired_step_sum = torch.zeros(num_envs, 2, dtype=torch.long, device=device)
 
@@ -70,6 +77,17 @@ class TargetTracker:
         self.world_xy = torch.where(found[..., None], world_xy, self.world_xy)
         self.seen |= found
 
+    def set_range(self, robot_xy: torch.Tensor, distance: float, where: torch.Tensor, active: torch.Tensor | None = None) -> None:
+        """Put the estimates of the robots in ``where`` [N, 2] (bool) at ``distance`` [m] from them
+        (robot_xy [N, 2, 2] [m]), on the line from the robot to its current estimate (its bearing is
+        kept). Robots that have seen nothing yet, or whose estimate is at their own position, are left."""
+        rel = self.world_xy - robot_xy
+        dist = rel.norm(dim=-1, keepdim=True)
+        on = (where.to(self.seen.device) & self.seen)[..., None] & (dist > 1e-6)
+        self.world_xy = torch.where(on, robot_xy + rel / dist.clamp(min=1e-6) * distance, self.world_xy)
+        act = torch.ones_like(self.seen) if active is None else active[:, None].expand_as(self.seen)
+        self.touched += (on[..., 0] & act).long()
+
     def in_robot_frame(self, robot_xy: torch.Tensor, robot_yaw: torch.Tensor) -> torch.Tensor:
         """Estimates [N, 2, 2] [m] in each robot's base frame (zeros where nothing was seen yet)."""
         rel = rotate_to_frame(self.world_xy - robot_xy, robot_yaw)
@@ -92,6 +110,7 @@ class TargetTracker:
         out = fractions(self.counts)
         for i, role in enumerate(("leader", "follower")):
             out[role] = fractions({k: c[:, i] for k, c in self.counts.items()})
+            out[role]["touched"] = float(self.touched[:, i].sum() / max(out[role]["steps"], 1))
             if dt is not None:
                 out[role] |= {"acquired": int(self.acquired[:, i].sum()), "search_time_s": self.acquisition_steps(i) * dt}
         return out
