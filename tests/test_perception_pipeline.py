@@ -110,3 +110,29 @@ def test_render_command_writes_a_png(tmp_path):
     result = CliRunner().invoke(app, ["render", "--scenario", "two_goal", "--face-goal", "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
+
+
+def test_object_touch_puts_the_box_estimate_at_the_contact_distance(grounder):
+    """The leader sees the box from 1.2 m, walks into it and perceives again while touching it: with
+    ``object_touch`` its estimate sits at the contact distance (0.30 + 0.295 m on ``base``) on its bearing,
+    within 0.15 m of the true centre."""
+    env = TransportEnv(EnvConfig(num_envs=1, scenario="one_goal"))
+    env.reset_to(torch.tensor([[-1.2, 0.0, 0.0]]), torch.tensor([[[-2.4, 0.0, 0.0], [-2.5, 2.0, 1.57]]]), torch.tensor([[[0.5, 0.0]]]))
+    perception = Perception(env, PerceptionConfig(object_touch=True), grounder)
+    perception.perceive()
+    tracker = perception.trackers["object"]
+    assert tracker.seen[0, 0] and tracker.touched.sum() == 0
+    forward = torch.tensor([[[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])
+    for _ in range(150):
+        env.step(forward)
+        if env.box_contact[0, 0]:
+            break
+    assert env.box_contact[0, 0] and not env.box_contact[0, 1]
+    perception.perceive()
+    estimate, robot = tracker.world_xy[0, 0], env.robot_pose[0, 0, :2]
+    assert perception.object_range == pytest.approx(0.595)
+    assert (estimate - robot).norm().item() == pytest.approx(0.595, abs=1e-5)
+    assert (estimate - env.object_pose[0, :2]).norm() < 0.15
+    stats = perception.stats()
+    assert stats["object_touch"] and stats["object_range_m"] == pytest.approx(0.595)
+    assert stats["object"]["leader"]["touched"] == pytest.approx(0.5) and stats["object"]["follower"]["touched"] == 0.0
