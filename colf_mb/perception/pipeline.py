@@ -13,7 +13,8 @@ object, and the goal too where its policy takes one (MAPPO, MAPPO (AAC): ``follo
 set by :class:`~colf_mb.perception.wrapper.PerceivingController` from the controller). Every robot
 holds its last estimate when nothing passes the threshold. With ``leader="oracle"`` the leader
 gets the true object and goal (the paper's assumption that the leader recognises both correctly)
-and never searches; the follower still perceives.
+and never searches; the follower still perceives. With ``object_touch`` a robot touching the box takes
+the box's range from the touch (the camera no longer sees its near face there), keeping the bearing.
 """
 
 from __future__ import annotations
