@@ -10,6 +10,7 @@ arm's mean +- std over its seeds (a run is ``<arm>_seed<seed>``), and the curves
 from __future__ import annotations
 
 import json
+import math
 import statistics as st
 from pathlib import Path
 
@@ -32,6 +33,15 @@ def load_report(folder: Path, name: str) -> list[dict] | None:
             return None
         out.append(last_json(f))
     return out
+
+
+def rate_cell(ds: list[dict], key: str = "sr_075", trials: int = 100) -> str:
+    """One table cell of a success rate over trial seeds: mean +- std over the evaluations ``ds`` (one per trial seed,
+    ``trials`` each), and in brackets the 95 % interval of all their trials together (normal approximation)."""
+    v = [d[key] for d in ds]
+    p = st.mean(v)
+    half = 1.96 * math.sqrt(p * (1 - p) / (trials * len(v)))
+    return f"{p:.2f} +- {st.pstdev(v):.2f} [{max(p - half, 0):.2f}, {min(p + half, 1):.2f}]"
 
 
 def mean(ds: list[dict]) -> dict[str, float]:

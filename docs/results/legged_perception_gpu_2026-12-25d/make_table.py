@@ -5,11 +5,10 @@ truth from truth/ (this project's CPU, 3 x 100 trials, the same seeds). Mean +- 
 95 % interval of the 300 trials' SR<0.75 in brackets (normal approximation). Run from the repository root:
 python docs/results/legged_perception_gpu_2026-12-25d/make_table.py"""
 
-import math
 import statistics as st
 from pathlib import Path
 
-from studies.batch_table import last_json
+from studies.batch_table import last_json, rate_cell as sr
 
 HERE = Path(__file__).parent
 POLICIES = [("colf_legged", "CoLF (`colf_legged`)"), ("colf_clip_seed0_model_000300", "CoLF clip seed 0 (it 300)"),
@@ -23,13 +22,6 @@ def cell(name: str, kind: str, pattern: str) -> list[dict] | None:
     folder = HERE / ("truth" if kind == "truth" else "evals")
     files = [folder / f"{name}_{pattern}_seed{s}_100.json" for s in range(3)]
     return [last_json(f) for f in files] if all(f.exists() for f in files) else None
-
-
-def sr(ds: list[dict], key: str = "sr_075") -> str:
-    v = [d[key] for d in ds]
-    p = st.mean(v)
-    half = 1.96 * math.sqrt(p * (1 - p) / (100 * len(v)))
-    return f"{p:.2f} +- {st.pstdev(v):.2f} [{max(p - half, 0):.2f}, {min(p + half, 1):.2f}]"
 
 
 def columns(kind: str, ds: list[dict] | None) -> list[str]:

@@ -9,7 +9,7 @@ import math
 import statistics as st
 from pathlib import Path
 
-from studies.batch_table import last_json
+from studies.batch_table import last_json, rate_cell as sr
 
 HERE = Path(__file__).parent
 CAMERA = HERE.parent / "legged_perception_gpu_2026-12-25d" / "evals"
@@ -20,13 +20,6 @@ CELLS = [("two_goal", "two goals, both perceiving"), ("one_goal", "one goal, bot
 def runs(name: str, scenario: str, touch: bool) -> list[dict]:
     folder, suffix = (HERE / "evals", "_touch") if touch else (CAMERA, "")
     return [last_json(folder / f"{name}_{scenario}_leader-perceive_seed{s}_100{suffix}.json") for s in range(3)]
-
-
-def sr(ds: list[dict], key: str = "sr_075") -> str:
-    v = [d[key] for d in ds]
-    p = st.mean(v)
-    half = 1.96 * math.sqrt(p * (1 - p) / (100 * len(v)))
-    return f"{p:.2f} +- {st.pstdev(v):.2f} [{max(p - half, 0):.2f}, {min(p + half, 1):.2f}]"
 
 
 def mean(ds: list[dict], key: str) -> str:

@@ -4,7 +4,6 @@
 import sys, json, torch
 from colf_mb.registry import make_agent
 from colf_mb.perception.pipeline import PerceptionConfig
-from colf_mb.perception.localize import LocalizeConfig
 from colf_mb.perception.wrapper import PerceivingController
 from physics.env import TransportEnv
 from physics.config import EnvConfig
@@ -24,7 +23,7 @@ for step in range(env.max_episode_steps):
     a = ctrl.act(env, obs)
     p = ctrl.perception
     det = p.last["detections"]["object"]
-    found = det.found.view(n, 2); pix = det.pixels.view(n, 2); hf = env.box_contact
+    found = det.found.view(n, 2); pix = det.pixels.view(n, 2); touching = env.box_contact
     m = p.last["maps"][:, :, 0] > 0.5  # [n, 2, S, S]
     border = m[..., -1, :].any(-1) | m[..., :, 0].any(-1) | m[..., :, -1].any(-1)
     rp = env.robot_pose; op = env.object_pose
@@ -33,10 +32,9 @@ for step in range(env.max_episode_steps):
     err_w = est - op[:, None, :2]
     err_r = rotate_to_frame(err_w, rp[..., 2])  # robot frame: x forward, y left
     seen = p.trackers["object"].seen
-    pass
     ok = active[:, None] & seen
     for i, r in ok.nonzero().tolist():
-        rows.append((float(d[i, r]), bool(found[i, r]), int(pix[i, r]), bool(border[i, r]), float(err_r[i, r, 0]), float(err_r[i, r, 1]), r, bool(hf[i, r])))
+        rows.append((float(d[i, r]), bool(found[i, r]), int(pix[i, r]), bool(border[i, r]), float(err_r[i, r, 0]), float(err_r[i, r, 1]), r, bool(touching[i, r])))
     obs, _, term, trunc, info = env.step(a)
     active &= ~(term | trunc)
 t = torch.tensor([[float(v) for v in x] for x in rows])
